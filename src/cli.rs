@@ -1,0 +1,1 @@
+//! `tbis run`. (in progress)

@@ -1,0 +1,1 @@
+//! Rail irregularity (paper Eqs. 61–63). (in progress)

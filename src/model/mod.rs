@@ -1,0 +1,7 @@
+//! The physical description: no I/O, no solver.
+
+pub mod beam;
+pub mod bridge;
+pub mod irregularity;
+pub mod plate;
+pub mod train;

@@ -1,0 +1,1 @@
+//! Reissner–Mindlin plate span by RPIM. (in progress)

@@ -1,0 +1,5 @@
+//! Closed-form solutions used as independent references by tests and examples.
+
+pub mod car_response;
+pub mod levy;
+pub mod moving_force;

@@ -1,0 +1,42 @@
+//! The coupled train–bridge solver: from a validated [`Spec`] to a
+//! [`SimulationOutput`]. Knows nothing of HTTP or SQL.
+
+pub mod eigen;
+pub mod output;
+
+use crate::model::bridge::BridgeError;
+use crate::spec::Spec;
+pub use output::SimulationOutput;
+
+/// What a progress callback tells the solver.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Control {
+    Continue,
+    Stop,
+}
+
+/// Why a run did not produce results.
+#[derive(Debug, thiserror::Error)]
+pub enum SolveError {
+    #[error(transparent)]
+    Bridge(#[from] BridgeError),
+    #[error(transparent)]
+    Eigen(#[from] eigen::EigenError),
+    #[error("the effective system matrix is not positive definite: {0}")]
+    Factorization(String),
+    #[error("the response diverged at t = {t} s (step {step}): a non-finite value appeared")]
+    Diverged { step: usize, t: f64 },
+    #[error("cancelled at step {step}")]
+    Cancelled { step: usize },
+}
+
+/// Runs one job. `progress` is called with the completed fraction (0..=1) at
+/// least every few hundred steps and at the end; returning [`Control::Stop`]
+/// ends the run promptly with [`SolveError::Cancelled`].
+pub fn simulate(
+    spec: &Spec,
+    progress: &mut dyn FnMut(f64) -> Control,
+) -> Result<SimulationOutput, SolveError> {
+    let _ = (spec, progress);
+    unimplemented!("the coupled solver lands with the numerical-core issue")
+}

@@ -1,0 +1,138 @@
+//! What a run produces (`API.md`, "Results"): the bodies of
+//! `GET /v1/jobs/{id}/results`, `.../envelopes` and one `.../results/{series}` each.
+
+use serde::{Deserialize, Serialize};
+
+/// Everything a finished run returns.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SimulationOutput {
+    pub results: ResultsIndex,
+    pub envelopes: Envelopes,
+    pub series: Vec<Series>,
+}
+
+/// Body of `GET /v1/jobs/{id}/results`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ResultsIndex {
+    /// Integration steps after the initial state.
+    pub steps: usize,
+    /// s
+    pub dt: f64,
+    /// Every k-th step is kept in the series.
+    pub every: usize,
+    /// Lowest natural frequencies of one span, Hz.
+    pub frequencies_hz: Vec<f64>,
+    pub rayleigh: RayleighCoefficients,
+    /// Names of the stored series.
+    pub series: Vec<String>,
+    pub summary: Summary,
+    pub timing: Timing,
+}
+
+/// `C = a M + b K` (MODEL.md, Damping).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RayleighCoefficients {
+    /// 1/s
+    pub a: f64,
+    /// s
+    pub b: f64,
+}
+
+/// Peak values of the whole run (over every step, not only the kept ones).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// Most negative probe displacement, m (a deflection is negative).
+    pub min_bridge_displacement: f64,
+    /// m
+    pub max_bridge_displacement: f64,
+    /// m/s²
+    pub max_abs_bridge_acceleration: f64,
+    /// m/s²; `None` for a moving-force train.
+    pub max_abs_carbody_acceleration: Option<f64>,
+    /// Smallest wheel–rail contact force (static plus dynamic), N.
+    pub min_contact_force: f64,
+    /// N
+    pub max_contact_force: f64,
+    /// Largest `(P - Q) / P` over contact points and time.
+    pub max_unloading_ratio: f64,
+}
+
+/// Wall time of the phases of a run, s.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Timing {
+    pub assembly_s: f64,
+    pub eigen_s: f64,
+    pub integration_s: f64,
+}
+
+/// A point on the deck (span index, x within the span, y across), m.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Probe {
+    pub span: usize,
+    pub x: f64,
+    pub y: f64,
+}
+
+/// One time history: `t` and one column per probe, car or contact point.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Series {
+    pub name: String,
+    pub unit: String,
+    /// s from the start of the run
+    pub t: Vec<f64>,
+    pub columns: Vec<Column>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Column {
+    pub label: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub probe: Option<Probe>,
+    pub values: Vec<f64>,
+}
+
+/// Body of `GET /v1/jobs/{id}/envelopes`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Envelopes {
+    pub probes: Vec<ProbeEnvelope>,
+    pub cars: Vec<CarEnvelope>,
+    pub contact: ContactEnvelope,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ProbeEnvelope {
+    pub probe: Probe,
+    pub displacement: Extremes,
+    pub acceleration: Extremes,
+}
+
+/// Minimum and maximum over time and when they occur.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Extremes {
+    pub min: f64,
+    pub t_min: f64,
+    pub max: f64,
+    pub t_max: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct CarEnvelope {
+    pub car: usize,
+    /// m/s²
+    pub max_abs_acceleration: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ContactEnvelope {
+    /// N
+    pub min_force: f64,
+    pub max_unloading_ratio: f64,
+}
+
+/// Names of the series every run stores, in this order.
+pub const SERIES: [(&str, &str); 4] = [
+    ("bridge_displacement", "m"),
+    ("bridge_acceleration", "m/s^2"),
+    ("carbody_acceleration", "m/s^2"),
+    ("contact_force", "N"),
+];

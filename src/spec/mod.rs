@@ -1,0 +1,304 @@
+//! The job document (`API.md`, "Job spec"): serde types with the paper's
+//! defaults, parsed and validated once at the edge (`Spec::parse`).
+//!
+//! A `Spec` that `parse` returned is *normalised*: every default is filled in
+//! (`thickness` is set and `width_thickness_ratio` cleared, `cars` is an
+//! explicit list with all 11 parameters, `analysis.dt` is set), so that the
+//! solver never re-checks anything and the serialised spec is the spec as run.
+
+mod defaults;
+mod validate;
+
+pub use validate::{Problem, SpecError};
+
+use serde::{Deserialize, Serialize};
+
+/// A whole simulation job.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Spec {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    pub bridge: BridgeSpec,
+    #[serde(default)]
+    pub track: TrackSpec,
+    #[serde(default)]
+    pub train: TrainSpec,
+    #[serde(default)]
+    pub irregularity: IrregularitySpec,
+    #[serde(default)]
+    pub analysis: AnalysisSpec,
+    #[serde(default)]
+    pub outputs: OutputsSpec,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BridgeModelKind {
+    Plate,
+    Beam,
+}
+
+/// `bridge`: `spans` identical simply supported spans (MODEL.md, Bridge).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BridgeSpec {
+    pub model: BridgeModelKind,
+    pub spans: usize,
+    /// m
+    pub span_length: f64,
+    /// m
+    pub width: f64,
+    /// m; exactly one of `thickness` and `width_thickness_ratio` may be given.
+    pub thickness: Option<f64>,
+    pub width_thickness_ratio: Option<f64>,
+    /// Pa
+    pub youngs_modulus: f64,
+    pub poisson_ratio: f64,
+    /// kg/m³
+    pub density: f64,
+    pub damping_ratio: f64,
+    pub plate: PlateSpec,
+    pub beam: BeamSpec,
+}
+
+/// `bridge.plate`: the RPIM discretisation (MODEL.md, RPIM shape functions).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlateSpec {
+    /// Nodes along the span.
+    pub nodes_x: usize,
+    /// Nodes across the width.
+    pub nodes_y: usize,
+    /// `chi`: support half-size in nodal spacings.
+    pub support_factor: f64,
+    pub rbf_alpha: f64,
+    pub rbf_q: f64,
+    /// Gauss points per direction per background cell.
+    pub gauss_points: usize,
+    /// Shear-term quadrature: `full` (`gauss_points`) or `reduced`
+    /// (`gauss_points - 1`), the mitigation of shear locking for thin decks.
+    pub shear_integration: ShearIntegration,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ShearIntegration {
+    Full,
+    Reduced,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BeamSpec {
+    pub elements_per_span: usize,
+}
+
+/// `track.rail_y`: lateral positions of the left and right contact lines, m.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrackSpec {
+    pub rail_y: [f64; 2],
+}
+
+/// `train`, tagged by `kind` (`sprung` when absent).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum TrainSpec {
+    Sprung(SprungTrainSpec),
+    MovingForces(MovingForcesSpec),
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SprungTrainSpec {
+    pub cars: CarsSpec,
+    /// m
+    pub car_length: f64,
+    pub speed_kmh: f64,
+}
+
+/// A paper formation by count, or an explicit list.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum CarsSpec {
+    Count(usize),
+    List(Vec<CarSpec>),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CarType {
+    Motor,
+    Trailer,
+}
+
+/// One car: a preset (`type`, default trailer) with per-parameter overrides.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CarSpec {
+    #[serde(rename = "type")]
+    pub car_type: Option<CarType>,
+    pub m_c: Option<f64>,
+    pub j_c: Option<f64>,
+    pub m_t: Option<f64>,
+    pub j_t: Option<f64>,
+    pub m_w: Option<f64>,
+    pub k_s: Option<f64>,
+    pub c_s: Option<f64>,
+    pub k_p: Option<f64>,
+    pub c_p: Option<f64>,
+    pub l_c: Option<f64>,
+    pub l_t: Option<f64>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MovingForcesSpec {
+    pub speed_kmh: f64,
+    pub axles: Vec<AxleSpec>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AxleSpec {
+    /// Distance behind the first axle, m.
+    pub offset: f64,
+    /// Downward force, N.
+    pub force: f64,
+}
+
+/// `irregularity`, tagged by `kind` (`german` when absent).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum IrregularitySpec {
+    German(GermanSpec),
+    None,
+    Harmonic(HarmonicSpec),
+    Profile(ProfileSpec),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InterferenceLevel {
+    Low,
+    High,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RailsSpec {
+    Identical,
+    Independent,
+}
+
+/// German spectrum by the trigonometric series (MODEL.md, Rail irregularity).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GermanSpec {
+    pub level: InterferenceLevel,
+    pub seed: u64,
+    /// Length of the generated profile, m, centred on the bridge.
+    pub length: f64,
+    /// rad/m
+    pub omega_min: f64,
+    /// rad/m
+    pub omega_max: f64,
+    pub bands: usize,
+    pub rails: RailsSpec,
+    /// Eq. (63); `null` for none.
+    pub modulation: Option<ModulationSpec>,
+}
+
+/// `r(x) = amplitude cos(2 pi x / wavelength + phase)` on both rails.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HarmonicSpec {
+    /// m
+    pub amplitude: f64,
+    /// m
+    pub wavelength: f64,
+    /// rad
+    pub phase: f64,
+    pub modulation: Option<ModulationSpec>,
+}
+
+/// Measured samples `values[i]` at `start + i * spacing`, both rails.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProfileSpec {
+    /// m
+    pub start: f64,
+    /// m
+    pub spacing: f64,
+    /// m
+    pub values: Vec<f64>,
+    pub modulation: Option<ModulationSpec>,
+}
+
+/// Paper Eq. (63): `sqrt(c)` on the bridge, half-sine transitions of `transition` m.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModulationSpec {
+    pub c: f64,
+    /// m
+    pub transition: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SolverKind {
+    Direct,
+}
+
+/// `analysis`: time grid and Newmark parameters (MODEL.md, Time integration).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AnalysisSpec {
+    /// m travelled per step; exactly one of `dx` and `dt` may be given.
+    pub dx: Option<f64>,
+    /// s
+    pub dt: Option<f64>,
+    /// m before the bridge where the first axle starts.
+    pub lead_in: f64,
+    /// m past the bridge where the last axle ends.
+    pub lead_out: f64,
+    /// s of free vibration after the lead-out.
+    pub tail: f64,
+    pub newmark_beta: f64,
+    pub newmark_gamma: f64,
+    pub solver: SolverKind,
+}
+
+/// A point on the deck where displacement and acceleration are recorded.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProbeSpec {
+    pub span: usize,
+    /// m from the start of the span
+    pub x: f64,
+    /// m across the deck
+    pub y: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputsSpec {
+    /// `None`: the mid-span line of every span (the bridge model's default probes).
+    pub probes: Option<Vec<ProbeSpec>>,
+    /// Keep every k-th step.
+    pub every: usize,
+}
+
+/// The time grid of a run, derived from the spec (MODEL.md, Time integration).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TimeGrid {
+    /// s
+    pub dt: f64,
+    /// Number of steps after the initial state.
+    pub steps: usize,
+    /// Position of the first axle at t = 0, m (`-lead_in`).
+    pub start_position: f64,
+    /// m/s
+    pub speed: f64,
+}
