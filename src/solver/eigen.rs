@@ -1,8 +1,13 @@
 //! Lowest natural frequencies of a span: the generalized symmetric
 //! eigenproblem `K phi = omega^2 M phi` (MODEL.md, Damping).
+//!
+//! Small systems (`n <= DENSE_LIMIT`) are reduced densely; larger ones use
+//! shift-invert Lanczos on the sparse Cholesky factor of `K` (FAER-NOTES:
+//! a dense eigendecomposition at 27 x 65 takes 15–60 s).
 
+use faer::linalg::solvers::Solve;
 use faer::sparse::SparseColMat;
-use faer::{Mat, Side};
+use faer::{Col, Mat, Side};
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum EigenError {
@@ -18,6 +23,9 @@ pub enum EigenError {
 pub const DENSE_LIMIT: usize = 800;
 
 /// The `count` lowest natural circular frequencies `omega` (rad/s), increasing.
+///
+/// `k`, `m`: full symmetric storage (both triangles), `K` positive definite
+/// (supports removed), `M` positive definite.
 pub fn lowest_circular_frequencies(
     k: &SparseColMat<usize, f64>,
     m: &SparseColMat<usize, f64>,
@@ -25,9 +33,16 @@ pub fn lowest_circular_frequencies(
 ) -> Result<Vec<f64>, EigenError> {
     let n = k.nrows();
     if count > n {
-        return Err(EigenError::TooFewDofs { asked: count, dofs: n });
+        return Err(EigenError::TooFewDofs {
+            asked: count,
+            dofs: n,
+        });
     }
-    dense_lowest(&k.to_dense(), &m.to_dense(), count)
+    if n <= DENSE_LIMIT {
+        dense_lowest(&k.to_dense(), &m.to_dense(), count)
+    } else {
+        sparse_lowest(k, m, count)
+    }
 }
 
 /// Dense reduction `L^-1 K L^-T` with `M = L L^T`, then a symmetric eigensolve.
@@ -53,4 +68,244 @@ pub fn dense_lowest(k: &Mat<f64>, m: &Mat<f64>, count: usize) -> Result<Vec<f64>
         return Err(EigenError::NotPositiveDefinite("stiffness"));
     }
     Ok(values.into_iter().take(count).map(f64::sqrt).collect())
+}
+
+/// Relative Ritz-value accuracy at which Lanczos stops: `|beta_j s_ji| <=
+/// LANCZOS_TOLERANCE theta_i`.
+const LANCZOS_TOLERANCE: f64 = 1e-12;
+
+/// Largest accepted `||K phi - omega^2 M phi|| / ||K phi||` of a returned
+/// mode: a failed check means a wrong answer, not a slow one.
+const RESIDUAL_LIMIT: f64 = 1e-6;
+
+/// Shift-invert Lanczos for the `count` lowest modes (sparse path).
+///
+/// The operator `A = K^-1 M` is self-adjoint in the `M` inner product and
+/// its largest eigenvalues `theta = 1 / omega^2` are the lowest modes, so
+/// Lanczos converges to them first. `K = L L^T` by faer's sparse Cholesky
+/// with AMD ordering (the upper triangle is read: FAER-NOTES pitfall 2);
+/// zero shift, since `K` is positive definite once the supports are removed.
+/// Every Lanczos vector is re-orthogonalised twice against all previous ones
+/// in the `M` inner product (full re-orthogonalisation: cheap next to the
+/// solves for the Krylov sizes used here, and it prevents ghost copies).
+/// The start vector is a fixed smooth-plus-oscillating sequence, so results
+/// are deterministic. Each returned mode is checked by its residual.
+pub fn sparse_lowest(
+    k: &SparseColMat<usize, f64>,
+    m: &SparseColMat<usize, f64>,
+    count: usize,
+) -> Result<Vec<f64>, EigenError> {
+    let n = k.nrows();
+    if count > n {
+        return Err(EigenError::TooFewDofs {
+            asked: count,
+            dofs: n,
+        });
+    }
+    if count == 0 {
+        return Ok(Vec::new());
+    }
+    let llt = k
+        .sp_cholesky(Side::Upper)
+        .map_err(|_| EigenError::NotPositiveDefinite("stiffness"))?;
+    let max_steps = n.min((20 * count).max(200));
+    let check_every = 5;
+
+    let mut q: Vec<Col<f64>> = Vec::new();
+    let mut mq: Vec<Col<f64>> = Vec::new();
+    let mut alpha: Vec<f64> = Vec::new();
+    let mut beta: Vec<f64> = Vec::new();
+
+    let start = Col::<f64>::from_fn(n, |i| 1.0 + 0.5 * (0.7 * i as f64 + 0.3).sin());
+    let m_start = spmv(m, &start);
+    let norm = dot(&start, &m_start);
+    if norm <= 0.0 {
+        return Err(EigenError::NotPositiveDefinite("mass"));
+    }
+    let s = 1.0 / norm.sqrt();
+    q.push(&start * s);
+    mq.push(&m_start * s);
+
+    let mut ritz: Option<(Vec<f64>, nalgebra::DMatrix<f64>)> = None;
+    loop {
+        let j = q.len() - 1;
+        let mut z = llt.solve(&mq[j]);
+        let a = dot(&mq[j], &z);
+        alpha.push(a);
+        // Two passes of classical Gram–Schmidt in the M inner product.
+        for _ in 0..2 {
+            for (qi, mqi) in q.iter().zip(&mq) {
+                let c = dot(mqi, &z);
+                z -= qi * c;
+            }
+        }
+        let mz = spmv(m, &z);
+        let b2 = dot(&z, &mz);
+        let b = b2.max(0.0).sqrt();
+        let steps = alpha.len();
+        let exhausted = steps == max_steps || b <= 1e-14 * a.abs().max(1e-300);
+        if steps >= count && (steps % check_every == 0 || exhausted) {
+            let (theta, s) = tridiagonal_eigen(&alpha, &beta);
+            // Largest theta first.
+            let converged = (0..count).all(|i| {
+                let idx = steps - 1 - i;
+                (b * s[(steps - 1, idx)]).abs() <= LANCZOS_TOLERANCE * theta[idx].abs()
+            });
+            if converged || exhausted {
+                ritz = Some((theta, s));
+                if converged || b <= 1e-14 * a.abs().max(1e-300) {
+                    break;
+                }
+                return Err(EigenError::NoConvergence(format!(
+                    "Lanczos did not converge to {count} modes in {steps} steps"
+                )));
+            }
+        }
+        if exhausted {
+            break;
+        }
+        beta.push(b);
+        let inv = 1.0 / b;
+        q.push(&z * inv);
+        mq.push(&mz * inv);
+    }
+    let (theta, s) = ritz.ok_or_else(|| EigenError::NoConvergence("no Ritz values".into()))?;
+    let steps = alpha.len();
+    let mut omegas = Vec::with_capacity(count);
+    for i in 0..count {
+        let idx = steps - 1 - i;
+        let t = theta[idx];
+        if t <= 0.0 {
+            return Err(EigenError::NotPositiveDefinite("stiffness"));
+        }
+        let omega2 = 1.0 / t;
+        let mut phi = Col::<f64>::zeros(n);
+        for (r, qr) in q.iter().take(steps).enumerate() {
+            phi += qr * s[(r, idx)];
+        }
+        let kphi = spmv(k, &phi);
+        let mphi = spmv(m, &phi);
+        let residual = (&kphi - &mphi * omega2).norm_l2() / kphi.norm_l2();
+        if !(residual <= RESIDUAL_LIMIT) {
+            return Err(EigenError::NoConvergence(format!(
+                "mode {i}: relative residual {residual:e} after {steps} Lanczos steps"
+            )));
+        }
+        omegas.push(omega2.sqrt());
+    }
+    Ok(omegas)
+}
+
+/// Eigenvalues (increasing) and eigenvectors of the Lanczos tridiagonal.
+fn tridiagonal_eigen(alpha: &[f64], beta: &[f64]) -> (Vec<f64>, nalgebra::DMatrix<f64>) {
+    let n = alpha.len();
+    let t = nalgebra::DMatrix::<f64>::from_fn(n, n, |i, j| {
+        if i == j {
+            alpha[i]
+        } else if i + 1 == j {
+            beta[i]
+        } else if j + 1 == i {
+            beta[j]
+        } else {
+            0.0
+        }
+    });
+    let eig = nalgebra::SymmetricEigen::new(t);
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
+    let values = order.iter().map(|&i| eig.eigenvalues[i]).collect();
+    let vectors = nalgebra::DMatrix::from_fn(n, n, |r, c| eig.eigenvectors[(r, order[c])]);
+    (values, vectors)
+}
+
+/// `y = A x` for a CSC matrix in full storage.
+fn spmv(a: &SparseColMat<usize, f64>, x: &Col<f64>) -> Col<f64> {
+    let mut y = Col::<f64>::zeros(a.nrows());
+    let sym = a.symbolic();
+    let (col_ptr, row_idx, val) = (sym.col_ptr(), sym.row_idx(), a.val());
+    for j in 0..a.ncols() {
+        let xj = x[j];
+        for p in col_ptr[j]..col_ptr[j + 1] {
+            y[row_idx[p]] += val[p] * xj;
+        }
+    }
+    y
+}
+
+fn dot(a: &Col<f64>, b: &Col<f64>) -> f64 {
+    a.iter().zip(b.iter()).map(|(x, y)| x * y).sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::sparse::Triplet;
+    use rand::{Rng, SeedableRng};
+
+    /// A banded random SPD pair: `K` diagonally dominant, `M` a positive
+    /// diagonal plus a small symmetric coupling.
+    fn random_pair(n: usize, seed: u64) -> (SparseColMat<usize, f64>, SparseColMat<usize, f64>) {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let mut kt = Vec::new();
+        let mut mt = Vec::new();
+        let mut kdiag = vec![0.0; n];
+        for i in 0..n {
+            for d in 1..=7usize {
+                let j = i + d * d;
+                if j < n {
+                    let v: f64 = rng.random_range(-1.0..1.0);
+                    kt.push(Triplet::new(i, j, v));
+                    kt.push(Triplet::new(j, i, v));
+                    kdiag[i] += v.abs();
+                    kdiag[j] += v.abs();
+                }
+            }
+            if i + 1 < n {
+                let v = 0.05 * rng.random_range(0.0..1.0);
+                mt.push(Triplet::new(i, i + 1, v));
+                mt.push(Triplet::new(i + 1, i, v));
+            }
+            mt.push(Triplet::new(i, i, 1.0 + rng.random_range(0.0..1.0)));
+        }
+        for (i, d) in kdiag.into_iter().enumerate() {
+            kt.push(Triplet::new(i, i, d + 0.01 + 0.1 * (i as f64 / n as f64)));
+        }
+        (
+            SparseColMat::try_new_from_triplets(n, n, &kt).unwrap(),
+            SparseColMat::try_new_from_triplets(n, n, &mt).unwrap(),
+        )
+    }
+
+    #[test]
+    fn sparse_path_matches_dense_on_random_spd() {
+        for seed in [1, 2] {
+            let (k, m) = random_pair(400, seed);
+            let sparse = sparse_lowest(&k, &m, 12).unwrap();
+            let dense = dense_lowest(&k.to_dense(), &m.to_dense(), 12).unwrap();
+            for (s, d) in sparse.iter().zip(&dense) {
+                assert!((s - d).abs() <= 1e-8 * d, "seed {seed}: {s} vs {d}");
+            }
+        }
+    }
+
+    #[test]
+    fn indefinite_stiffness_is_reported() {
+        let (k, m) = random_pair(50, 3);
+        let neg =
+            SparseColMat::try_new_from_triplets(50, 50, &[Triplet::new(0, 0, -10.0)]).unwrap();
+        let k = &k + &neg;
+        assert_eq!(
+            sparse_lowest(&k, &m, 2),
+            Err(EigenError::NotPositiveDefinite("stiffness"))
+        );
+    }
+
+    #[test]
+    fn asking_too_much_is_an_error() {
+        let (k, m) = random_pair(10, 4);
+        assert!(matches!(
+            lowest_circular_frequencies(&k, &m, 11),
+            Err(EigenError::TooFewDofs { .. })
+        ));
+    }
 }
