@@ -45,15 +45,26 @@ pub fn lowest_circular_frequencies(
     }
 }
 
-/// Dense reduction `L^-1 K L^-T` with `M = L L^T`, then a symmetric eigensolve.
+/// Dense reduction `A = L^-1 M L^-T` with `K = L L^T`, then a symmetric
+/// eigensolve: `A`'s largest eigenvalues are `1 / omega^2` of the lowest
+/// modes, which a dense solver gets to full relative accuracy however
+/// ill-conditioned `M` is (reducing with the Cholesky factor of `M` instead
+/// lost the lowest plate modes of thin decks, whose tiny rotary inertia puts
+/// `cond(M)` near 1e5).
 pub fn dense_lowest(k: &Mat<f64>, m: &Mat<f64>, count: usize) -> Result<Vec<f64>, EigenError> {
-    let llt = m
-        .llt(Side::Lower)
-        .map_err(|_| EigenError::NotPositiveDefinite("mass"))?;
-    let l = llt.L();
     let n = k.nrows();
-    // X = L^-1 K, then A = L^-1 X^T (K symmetric, so A = L^-1 K L^-T).
-    let mut x = k.to_owned();
+    if count > n {
+        return Err(EigenError::TooFewDofs {
+            asked: count,
+            dofs: n,
+        });
+    }
+    let llt = k
+        .llt(Side::Lower)
+        .map_err(|_| EigenError::NotPositiveDefinite("stiffness"))?;
+    let l = llt.L();
+    // X = L^-1 M, then A = L^-1 X^T (M symmetric, so A = L^-1 M L^-T).
+    let mut x = m.to_owned();
     faer::linalg::triangular_solve::solve_lower_triangular_in_place(l, x.as_mut(), faer::Par::Seq);
     let mut a = x.transpose().to_owned();
     faer::linalg::triangular_solve::solve_lower_triangular_in_place(l, a.as_mut(), faer::Par::Seq);
@@ -62,21 +73,25 @@ pub fn dense_lowest(k: &Mat<f64>, m: &Mat<f64>, count: usize) -> Result<Vec<f64>
         .self_adjoint_eigen(Side::Lower)
         .map_err(|e| EigenError::NoConvergence(format!("{e:?}")))?;
     let s = eig.S();
-    let mut values: Vec<f64> = (0..n).map(|i| s[i]).collect();
-    values.sort_by(f64::total_cmp);
-    if values[0] <= 0.0 {
-        return Err(EigenError::NotPositiveDefinite("stiffness"));
+    let mut theta: Vec<f64> = (0..n).map(|i| s[i]).collect();
+    theta.sort_by(|p, q| q.total_cmp(p));
+    let theta = &theta[..count];
+    if theta.iter().any(|&t| t <= 0.0) {
+        return Err(EigenError::NotPositiveDefinite("mass"));
     }
-    Ok(values.into_iter().take(count).map(f64::sqrt).collect())
+    Ok(theta.iter().map(|t| 1.0 / t.sqrt()).collect())
 }
 
 /// Relative Ritz-value accuracy at which Lanczos stops: `|beta_j s_ji| <=
 /// LANCZOS_TOLERANCE theta_i`.
 const LANCZOS_TOLERANCE: f64 = 1e-12;
 
-/// Largest accepted `||K phi - omega^2 M phi|| / ||K phi||` of a returned
-/// mode: a failed check means a wrong answer, not a slow one.
-const RESIDUAL_LIMIT: f64 = 1e-6;
+/// Largest accepted normwise backward error `||K phi - omega^2 M phi|| /
+/// ((||K||_1 + omega^2 ||M||_1) ||phi||)` of a returned mode: a failed check
+/// means a wrong answer, not a slow one. (The plain ratio `|| . || / ||K
+/// phi||` reached 1e-5 for accurate modes of a b/h = 1300 plate, where
+/// `cond(K)` is near 1e12, so it cannot tell wrong from ill-conditioned.)
+const BACKWARD_ERROR_LIMIT: f64 = 1e-10;
 
 /// Shift-invert Lanczos for the `count` lowest modes (sparse path).
 ///
@@ -89,7 +104,7 @@ const RESIDUAL_LIMIT: f64 = 1e-6;
 /// in the `M` inner product (full re-orthogonalisation: cheap next to the
 /// solves for the Krylov sizes used here, and it prevents ghost copies).
 /// The start vector is a fixed smooth-plus-oscillating sequence, so results
-/// are deterministic. Each returned mode is checked by its residual.
+/// are deterministic. Each returned mode is checked by its backward error.
 pub fn sparse_lowest(
     k: &SparseColMat<usize, f64>,
     m: &SparseColMat<usize, f64>,
@@ -170,6 +185,7 @@ pub fn sparse_lowest(
         mq.push(&mz * inv);
     }
     let (theta, s) = ritz.ok_or_else(|| EigenError::NoConvergence("no Ritz values".into()))?;
+    let (k_norm, m_norm) = (norm_1(k), norm_1(m));
     let steps = alpha.len();
     let mut omegas = Vec::with_capacity(count);
     for i in 0..count {
@@ -185,10 +201,11 @@ pub fn sparse_lowest(
         }
         let kphi = spmv(k, &phi);
         let mphi = spmv(m, &phi);
-        let residual = (&kphi - &mphi * omega2).norm_l2() / kphi.norm_l2();
-        if !(residual <= RESIDUAL_LIMIT) {
+        let residual =
+            (&kphi - &mphi * omega2).norm_l2() / ((k_norm + omega2 * m_norm) * phi.norm_l2());
+        if !(residual <= BACKWARD_ERROR_LIMIT) {
             return Err(EigenError::NoConvergence(format!(
-                "mode {i}: relative residual {residual:e} after {steps} Lanczos steps"
+                "mode {i}: backward error {residual:e} after {steps} Lanczos steps"
             )));
         }
         omegas.push(omega2.sqrt());
@@ -230,6 +247,19 @@ fn spmv(a: &SparseColMat<usize, f64>, x: &Col<f64>) -> Col<f64> {
         }
     }
     y
+}
+
+/// Largest absolute column sum.
+fn norm_1(a: &SparseColMat<usize, f64>) -> f64 {
+    let col_ptr = a.symbolic().col_ptr();
+    (0..a.ncols())
+        .map(|j| {
+            a.val()[col_ptr[j]..col_ptr[j + 1]]
+                .iter()
+                .map(|v| v.abs())
+                .sum::<f64>()
+        })
+        .fold(0.0, f64::max)
 }
 
 fn dot(a: &Col<f64>, b: &Col<f64>) -> f64 {

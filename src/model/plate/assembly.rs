@@ -109,7 +109,7 @@ impl Section {
     }
 }
 
-/// Which essential conditions to remove.
+/// Which essential conditions [`PlateSpan::with_supports`](super::PlateSpan::with_supports) removes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Supports {
     /// `w = theta_y = 0` at the nodes of `x = 0` and `x = L` (MODEL.md).

@@ -21,13 +21,13 @@ use std::sync::{Arc, RwLock};
 
 use faer::sparse::SparseColMat;
 
-pub use assembly::{DofLayout, Field};
+pub use assembly::{DofLayout, Field, Supports};
 pub use grid::{NodeGrid, SupportWindow};
 pub use quadrature::gauss_legendre;
 pub use rpim::{Multiquadric, ShapeFunctions};
 
 use crate::model::bridge::{BridgeError, InterpolationRow, SpanModel};
-use assembly::{Assembled, AssemblyFailure, Discretisation, Section, Supports};
+use assembly::{Assembled, AssemblyFailure, Discretisation, Section};
 use rpim::{MomentFactor, MomentFailure};
 
 /// Physical and discretisation parameters of one plate span, SI units.
@@ -131,7 +131,9 @@ impl PlateSpan {
         Self::with_supports(params, Supports::SimplySupported)
     }
 
-    fn with_supports(params: PlateParameters, supports: Supports) -> Result<Self, BridgeError> {
+    /// As [`PlateSpan::new`] with a choice of essential conditions:
+    /// [`Supports::Free`] keeps every DOF (rigid-body and free-plate checks).
+    pub fn with_supports(params: PlateParameters, supports: Supports) -> Result<Self, BridgeError> {
         assert!(
             params.nodes_x >= 2 && params.nodes_y >= 2,
             "a plate grid needs at least 2 x 2 nodes"
