@@ -1,10 +1,74 @@
 //! `tbis run spec.json [--out DIR]`: one job in-process, no server (API.md, "Running it").
 
+use std::fs;
+use std::io::{BufWriter, Write};
 use std::path::Path;
+
+use anyhow::Context;
+
+use crate::solver::{self, Control, SimulationOutput};
+use crate::spec::{Spec, SpecError};
 
 /// Runs the spec at `spec_path`, prints the summary, and with `out` writes
 /// `results.json`, `envelopes.json` and one CSV per series into it.
 pub fn run(spec_path: &Path, out: Option<&Path>) -> anyhow::Result<()> {
-    let _ = (spec_path, out);
-    anyhow::bail!("not implemented yet")
+    let bytes = fs::read(spec_path).with_context(|| format!("reading {}", spec_path.display()))?;
+    let spec = Spec::parse(&bytes).map_err(|e| describe(spec_path, e))?;
+    let mut last_tenth = 0;
+    let output = solver::simulate(&spec, &mut |fraction| {
+        let tenth = (fraction * 10.0) as usize;
+        if tenth > last_tenth {
+            last_tenth = tenth;
+            eprint!("\r{:>3} %", tenth * 10);
+            if tenth == 10 {
+                eprintln!();
+            }
+        }
+        Control::Continue
+    })?;
+    println!("{}", serde_json::to_string_pretty(&output.results)?);
+    if let Some(dir) = out {
+        write_outputs(&output, dir)?;
+        eprintln!("wrote {}", dir.display());
+    }
+    Ok(())
+}
+
+/// A readable list of every problem of an invalid spec.
+fn describe(path: &Path, error: SpecError) -> anyhow::Error {
+    match error {
+        SpecError::Malformed(detail) => anyhow::anyhow!("{}: {detail}", path.display()),
+        SpecError::Invalid(problems) => {
+            let lines: Vec<String> = problems
+                .iter()
+                .map(|p| format!("  {}: {}", p.pointer, p.detail))
+                .collect();
+            anyhow::anyhow!(
+                "{} is not a valid job spec:\n{}",
+                path.display(),
+                lines.join("\n")
+            )
+        }
+    }
+}
+
+/// `DIR/results.json`, `DIR/envelopes.json` and `DIR/<series>.csv`.
+pub fn write_outputs(output: &SimulationOutput, dir: &Path) -> anyhow::Result<()> {
+    fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    write_json(&dir.join("results.json"), &output.results)?;
+    write_json(&dir.join("envelopes.json"), &output.envelopes)?;
+    for series in &output.series {
+        let path = dir.join(format!("{}.csv", series.name));
+        let file =
+            fs::File::create(&path).with_context(|| format!("writing {}", path.display()))?;
+        let mut w = BufWriter::new(file);
+        series.write_csv(&mut w)?;
+        w.flush()?;
+    }
+    Ok(())
+}
+
+fn write_json(path: &Path, value: &impl serde::Serialize) -> anyhow::Result<()> {
+    fs::write(path, serde_json::to_string_pretty(value)?)
+        .with_context(|| format!("writing {}", path.display()))
 }

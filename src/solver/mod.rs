@@ -1,8 +1,13 @@
 //! The coupled train–bridge solver: from a validated [`Spec`] to a
 //! [`SimulationOutput`]. Knows nothing of HTTP or SQL.
 
+pub mod coupled;
+pub mod damping;
 pub mod eigen;
+pub mod linear;
+pub mod newmark;
 pub mod output;
+pub mod record;
 
 use crate::model::bridge::BridgeError;
 use crate::spec::Spec;
@@ -22,12 +27,14 @@ pub enum SolveError {
     Bridge(#[from] BridgeError),
     #[error(transparent)]
     Eigen(#[from] eigen::EigenError),
-    #[error("the effective system matrix is not positive definite: {0}")]
+    #[error("the effective system matrix could not be factored: {0}")]
     Factorization(String),
     #[error("the response diverged at t = {t} s (step {step}): a non-finite value appeared")]
     Diverged { step: usize, t: f64 },
     #[error("cancelled at step {step}")]
     Cancelled { step: usize },
+    #[error("internal model inconsistency: {0}")]
+    ModelContract(String),
 }
 
 /// Runs one job. `progress` is called with the completed fraction (0..=1) at

@@ -136,3 +136,55 @@ pub const SERIES: [(&str, &str); 4] = [
     ("carbody_acceleration", "m/s^2"),
     ("contact_force", "N"),
 ];
+
+impl Series {
+    /// The CSV body of API.md: a header `t,<label>,...` and one row per kept
+    /// step; numbers in Rust's shortest round-trip form.
+    pub fn write_csv(&self, out: &mut impl std::io::Write) -> std::io::Result<()> {
+        write!(out, "t")?;
+        for column in &self.columns {
+            write!(out, ",{}", column.label)?;
+        }
+        writeln!(out)?;
+        for (k, t) in self.t.iter().enumerate() {
+            write!(out, "{t}")?;
+            for column in &self.columns {
+                write!(out, ",{}", column.values[k])?;
+            }
+            writeln!(out)?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn csv_has_a_header_and_one_row_per_sample() {
+        let series = Series {
+            name: "bridge_displacement".into(),
+            unit: "m".into(),
+            t: vec![0.0, 0.5],
+            columns: vec![
+                Column {
+                    label: "a".into(),
+                    probe: None,
+                    values: vec![1.0, -2.5e-5],
+                },
+                Column {
+                    label: "b".into(),
+                    probe: None,
+                    values: vec![0.0, 3.0],
+                },
+            ],
+        };
+        let mut out = Vec::new();
+        series.write_csv(&mut out).unwrap();
+        assert_eq!(
+            String::from_utf8(out).unwrap(),
+            "t,a,b\n0,1,0\n0.5,-0.000025,3\n"
+        );
+    }
+}

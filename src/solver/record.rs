@@ -1,0 +1,222 @@
+//! Recording of time histories, envelopes and peak values during a run
+//! (MODEL.md, "Results a user expects").
+
+use super::output::{
+    CarEnvelope, Column, ContactEnvelope, Envelopes, Extremes, Probe, ProbeEnvelope, SERIES,
+    Series, Summary,
+};
+
+/// Running minimum and maximum of one signal.
+#[derive(Debug, Clone, Copy)]
+struct Tracker {
+    min: f64,
+    t_min: f64,
+    max: f64,
+    t_max: f64,
+}
+
+impl Tracker {
+    fn new() -> Self {
+        Self {
+            min: f64::INFINITY,
+            t_min: 0.0,
+            max: f64::NEG_INFINITY,
+            t_max: 0.0,
+        }
+    }
+
+    fn push(&mut self, t: f64, value: f64) {
+        if value < self.min {
+            self.min = value;
+            self.t_min = t;
+        }
+        if value > self.max {
+            self.max = value;
+            self.t_max = t;
+        }
+    }
+
+    fn extremes(&self) -> Extremes {
+        Extremes {
+            min: self.min,
+            t_min: self.t_min,
+            max: self.max,
+            t_max: self.t_max,
+        }
+    }
+
+    fn max_abs(&self) -> f64 {
+        self.min.abs().max(self.max.abs())
+    }
+}
+
+/// One sample of every recorded quantity at time `t`.
+pub struct Sample<'a> {
+    pub t: f64,
+    pub probe_displacement: &'a [f64],
+    pub probe_acceleration: &'a [f64],
+    pub carbody_acceleration: &'a [f64],
+    pub contact_force: &'a [f64],
+}
+
+/// Keeps every `every`-th sample and the extremes of all of them.
+pub struct Recorder {
+    every: usize,
+    probes: Vec<Probe>,
+    probe_labels: Vec<String>,
+    contact_labels: Vec<String>,
+    /// Static force of each contact point, N, for the unloading ratio.
+    static_forces: Vec<f64>,
+    t: Vec<f64>,
+    columns: [Vec<Vec<f64>>; 4],
+    displacement: Vec<Tracker>,
+    acceleration: Vec<Tracker>,
+    carbody: Vec<Tracker>,
+    contact: Tracker,
+    max_unloading: f64,
+    samples: usize,
+}
+
+impl Recorder {
+    pub fn new(
+        every: usize,
+        probes: Vec<Probe>,
+        cars: usize,
+        contact_labels: Vec<String>,
+        static_forces: Vec<f64>,
+    ) -> Self {
+        let probe_labels = probes
+            .iter()
+            .map(|p| format!("span{} x={} y={}", p.span, p.x, p.y))
+            .collect();
+        let n = [probes.len(), probes.len(), cars, contact_labels.len()];
+        Self {
+            every: every.max(1),
+            displacement: vec![Tracker::new(); probes.len()],
+            acceleration: vec![Tracker::new(); probes.len()],
+            carbody: vec![Tracker::new(); cars],
+            contact: Tracker::new(),
+            max_unloading: f64::NEG_INFINITY,
+            probes,
+            probe_labels,
+            contact_labels,
+            static_forces,
+            t: Vec::new(),
+            columns: n.map(|k| vec![Vec::new(); k]),
+            samples: 0,
+        }
+    }
+
+    /// Records step `step` (0 is the initial state).
+    pub fn push(&mut self, step: usize, s: &Sample<'_>) {
+        for (tracker, &v) in self.displacement.iter_mut().zip(s.probe_displacement) {
+            tracker.push(s.t, v);
+        }
+        for (tracker, &v) in self.acceleration.iter_mut().zip(s.probe_acceleration) {
+            tracker.push(s.t, v);
+        }
+        for (tracker, &v) in self.carbody.iter_mut().zip(s.carbody_acceleration) {
+            tracker.push(s.t, v);
+        }
+        for (&q, &p) in s.contact_force.iter().zip(&self.static_forces) {
+            self.contact.push(s.t, q);
+            if p > 0.0 {
+                self.max_unloading = self.max_unloading.max((p - q) / p);
+            }
+        }
+        self.samples += 1;
+        if step % self.every != 0 {
+            return;
+        }
+        self.t.push(s.t);
+        let values = [
+            s.probe_displacement,
+            s.probe_acceleration,
+            s.carbody_acceleration,
+            s.contact_force,
+        ];
+        for (columns, values) in self.columns.iter_mut().zip(values) {
+            for (column, &v) in columns.iter_mut().zip(values) {
+                column.push(v);
+            }
+        }
+    }
+
+    /// The four series of `SERIES`, the envelopes and the summary.
+    pub fn finish(self) -> (Vec<Series>, Envelopes, Summary) {
+        let Recorder {
+            probes,
+            probe_labels,
+            contact_labels,
+            t,
+            columns,
+            displacement,
+            acceleration,
+            carbody,
+            contact,
+            max_unloading,
+            ..
+        } = self;
+        let car_labels: Vec<String> = (0..carbody.len()).map(|c| format!("car{c}")).collect();
+        let labels = [&probe_labels, &probe_labels, &car_labels, &contact_labels];
+        let series = SERIES
+            .iter()
+            .zip(columns)
+            .zip(labels)
+            .enumerate()
+            .map(|(k, ((&(name, unit), columns), labels))| Series {
+                name: name.to_string(),
+                unit: unit.to_string(),
+                t: t.clone(),
+                columns: columns
+                    .into_iter()
+                    .zip(labels)
+                    .enumerate()
+                    .map(|(i, (values, label))| Column {
+                        label: label.clone(),
+                        probe: (k < 2).then(|| probes[i]),
+                        values,
+                    })
+                    .collect(),
+            })
+            .collect();
+        let fold = |trackers: &[Tracker],
+                    f: fn(&Tracker) -> f64,
+                    pick: fn(f64, f64) -> f64,
+                    init| { trackers.iter().map(f).fold(init, pick) };
+        let summary = Summary {
+            min_bridge_displacement: fold(&displacement, |t| t.min, f64::min, f64::INFINITY),
+            max_bridge_displacement: fold(&displacement, |t| t.max, f64::max, f64::NEG_INFINITY),
+            max_abs_bridge_acceleration: fold(&acceleration, Tracker::max_abs, f64::max, 0.0),
+            max_abs_carbody_acceleration: (!carbody.is_empty())
+                .then(|| fold(&carbody, Tracker::max_abs, f64::max, 0.0)),
+            min_contact_force: contact.min,
+            max_contact_force: contact.max,
+            max_unloading_ratio: max_unloading,
+        };
+        let envelopes = Envelopes {
+            probes: probes
+                .iter()
+                .enumerate()
+                .map(|(i, &probe)| ProbeEnvelope {
+                    probe,
+                    displacement: displacement[i].extremes(),
+                    acceleration: acceleration[i].extremes(),
+                })
+                .collect(),
+            cars: carbody
+                .iter()
+                .enumerate()
+                .map(|(car, t)| CarEnvelope {
+                    car,
+                    max_abs_acceleration: t.max_abs(),
+                })
+                .collect(),
+            contact: ContactEnvelope {
+                min_force: contact.min,
+                max_unloading_ratio: max_unloading,
+            },
+        };
+        (series, envelopes, summary)
+    }
+}
