@@ -169,12 +169,9 @@ pub fn integrate(
     let bridge_length = length * problem.spans as f64;
 
     // Bridge: A_b = (1 + a1 b) K + (a0 + a1 a) M.
-    let a_b = linear_combination(
-        1.0 + nm.a1 * beta,
-        span.stiffness(),
-        nm.a0 + nm.a1 * alpha,
-        span.mass(),
-    );
+    let (c1, c2) = (1.0 + nm.a1 * beta, nm.a0 + nm.a1 * alpha);
+    let a_b = linear_combination(c1, span.stiffness(), c2, span.mass());
+    let (q_in_m, q_direct) = (alpha - beta * c2 / c1, beta / c1);
     let ops = SpanOperators::new(problem, &a_b)?;
 
     // Train: A_v = K_v + a0 M_v + a1 C_v, dense and small.
@@ -383,15 +380,19 @@ pub fn integrate(
                 hist_p[i] = nm.inertia_history(u_b[i], v_b[i], a_b_state[i]);
                 hist_q[i] = nm.damping_history(u_b[i], v_b[i], a_b_state[i]);
             }
-            // r_b0 = M (P + a Q) + K (b Q)
+            // x_b0 = A_b^-1 (M (P + a Q) + b K Q). With A_b = c1 K + c2 M,
+            // A_b^-1 K = (I - c2 A_b^-1 M) / c1, so one product with M suffices:
+            // x_b0 = A_b^-1 M (P + (a - b c2 / c1) Q) + (b / c1) Q.
             for (i, value) in scratch.iter_mut().enumerate() {
-                *value = hist_p[s * ns + i] + alpha * hist_q[s * ns + i];
+                *value = hist_p[s * ns + i] + q_in_m * hist_q[s * ns + i];
             }
             let out = &mut x_b[range.clone()];
             out.fill(0.0);
             spmv_add(span.mass(), &scratch, 1.0, out);
-            spmv_add(span.stiffness(), &hist_q[range.clone()], beta, out);
             ops.factor.solve_in_place(out);
+            for (o, q) in out.iter_mut().zip(&hist_q[range]) {
+                *o += q_direct * q;
+            }
         }
 
         // Train history and forcing.
