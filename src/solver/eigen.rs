@@ -141,8 +141,7 @@ pub fn sparse_lowest(
     q.push(&start * s);
     mq.push(&m_start * s);
 
-    let mut ritz: Option<(Vec<f64>, nalgebra::DMatrix<f64>)> = None;
-    loop {
+    let (theta, s) = loop {
         let j = q.len() - 1;
         let mut z = llt.solve(&mq[j]);
         let a = dot(&mq[j], &z);
@@ -158,33 +157,31 @@ pub fn sparse_lowest(
         let b2 = dot(&z, &mz);
         let b = b2.max(0.0).sqrt();
         let steps = alpha.len();
-        let exhausted = steps == max_steps || b <= 1e-14 * a.abs().max(1e-300);
-        if steps >= count && (steps % check_every == 0 || exhausted) {
+        // An invariant subspace (or the whole space) makes the Ritz values exact.
+        let invariant = b <= 1e-14 * a.abs() || steps == n;
+        let last = invariant || steps == max_steps;
+        if steps >= count && (steps.is_multiple_of(check_every) || last) {
             let (theta, s) = tridiagonal_eigen(&alpha, &beta);
-            // Largest theta first.
-            let converged = (0..count).all(|i| {
-                let idx = steps - 1 - i;
-                (b * s[(steps - 1, idx)]).abs() <= LANCZOS_TOLERANCE * theta[idx].abs()
-            });
-            if converged || exhausted {
-                ritz = Some((theta, s));
-                if converged || b <= 1e-14 * a.abs().max(1e-300) {
-                    break;
-                }
-                return Err(EigenError::NoConvergence(format!(
-                    "Lanczos did not converge to {count} modes in {steps} steps"
-                )));
+            // Ritz values increase with the index: the largest theta are last.
+            let converged = invariant
+                || (0..count).all(|i| {
+                    let idx = steps - 1 - i;
+                    (b * s[(steps - 1, idx)]).abs() <= LANCZOS_TOLERANCE * theta[idx].abs()
+                });
+            if converged {
+                break (theta, s);
             }
         }
-        if exhausted {
-            break;
+        if last {
+            return Err(EigenError::NoConvergence(format!(
+                "Lanczos did not converge to {count} modes in {steps} steps"
+            )));
         }
         beta.push(b);
         let inv = 1.0 / b;
         q.push(&z * inv);
         mq.push(&mz * inv);
-    }
-    let (theta, s) = ritz.ok_or_else(|| EigenError::NoConvergence("no Ritz values".into()))?;
+    };
     let (k_norm, m_norm) = (norm_1(k), norm_1(m));
     let steps = alpha.len();
     let mut omegas = Vec::with_capacity(count);
@@ -203,7 +200,7 @@ pub fn sparse_lowest(
         let mphi = spmv(m, &phi);
         let residual =
             (&kphi - &mphi * omega2).norm_l2() / ((k_norm + omega2 * m_norm) * phi.norm_l2());
-        if !(residual <= BACKWARD_ERROR_LIMIT) {
+        if residual.is_nan() || residual > BACKWARD_ERROR_LIMIT {
             return Err(EigenError::NoConvergence(format!(
                 "mode {i}: backward error {residual:e} after {steps} Lanczos steps"
             )));

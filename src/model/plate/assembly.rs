@@ -109,7 +109,8 @@ impl Section {
     }
 }
 
-/// Which essential conditions [`PlateSpan::with_supports`](super::PlateSpan::with_supports) removes.
+/// Which essential conditions
+/// [`PlateSpan::with_supports`](super::PlateSpan::with_supports) removes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Supports {
     /// `w = theta_y = 0` at the nodes of `x = 0` and `x = L` (MODEL.md).
@@ -163,7 +164,7 @@ impl BlockStore {
             span,
             per_node,
             grid,
-            values: vec![0.0; grid.len() * span * span * per_node * per_node],
+            values: vec![0.0; grid.node_count() * span * span * per_node * per_node],
         }
     }
 
@@ -199,7 +200,7 @@ impl BlockStore {
     fn into_matrix(self, dof_of: &[Option<usize>], dofs: usize) -> SparseColMat<usize, f64> {
         let p = self.per_node;
         let mut triplets = Vec::new();
-        for i in 0..self.grid.len() {
+        for i in 0..self.grid.node_count() {
             let (ix, iy) = self.grid.indices(i);
             for ox in 0..self.span {
                 for oy in 0..self.span {
@@ -441,8 +442,8 @@ pub fn assemble(
 /// Kronecker-delta property of RPIM makes the nodal value the field value.
 fn dof_map(grid: &NodeGrid, layout: &DofLayout, supports: Supports) -> Vec<Option<usize>> {
     let mut next = 0;
-    let mut map = Vec::with_capacity(grid.len() * layout.per_node());
-    for node in 0..grid.len() {
+    let mut map = Vec::with_capacity(grid.node_count() * layout.per_node());
+    for node in 0..grid.node_count() {
         let (ix, _) = grid.indices(node);
         let on_support =
             supports == Supports::SimplySupported && (ix == 0 || ix == grid.nodes_x - 1);

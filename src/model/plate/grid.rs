@@ -42,7 +42,7 @@ impl NodeGrid {
         }
     }
 
-    pub fn len(&self) -> usize {
+    pub fn node_count(&self) -> usize {
         self.nodes_x * self.nodes_y
     }
 
@@ -78,7 +78,7 @@ fn window_1d(t: f64, chi: f64, count: usize) -> (usize, usize) {
 }
 
 impl SupportWindow {
-    pub fn len(&self) -> usize {
+    pub fn node_count(&self) -> usize {
         (self.ix1 + 1 - self.ix0) * (self.iy1 + 1 - self.iy0)
     }
 
@@ -102,12 +102,12 @@ mod tests {
         for i in 0..=640 {
             for j in 0..=260 {
                 let w = grid.support(i as f64 * 0.05, j as f64 * 0.05, 2.4);
-                largest = largest.max(w.len());
+                largest = largest.max(w.node_count());
             }
         }
         assert_eq!(largest, 25);
-        assert_eq!(grid.support(16.0, 6.5, 2.4).len(), 25);
-        assert_eq!(grid.support(0.0, 0.0, 2.4).len(), 9);
+        assert_eq!(grid.support(16.0, 6.5, 2.4).node_count(), 25);
+        assert_eq!(grid.support(0.0, 0.0, 2.4).node_count(), 9);
     }
 
     #[test]

@@ -96,9 +96,10 @@ impl PlateParameters {
 /// window (the node index rectangle of the point's support), building it on
 /// first use under a write lock; every later point with the same support
 /// pays only a back-substitution under a read lock. The cache is never
-/// evicted: it holds one entry per window actually touched, which for the
-/// contact lines of a run is about `2 nodes_x` per rail (roughly 100 kB per
-/// rail at 27 x 65). Assembly uses its own short-lived cache, so the Gauss
+/// evicted: it holds one entry per window actually touched, which for a
+/// contact line is about `2 nodes_x` windows (the window changes twice per
+/// cell for `chi = 2.4`) of about 8 kB each: roughly 1 MB per rail at
+/// 27 x 65. Assembly uses its own short-lived cache, so the Gauss
 /// points do not fill this one.
 pub struct PlateSpan {
     params: PlateParameters,

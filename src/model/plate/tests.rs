@@ -175,7 +175,7 @@ fn free_plate_has_zero_energy_rigid_motions() {
     for (a, b, c) in [(1.0, 0.0, 0.0), (0.3, 0.05, 0.0), (-0.2, 0.0, 0.1)] {
         let u = faer::Col::<f64>::from_fn(span.dofs(), |_| 0.0);
         let mut u = u;
-        for node in 0..grid.len() {
+        for node in 0..grid.node_count() {
             let (x, y) = grid.position(node);
             u[span.dof(node, Field::W).unwrap()] = a + b * x + c * y;
             u[span.dof(node, Field::ThetaX).unwrap()] = -b;
