@@ -10,7 +10,7 @@ use faer::linalg::solvers::Solve;
 use tbis::model::bridge::{InterpolationRow, SpanModel};
 use tbis::model::plate::{PlateParameters, PlateSpan, gauss_legendre};
 use tbis::reference::levy::{PatchLoad, Plate, Symmetry, Theory};
-use tbis::solver::eigen::lowest_circular_frequencies;
+use tbis::solver::eigen::{dense_lowest, lowest_circular_frequencies, sparse_lowest};
 
 /// The paper's deck (32 x 13 m, h = 2.6 m, chi = 2.4) on a `nodes_y x nodes_x` grid.
 fn deck(nodes_y: usize, nodes_x: usize) -> PlateParameters {
@@ -213,6 +213,20 @@ fn centre_line_load_gives_a_symmetric_response() {
         assert!(
             a < 0.0 && (a - b).abs() < 1e-9 * a.abs(),
             "({x}, {y}): {a:e} vs {b:e}"
+        );
+    }
+}
+
+#[test]
+fn sparse_lanczos_matches_dense_on_a_small_plate() {
+    // 9 x 17 deck: 423 DOFs, below DENSE_LIMIT, so both paths can run.
+    let span = PlateSpan::new(deck(9, 17)).unwrap();
+    let sparse = sparse_lowest(span.stiffness(), span.mass(), 10).unwrap();
+    let dense = dense_lowest(&span.stiffness().to_dense(), &span.mass().to_dense(), 10).unwrap();
+    for (s, d) in sparse.iter().zip(&dense) {
+        assert!(
+            (s / d - 1.0).abs() < 1e-8,
+            "sparse {sparse:?}\ndense {dense:?}"
         );
     }
 }
