@@ -20,13 +20,48 @@ struct Case {
 }
 
 const CASES: &[Case] = &[
-    Case { name: "beam 25 elements", spec: r#"{"bridge":{"model":"beam","beam":{"elements_per_span":25}}}"#, repeats: 11, paper_s: Some(1.101) },
-    Case { name: "beam 50 elements", spec: r#"{"bridge":{"model":"beam","beam":{"elements_per_span":50}}}"#, repeats: 11, paper_s: None },
-    Case { name: "beam 64 elements (paper case)", spec: r#"{"bridge":{"model":"beam"}}"#, repeats: 11, paper_s: None },
-    Case { name: "beam 100 elements", spec: r#"{"bridge":{"model":"beam","beam":{"elements_per_span":100}}}"#, repeats: 11, paper_s: Some(5.285) },
-    Case { name: "plate 8 x 17", spec: r#"{"bridge":{"model":"plate","plate":{"nodes_y":8,"nodes_x":17}}}"#, repeats: 5, paper_s: Some(116.750) },
-    Case { name: "plate 14 x 33", spec: r#"{"bridge":{"model":"plate","plate":{"nodes_y":14,"nodes_x":33}}}"#, repeats: 3, paper_s: Some(563.506) },
-    Case { name: "plate 27 x 65 (paper case)", spec: r#"{"bridge":{"model":"plate"}}"#, repeats: 3, paper_s: Some(3216.619) },
+    Case {
+        name: "beam 25 elements",
+        spec: r#"{"bridge":{"model":"beam","beam":{"elements_per_span":25}}}"#,
+        repeats: 11,
+        paper_s: Some(1.101),
+    },
+    Case {
+        name: "beam 50 elements",
+        spec: r#"{"bridge":{"model":"beam","beam":{"elements_per_span":50}}}"#,
+        repeats: 11,
+        paper_s: None,
+    },
+    Case {
+        name: "beam 64 elements (paper case)",
+        spec: r#"{"bridge":{"model":"beam"}}"#,
+        repeats: 11,
+        paper_s: None,
+    },
+    Case {
+        name: "beam 100 elements",
+        spec: r#"{"bridge":{"model":"beam","beam":{"elements_per_span":100}}}"#,
+        repeats: 11,
+        paper_s: Some(5.285),
+    },
+    Case {
+        name: "plate 8 x 17",
+        spec: r#"{"bridge":{"model":"plate","plate":{"nodes_y":8,"nodes_x":17}}}"#,
+        repeats: 5,
+        paper_s: Some(116.750),
+    },
+    Case {
+        name: "plate 14 x 33",
+        spec: r#"{"bridge":{"model":"plate","plate":{"nodes_y":14,"nodes_x":33}}}"#,
+        repeats: 3,
+        paper_s: Some(563.506),
+    },
+    Case {
+        name: "plate 27 x 65 (paper case)",
+        spec: r#"{"bridge":{"model":"plate"}}"#,
+        repeats: 3,
+        paper_s: Some(3216.619),
+    },
 ];
 
 fn peak_rss_mib() -> Option<f64> {
@@ -37,7 +72,10 @@ fn peak_rss_mib() -> Option<f64> {
 }
 
 fn main() {
-    let filter: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with('-')).collect();
+    let filter: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with('-'))
+        .collect();
     println!("| case | steps | median wall (s) | min | max | paper (s) | peak RSS (MiB) |");
     println!("|---|---|---|---|---|---|---|");
     for case in CASES {

@@ -156,391 +156,474 @@ fn dot_row(row: &[(usize, f64)], x: &[f64]) -> f64 {
     row.iter().map(|&(dof, v)| v * x[dof]).sum()
 }
 
-/// Integrates the coupled system over `problem.steps` steps from rest.
-pub fn integrate(
-    problem: &Problem<'_>,
-    progress: &mut dyn FnMut(f64) -> Control,
-) -> Result<Response, SolveError> {
-    let nm = problem.newmark;
-    let RayleighCoefficients { a: alpha, b: beta } = problem.rayleigh;
-    let span = problem.span;
-    let ns = span.dofs();
-    let length = span.length();
-    let bridge_length = length * problem.spans as f64;
+/// Displacement, velocity and acceleration of every DOF: bridge spans one
+/// after another, then the train.
+struct State {
+    u_b: Vec<f64>,
+    v_b: Vec<f64>,
+    a_b: Vec<f64>,
+    u_v: DVector<f64>,
+    v_v: DVector<f64>,
+    a_v: DVector<f64>,
+}
 
-    // Bridge: A_b = (1 + a1 b) K + (a0 + a1 a) M.
-    let (c1, c2) = (1.0 + nm.a1 * beta, nm.a0 + nm.a1 * alpha);
-    let a_b = linear_combination(c1, span.stiffness(), c2, span.mass());
-    let (q_in_m, q_direct) = (alpha - beta * c2 / c1, beta / c1);
-    let ops = SpanOperators::new(problem, &a_b)?;
+/// Where every contact point is at one instant.
+struct ContactSet {
+    kinematics: Vec<Kinematics>,
+    rows: Vec<InterpolationRow>,
+    /// Indices of the points on the bridge.
+    active: Vec<usize>,
+}
 
-    // Train: A_v = K_v + a0 M_v + a1 C_v, dense and small.
-    let (m_v, c_v, k_v) = problem.train.matrices();
-    let nv = m_v.nrows();
-    let a_v = &k_v + &m_v * nm.a0 + &c_v * nm.a1;
-    let a_v_inv = if nv > 0 {
-        a_v.clone()
-            .cholesky()
-            .ok_or_else(|| SolveError::Factorization("train effective matrix".into()))?
-            .inverse()
-    } else {
-        DMatrix::zeros(0, 0)
-    };
-    let contacts: Vec<Contact> = problem
-        .train
-        .contact_points()
-        .into_iter()
-        .map(|point| {
-            let f = match point.bogie {
-                Some(b) => (0..nv)
-                    .map(|i| a_v_inv[(i, b.z_dof)] + b.lever * a_v_inv[(i, b.phi_dof)])
-                    .collect(),
-                None => vec![0.0; nv],
-            };
-            Contact {
+/// Buffers reused by every step.
+struct Work {
+    hist_p: Vec<f64>,
+    hist_q: Vec<f64>,
+    x_b: Vec<f64>,
+    scratch: Vec<f64>,
+    band_load: Vec<f64>,
+    touched: Vec<usize>,
+}
+
+/// The constant operators of a run and the contact points' constants.
+struct CoupledSystem<'a> {
+    problem: &'a Problem<'a>,
+    nm: Newmark,
+    /// DOFs of one span.
+    ns: usize,
+    ops: SpanOperators,
+    /// `x_b0 = A_b^-1 M (P + q_in_m Q) + q_direct Q` (see `load_free_response`).
+    q_in_m: f64,
+    q_direct: f64,
+    m_v: DMatrix<f64>,
+    c_v: DMatrix<f64>,
+    a_v_inv: DMatrix<f64>,
+    contacts: Vec<Contact>,
+    probe_rows: Vec<(usize, InterpolationRow)>,
+}
+
+/// `u_v[z] + lever u_v[phi]` of the bogie point above a contact (0 for a moving force).
+fn bogie_dot(p: &ContactPoint, x: &[f64]) -> f64 {
+    p.bogie.map_or(0.0, |b| x[b.z_dof] + b.lever * x[b.phi_dof])
+}
+
+impl<'a> CoupledSystem<'a> {
+    fn new(problem: &'a Problem<'a>) -> Result<Self, SolveError> {
+        let nm = problem.newmark;
+        let RayleighCoefficients { a: alpha, b: beta } = problem.rayleigh;
+        let span = problem.span;
+
+        // Bridge: A_b = c1 K + c2 M with C = a M + b K.
+        let (c1, c2) = (1.0 + nm.a1 * beta, nm.a0 + nm.a1 * alpha);
+        let a_b = linear_combination(c1, span.stiffness(), c2, span.mass());
+        let ops = SpanOperators::new(problem, &a_b)?;
+
+        // Train: A_v = K_v + a0 M_v + a1 C_v, dense and small.
+        let (m_v, c_v, k_v) = problem.train.matrices();
+        let nv = m_v.nrows();
+        let a_v_inv = if nv > 0 {
+            (&k_v + &m_v * nm.a0 + &c_v * nm.a1)
+                .cholesky()
+                .ok_or_else(|| SolveError::Factorization("train effective matrix".into()))?
+                .inverse()
+        } else {
+            DMatrix::zeros(0, 0)
+        };
+        let contacts = problem
+            .train
+            .contact_points()
+            .into_iter()
+            .map(|point| Contact {
                 d: point.stiffness + nm.a0 * point.wheel_mass + nm.a1 * point.damping,
                 g: point.stiffness + nm.a1 * point.damping,
-                f,
+                f: match point.bogie {
+                    Some(b) => (0..nv)
+                        .map(|i| a_v_inv[(i, b.z_dof)] + b.lever * a_v_inv[(i, b.phi_dof)])
+                        .collect(),
+                    None => vec![0.0; nv],
+                },
                 point,
-            }
+            })
+            .collect();
+        let mut probe_rows = Vec::with_capacity(problem.probes.len());
+        for probe in &problem.probes {
+            let mut row = InterpolationRow::new();
+            span.deflection_row(probe.x, probe.y, &mut row)?;
+            probe_rows.push((probe.span, row));
+        }
+        Ok(Self {
+            problem,
+            nm,
+            ns: span.dofs(),
+            ops,
+            q_in_m: alpha - beta * c2 / c1,
+            q_direct: beta / c1,
+            m_v,
+            c_v,
+            a_v_inv,
+            contacts,
+            probe_rows,
         })
-        .collect();
-    let bogie_dot =
-        |p: &ContactPoint, x: &[f64]| p.bogie.map_or(0.0, |b| x[b.z_dof] + b.lever * x[b.phi_dof]);
-    let bogie_dot_v = |p: &ContactPoint, x: &DVector<f64>| {
-        p.bogie.map_or(0.0, |b| x[b.z_dof] + b.lever * x[b.phi_dof])
-    };
-
-    // Probe rows.
-    let mut probe_rows = Vec::with_capacity(problem.probes.len());
-    for probe in &problem.probes {
-        let mut row = InterpolationRow::new();
-        span.deflection_row(probe.x, probe.y, &mut row)?;
-        probe_rows.push((probe.span, row));
     }
 
-    let labels = contact_labels(problem.train, &contacts);
-    let mut recorder = Recorder::new(
-        problem.every,
-        problem.probes.clone(),
-        problem.train.car_count(),
-        labels,
-        contacts.iter().map(|c| c.point.static_force).collect(),
-    );
+    fn span_range(&self, s: usize) -> std::ops::Range<usize> {
+        s * self.ns..(s + 1) * self.ns
+    }
 
-    // State.
-    let nb = ns * problem.spans;
-    let (mut u_b, mut v_b, mut a_b_state) = (vec![0.0; nb], vec![0.0; nb], vec![0.0; nb]);
-    let (mut u_v, mut v_v) = (DVector::zeros(nv), DVector::zeros(nv));
-    let mut kin = vec![Kinematics::default(); contacts.len()];
-    let mut rows: Vec<InterpolationRow> = vec![InterpolationRow::new(); contacts.len()];
-    let mut at_rest = vec![true; problem.spans];
-
-    let speed = problem.speed;
-    let place =
-        |t: f64, kin: &mut [Kinematics], rows: &mut [InterpolationRow]| -> Result<(), SolveError> {
-            let s = problem.start_position + speed * t;
-            for (c, contact) in contacts.iter().enumerate() {
-                let x = s - contact.point.offset;
-                let [r, slope, curvature] = (problem.rails)(contact.point.rail, x);
-                let on = (0.0..bridge_length).contains(&x);
-                let span_index = on.then(|| ((x / length) as usize).min(problem.spans - 1));
-                kin[c] = Kinematics {
-                    r,
-                    r_dot: speed * slope,
-                    r_ddot: speed * speed * curvature,
-                    span: span_index,
-                };
-                rows[c].clear();
-                if let Some(si) = span_index {
-                    let local = (x - si as f64 * length).clamp(0.0, length);
-                    span.deflection_row(
-                        local,
-                        problem.rail_y[contact.point.rail.index()],
-                        &mut rows[c],
-                    )?;
-                }
+    /// Positions, rail irregularity and deflection rows of every point at `t`.
+    fn place(&self, t: f64, set: &mut ContactSet) -> Result<(), SolveError> {
+        let p = self.problem;
+        let length = p.span.length();
+        let bridge_length = length * p.spans as f64;
+        let front = p.start_position + p.speed * t;
+        set.active.clear();
+        for (c, contact) in self.contacts.iter().enumerate() {
+            let x = front - contact.point.offset;
+            let [r, slope, curvature] = (p.rails)(contact.point.rail, x);
+            let span = (0.0..bridge_length)
+                .contains(&x)
+                .then(|| ((x / length) as usize).min(p.spans - 1));
+            set.kinematics[c] = Kinematics {
+                r,
+                r_dot: p.speed * slope,
+                r_ddot: p.speed * p.speed * curvature,
+                span,
+            };
+            set.rows[c].clear();
+            if let Some(s) = span {
+                let local = (x - s as f64 * length).clamp(0.0, length);
+                let y = p.rail_y[contact.point.rail.index()];
+                p.span.deflection_row(local, y, &mut set.rows[c])?;
+                set.active.push(c);
             }
-            Ok(())
-        };
+        }
+        Ok(())
+    }
 
-    // Initial state: bridge at rest, train in static equilibrium on a rigid
-    // track; its initial acceleration balances the irregularity forcing.
-    place(0.0, &mut kin, &mut rows)?;
-    let mut a_v_state = DVector::zeros(nv);
-    if nv > 0 {
-        let mut f = DVector::<f64>::zeros(nv);
-        for (contact, k) in contacts.iter().zip(&kin) {
+    /// Bridge at rest, train in static equilibrium on a rigid track; the train's
+    /// initial acceleration balances the irregularity forcing at `t = 0`.
+    fn initial_state(&self, set: &ContactSet) -> State {
+        let nb = self.ns * self.problem.spans;
+        let nv = self.m_v.nrows();
+        let mut a_v = DVector::<f64>::zeros(nv);
+        for (contact, k) in self.contacts.iter().zip(&set.kinematics) {
             if let Some(b) = contact.point.bogie {
                 let force = contact.point.stiffness * k.r + contact.point.damping * k.r_dot;
-                f[b.z_dof] += force;
-                f[b.phi_dof] += b.lever * force;
+                a_v[b.z_dof] += force / self.m_v[(b.z_dof, b.z_dof)];
+                a_v[b.phi_dof] += b.lever * force / self.m_v[(b.phi_dof, b.phi_dof)];
             }
         }
-        for i in 0..nv {
-            a_v_state[i] = f[i] / m_v[(i, i)];
+        State {
+            u_b: vec![0.0; nb],
+            v_b: vec![0.0; nb],
+            a_b: vec![0.0; nb],
+            u_v: DVector::zeros(nv),
+            v_v: DVector::zeros(nv),
+            a_v,
         }
     }
 
-    let np = problem.probes.len();
-    let ncars = problem.train.car_count();
-    let mut probe_u = vec![0.0; np];
-    let mut probe_a = vec![0.0; np];
-    let mut carbody = vec![0.0; ncars];
-    let mut forces = vec![0.0; contacts.len()];
-    let mut sample = |step: usize,
-                      t: f64,
-                      u_b: &[f64],
-                      v_b: &[f64],
-                      a_b: &[f64],
-                      u_v: &DVector<f64>,
-                      v_v: &DVector<f64>,
-                      a_v: &DVector<f64>,
-                      kin: &[Kinematics],
-                      rows: &[InterpolationRow],
-                      recorder: &mut Recorder| {
-        for (i, (s, row)) in probe_rows.iter().enumerate() {
-            let o = s * ns;
-            probe_u[i] = dot_row(row, &u_b[o..o + ns]);
-            probe_a[i] = dot_row(row, &a_b[o..o + ns]);
+    /// `x_b0 = A_b^-1 (M (P + a Q) + b K Q)` of one moving span: the new
+    /// displacement the span's own history asks for without any wheel.
+    /// With `A_b = c1 K + c2 M`, `A_b^-1 K = (I - c2 A_b^-1 M) / c1`, so one
+    /// product with M suffices: `A_b^-1 M (P + (a - b c2/c1) Q) + (b/c1) Q`.
+    fn load_free_response(&self, s: usize, w: &mut Work) {
+        let range = self.span_range(s);
+        for (i, value) in range.clone().zip(w.scratch.iter_mut()) {
+            *value = w.hist_p[i] + self.q_in_m * w.hist_q[i];
         }
-        for (c, value) in carbody.iter_mut().enumerate() {
-            *value = a_v[6 * c];
+        let out = &mut w.x_b[range.clone()];
+        out.fill(0.0);
+        spmv_add(self.problem.span.mass(), &w.scratch, 1.0, out);
+        self.ops.factor.solve_in_place(out);
+        for (o, q) in out.iter_mut().zip(&w.hist_q[range]) {
+            *o += self.q_direct * q;
         }
-        for (c, contact) in contacts.iter().enumerate() {
-            let p = &contact.point;
-            let k = kin[c];
-            let (w, w_dot, w_ddot) = match k.span {
-                Some(s) => {
-                    let o = s * ns;
-                    (
-                        dot_row(&rows[c], &u_b[o..o + ns]),
-                        dot_row(&rows[c], &v_b[o..o + ns]),
-                        dot_row(&rows[c], &a_b[o..o + ns]),
-                    )
-                }
-                None => (0.0, 0.0, 0.0),
-            };
-            forces[c] = p.static_force
-                + p.wheel_mass * (w_ddot + k.r_ddot)
-                + p.stiffness * (w + k.r - bogie_dot_v(p, u_v))
-                + p.damping * (w_dot + k.r_dot - bogie_dot_v(p, v_v));
-        }
-        recorder.push(
-            step,
-            &Sample {
-                t,
-                probe_displacement: &probe_u,
-                probe_acceleration: &probe_a,
-                carbody_acceleration: &carbody,
-                contact_force: &forces,
-            },
-        );
-    };
-    sample(
-        0,
-        0.0,
-        &u_b,
-        &v_b,
-        &a_b_state,
-        &u_v,
-        &v_v,
-        &a_v_state,
-        &kin,
-        &rows,
-        &mut recorder,
-    );
+    }
 
-    // Work arrays.
-    let mut hist_p = vec![0.0; nb];
-    let mut hist_q = vec![0.0; nb];
-    let mut x_b = vec![0.0; nb];
-    let mut scratch = vec![0.0; ns];
-    let mut band_load = vec![0.0; ops.z.ncols()];
-    let mut touched: Vec<usize> = Vec::new();
-    let mut active: Vec<usize> = Vec::new();
-
-    for step in 1..=problem.steps {
-        let t = step as f64 * nm.dt;
-        place(t, &mut kin, &mut rows)?;
-        active.clear();
-        active.extend((0..contacts.len()).filter(|&c| kin[c].span.is_some()));
-        for &c in &active {
-            at_rest[kin[c].span.expect("active")] = false;
-        }
-
-        // Bridge history terms and the load-free response x_b0 = A_b^-1 r_b0.
-        for s in 0..problem.spans {
-            let range = s * ns..(s + 1) * ns;
+    /// One Newmark step to the contact positions in `set`: returns the new train
+    /// displacement; the new bridge displacement is left in `w.x_b`.
+    fn solve_step(
+        &self,
+        state: &State,
+        set: &ContactSet,
+        at_rest: &[bool],
+        w: &mut Work,
+    ) -> Result<DVector<f64>, SolveError> {
+        let nm = &self.nm;
+        for s in 0..self.problem.spans {
+            let range = self.span_range(s);
             if at_rest[s] {
-                x_b[range].fill(0.0);
+                w.x_b[range].fill(0.0);
                 continue;
             }
-            for i in range.clone() {
-                hist_p[i] = nm.inertia_history(u_b[i], v_b[i], a_b_state[i]);
-                hist_q[i] = nm.damping_history(u_b[i], v_b[i], a_b_state[i]);
+            for i in range {
+                w.hist_p[i] = nm.inertia_history(state.u_b[i], state.v_b[i], state.a_b[i]);
+                w.hist_q[i] = nm.damping_history(state.u_b[i], state.v_b[i], state.a_b[i]);
             }
-            // x_b0 = A_b^-1 (M (P + a Q) + b K Q). With A_b = c1 K + c2 M,
-            // A_b^-1 K = (I - c2 A_b^-1 M) / c1, so one product with M suffices:
-            // x_b0 = A_b^-1 M (P + (a - b c2 / c1) Q) + (b / c1) Q.
-            for (i, value) in scratch.iter_mut().enumerate() {
-                *value = hist_p[s * ns + i] + q_in_m * hist_q[s * ns + i];
-            }
-            let out = &mut x_b[range.clone()];
-            out.fill(0.0);
-            spmv_add(span.mass(), &scratch, 1.0, out);
-            ops.factor.solve_in_place(out);
-            for (o, q) in out.iter_mut().zip(&hist_q[range]) {
-                *o += q_direct * q;
-            }
+            self.load_free_response(s, w);
         }
 
-        // Train history and forcing.
-        let hist_pv = DVector::from_fn(nv, |i, _| nm.inertia_history(u_v[i], v_v[i], a_v_state[i]));
-        let hist_qv = DVector::from_fn(nv, |i, _| nm.damping_history(u_v[i], v_v[i], a_v_state[i]));
-        let mut r_v = &m_v * &hist_pv + &c_v * &hist_qv;
-        for (c, contact) in contacts.iter().enumerate() {
+        // Train history and forcing (paper Eq. 57) and C_vb (a1 u_b + a4 v_b + a5 a_b),
+        // C_vb = -c e^T N.
+        let nv = self.m_v.nrows();
+        let hist_pv = DVector::from_fn(nv, |i, _| {
+            nm.inertia_history(state.u_v[i], state.v_v[i], state.a_v[i])
+        });
+        let hist_qv = DVector::from_fn(nv, |i, _| {
+            nm.damping_history(state.u_v[i], state.v_v[i], state.a_v[i])
+        });
+        let mut r_v = &self.m_v * &hist_pv + &self.c_v * &hist_qv;
+        for (c, contact) in self.contacts.iter().enumerate() {
             if let Some(b) = contact.point.bogie {
-                let k = kin[c];
+                let k = set.kinematics[c];
                 let mut force = contact.point.stiffness * k.r + contact.point.damping * k.r_dot;
                 if let Some(s) = k.span {
-                    // C_vb (a1 u_b + a4 v_b + a5 a_b), C_vb = -c e^T N
-                    force -=
-                        contact.point.damping * dot_row(&rows[c], &hist_q[s * ns..(s + 1) * ns]);
+                    force -= contact.point.damping
+                        * dot_row(&set.rows[c], &w.hist_q[self.span_range(s)]);
                 }
                 r_v[b.z_dof] += force;
                 r_v[b.phi_dof] += b.lever * force;
             }
         }
-        let x_v0 = if nv > 0 {
-            &a_v_inv * &r_v
-        } else {
-            DVector::zeros(0)
-        };
-
-        // Contact-space system.
+        let x_v0 = &self.a_v_inv * &r_v;
+        let active = &set.active;
         let na = active.len();
-        let mut load = DVector::zeros(na); // t_c: known loads on the deck
+        if na == 0 {
+            return Ok(x_v0);
+        }
+
+        // Known loads on the deck under each wheel, t_c (paper Eq. 58 and the
+        // wheel-mass and damping history terms), and the flexibility
+        // H = U^T A_b^-1 U between wheels on the same span.
+        let mut load = DVector::zeros(na);
         let mut h = DMatrix::zeros(na, na);
         for (i, &c) in active.iter().enumerate() {
-            let p = &contacts[c].point;
-            let k = kin[c];
-            let s = k.span.expect("active");
-            let o = s * ns;
-            let p_c = dot_row(&rows[c], &hist_p[o..o + ns]);
-            let q_c = dot_row(&rows[c], &hist_q[o..o + ns]);
-            let qv_c = bogie_dot_v(p, &hist_qv);
+            let p = &self.contacts[c].point;
+            let k = set.kinematics[c];
+            let range = self.span_range(k.span.expect("active"));
+            let p_c = dot_row(&set.rows[c], &w.hist_p[range.clone()]);
+            let q_c = dot_row(&set.rows[c], &w.hist_q[range]);
+            let qv_c = bogie_dot(p, hist_qv.as_slice());
             load[i] = p.wheel_mass * p_c + p.damping * (q_c - qv_c)
                 - (p.static_force
                     + p.wheel_mass * k.r_ddot
                     + p.stiffness * k.r
                     + p.damping * k.r_dot);
             for (j, &d) in active.iter().enumerate().take(i + 1) {
-                if kin[d].span == k.span {
-                    let value = ops.flexibility(&rows[c], &rows[d])?;
+                if set.kinematics[d].span == k.span {
+                    let value = self.ops.flexibility(&set.rows[c], &set.rows[d])?;
                     h[(i, j)] = value;
                     h[(j, i)] = value;
                 }
             }
         }
-        let mut x_v = x_v0.clone();
-        if na > 0 {
-            let mut rhs = &h * &load;
-            let mut g_ex = DVector::zeros(na);
-            let mut b = DMatrix::identity(na, na);
-            let mut d_minus_w = DMatrix::zeros(na, na);
-            for (i, &c) in active.iter().enumerate() {
-                let ci = &contacts[c];
-                let s = kin[c].span.expect("active");
-                rhs[i] += dot_row(&rows[c], &x_b[s * ns..(s + 1) * ns]);
-                g_ex[i] = ci.g * bogie_dot_v(&ci.point, &x_v0);
-                for (j, &d) in active.iter().enumerate() {
-                    let w = ci.g * contacts[d].g * bogie_dot(&ci.point, &contacts[d].f);
-                    d_minus_w[(i, j)] = if i == j { ci.d - w } else { -w };
-                }
+
+        // (I + H (D - W)) y = U^T x_b0 + H t + H G E x_v0, W = G E A_v^-1 E^T G.
+        let mut rhs = &h * &load;
+        let mut g_ex = DVector::zeros(na);
+        let mut d_minus_w = DMatrix::zeros(na, na);
+        for (i, &c) in active.iter().enumerate() {
+            let ci = &self.contacts[c];
+            let range = self.span_range(set.kinematics[c].span.expect("active"));
+            rhs[i] += dot_row(&set.rows[c], &w.x_b[range]);
+            g_ex[i] = ci.g * bogie_dot(&ci.point, x_v0.as_slice());
+            for (j, &d) in active.iter().enumerate() {
+                let coupling =
+                    ci.g * self.contacts[d].g * bogie_dot(&ci.point, &self.contacts[d].f);
+                d_minus_w[(i, j)] = if i == j { ci.d - coupling } else { -coupling };
             }
-            rhs += &h * &g_ex;
-            b += &h * &d_minus_w;
-            let y = b.lu().solve(&rhs).ok_or_else(|| {
-                SolveError::Factorization("contact-space system is singular".into())
-            })?;
-            for (i, &c) in active.iter().enumerate() {
-                let ci = &contacts[c];
-                for (xv, f) in x_v.iter_mut().zip(&ci.f) {
-                    *xv += f * ci.g * y[i];
-                }
-            }
-            // x_b = x_b0 + Z N^T (t - z), z = D y - G E x_v.
-            for (i, &c) in active.iter().enumerate() {
-                let ci = &contacts[c];
-                let z = ci.d * y[i] - ci.g * bogie_dot_v(&ci.point, &x_v);
-                let net = load[i] - z;
-                let s = kin[c].span.expect("active");
-                for &(dof, value) in &rows[c] {
-                    let b = ops.band(dof)?;
-                    if band_load[b] == 0.0 {
-                        touched.push(b);
-                    }
-                    band_load[b] += value * net;
-                }
-                let last_of_span = active[i + 1..].iter().all(|&d| kin[d].span != Some(s));
-                if last_of_span {
-                    let out = &mut x_b[s * ns..(s + 1) * ns];
-                    for &b in &touched {
-                        let column = ops.z.col(b);
-                        let w = band_load[b];
-                        for (o, zc) in out.iter_mut().zip(column.iter()) {
-                            *o += zc * w;
-                        }
-                        band_load[b] = 0.0;
-                    }
-                    touched.clear();
-                }
+        }
+        rhs += &h * &g_ex;
+        let y = (DMatrix::identity(na, na) + &h * &d_minus_w)
+            .lu()
+            .solve(&rhs)
+            .ok_or_else(|| SolveError::Factorization("contact-space system is singular".into()))?;
+
+        // x_v = x_v0 + A_v^-1 E^T G y.
+        let mut x_v = x_v0;
+        for (i, &c) in active.iter().enumerate() {
+            let ci = &self.contacts[c];
+            for (xv, f) in x_v.iter_mut().zip(&ci.f) {
+                *xv += f * ci.g * y[i];
             }
         }
 
-        // Advance.
-        for s in 0..problem.spans {
-            if at_rest[s] {
-                continue;
+        // x_b = x_b0 + Z N^T (t - z), z = D y - G E x_v, span by span.
+        for (i, &c) in active.iter().enumerate() {
+            let ci = &self.contacts[c];
+            let z = ci.d * y[i] - ci.g * bogie_dot(&ci.point, x_v.as_slice());
+            let net = load[i] - z;
+            for &(dof, value) in &set.rows[c] {
+                let b = self.ops.band(dof)?;
+                if w.band_load[b] == 0.0 {
+                    w.touched.push(b);
+                }
+                w.band_load[b] += value * net;
             }
-            for i in s * ns..(s + 1) * ns {
-                nm.advance(&mut u_b[i], &mut v_b[i], &mut a_b_state[i], x_b[i]);
+            let s = set.kinematics[c].span;
+            if active[i + 1..].iter().all(|&d| set.kinematics[d].span != s) {
+                let out = &mut w.x_b[self.span_range(s.expect("active"))];
+                for &b in &w.touched {
+                    let load_b = w.band_load[b];
+                    for (o, z) in out.iter_mut().zip(self.ops.z.col(b).iter()) {
+                        *o += z * load_b;
+                    }
+                    w.band_load[b] = 0.0;
+                }
+                w.touched.clear();
             }
         }
-        for i in 0..nv {
-            nm.advance(&mut u_v[i], &mut v_v[i], &mut a_v_state[i], x_v[i]);
+        Ok(x_v)
+    }
+
+    /// Records the state at `step`: probes, carbody accelerations and the
+    /// wheel–rail contact forces `Q = P + m (w'' + r'') + k (w + r - z_b) + c (w' + r' - z_b')`.
+    fn record(
+        &self,
+        step: usize,
+        state: &State,
+        set: &ContactSet,
+        out: &mut Outputs,
+        recorder: &mut Recorder,
+    ) {
+        for (i, (s, row)) in self.probe_rows.iter().enumerate() {
+            let range = self.span_range(*s);
+            out.probe_u[i] = dot_row(row, &state.u_b[range.clone()]);
+            out.probe_a[i] = dot_row(row, &state.a_b[range]);
         }
-        if !x_v.iter().chain(&x_b).all(|v| v.is_finite()) {
-            return Err(SolveError::Diverged { step, t });
+        for (c, value) in out.carbody.iter_mut().enumerate() {
+            *value = state.a_v[6 * c];
         }
-        sample(
+        for (c, contact) in self.contacts.iter().enumerate() {
+            let p = &contact.point;
+            let k = set.kinematics[c];
+            let (w, w_dot, w_ddot) = match k.span {
+                Some(s) => {
+                    let range = self.span_range(s);
+                    (
+                        dot_row(&set.rows[c], &state.u_b[range.clone()]),
+                        dot_row(&set.rows[c], &state.v_b[range.clone()]),
+                        dot_row(&set.rows[c], &state.a_b[range]),
+                    )
+                }
+                None => (0.0, 0.0, 0.0),
+            };
+            out.forces[c] = p.static_force
+                + p.wheel_mass * (w_ddot + k.r_ddot)
+                + p.stiffness * (w + k.r - bogie_dot(p, state.u_v.as_slice()))
+                + p.damping * (w_dot + k.r_dot - bogie_dot(p, state.v_v.as_slice()));
+        }
+        recorder.push(
             step,
-            t,
-            &u_b,
-            &v_b,
-            &a_b_state,
-            &u_v,
-            &v_v,
-            &a_v_state,
-            &kin,
-            &rows,
-            &mut recorder,
+            &Sample {
+                t: step as f64 * self.nm.dt,
+                probe_displacement: &out.probe_u,
+                probe_acceleration: &out.probe_a,
+                carbody_acceleration: &out.carbody,
+                contact_force: &out.forces,
+            },
         );
+    }
+}
 
-        if step % PROGRESS_INTERVAL == 0 || step == problem.steps {
-            if progress(step as f64 / problem.steps as f64) == Control::Stop {
-                return Err(SolveError::Cancelled { step });
+/// Buffers of one recorded sample.
+struct Outputs {
+    probe_u: Vec<f64>,
+    probe_a: Vec<f64>,
+    carbody: Vec<f64>,
+    forces: Vec<f64>,
+}
+
+/// Integrates the coupled system over `problem.steps` steps from rest.
+pub fn integrate(
+    problem: &Problem<'_>,
+    progress: &mut dyn FnMut(f64) -> Control,
+) -> Result<Response, SolveError> {
+    let system = CoupledSystem::new(problem)?;
+    let n_contacts = system.contacts.len();
+    let mut recorder = Recorder::new(
+        problem.every,
+        problem.probes.clone(),
+        problem.train.car_count(),
+        contact_labels(problem.train, &system.contacts),
+        system
+            .contacts
+            .iter()
+            .map(|c| c.point.static_force)
+            .collect(),
+    );
+    let mut set = ContactSet {
+        kinematics: vec![Kinematics::default(); n_contacts],
+        rows: vec![InterpolationRow::new(); n_contacts],
+        active: Vec::with_capacity(n_contacts),
+    };
+    let nb = system.ns * problem.spans;
+    let mut work = Work {
+        hist_p: vec![0.0; nb],
+        hist_q: vec![0.0; nb],
+        x_b: vec![0.0; nb],
+        scratch: vec![0.0; system.ns],
+        band_load: vec![0.0; system.ops.z.ncols()],
+        touched: Vec::new(),
+    };
+    let mut out = Outputs {
+        probe_u: vec![0.0; problem.probes.len()],
+        probe_a: vec![0.0; problem.probes.len()],
+        carbody: vec![0.0; problem.train.car_count()],
+        forces: vec![0.0; n_contacts],
+    };
+    // A span no wheel has reached yet stays exactly at rest: skip its solves.
+    let mut at_rest = vec![true; problem.spans];
+
+    system.place(0.0, &mut set)?;
+    let mut state = system.initial_state(&set);
+    system.record(0, &state, &set, &mut out, &mut recorder);
+    let nm = problem.newmark;
+    for step in 1..=problem.steps {
+        system.place(step as f64 * nm.dt, &mut set)?;
+        for &c in &set.active {
+            at_rest[set.kinematics[c].span.expect("active")] = false;
+        }
+        let x_v = system.solve_step(&state, &set, &at_rest, &mut work)?;
+        if !x_v.iter().chain(&work.x_b).all(|v| v.is_finite()) {
+            return Err(SolveError::Diverged {
+                step,
+                t: step as f64 * nm.dt,
+            });
+        }
+        for s in (0..problem.spans).filter(|&s| !at_rest[s]) {
+            for i in system.span_range(s) {
+                nm.advance(
+                    &mut state.u_b[i],
+                    &mut state.v_b[i],
+                    &mut state.a_b[i],
+                    work.x_b[i],
+                );
             }
+        }
+        for i in 0..x_v.len() {
+            nm.advance(
+                &mut state.u_v[i],
+                &mut state.v_v[i],
+                &mut state.a_v[i],
+                x_v[i],
+            );
+        }
+        system.record(step, &state, &set, &mut out, &mut recorder);
+        if (step % PROGRESS_INTERVAL == 0 || step == problem.steps)
+            && progress(step as f64 / problem.steps as f64) == Control::Stop
+        {
+            return Err(SolveError::Cancelled { step });
         }
     }
     Ok(Response {
         recorder,
         final_state: FinalState {
-            bridge_displacement: u_b,
-            bridge_velocity: v_b,
-            train_displacement: u_v.as_slice().to_vec(),
-            train_velocity: v_v.as_slice().to_vec(),
+            bridge_displacement: state.u_b,
+            bridge_velocity: state.v_b,
+            train_displacement: state.u_v.as_slice().to_vec(),
+            train_velocity: state.v_v.as_slice().to_vec(),
         },
     })
 }
