@@ -351,9 +351,9 @@ impl<'a> CoupledSystem<'a> {
         w: &mut Work,
     ) -> Result<DVector<f64>, SolveError> {
         let nm = &self.nm;
-        for s in 0..self.problem.spans {
+        for (s, &resting) in at_rest.iter().enumerate() {
             let range = self.span_range(s);
-            if at_rest[s] {
+            if resting {
                 w.x_b[range].fill(0.0);
                 continue;
             }

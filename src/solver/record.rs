@@ -125,7 +125,7 @@ impl Recorder {
             }
         }
         self.samples += 1;
-        if step % self.every != 0 {
+        if !step.is_multiple_of(self.every) {
             return;
         }
         self.t.push(s.t);
