@@ -95,7 +95,7 @@ mod tests {
     #[test]
     fn average_acceleration_converges_at_second_order() {
         // Damped oscillator, exact u(t) = e^{-zeta w t} (cos wd t + zeta w / wd sin wd t).
-        let (m, c, k) = (1.0, 0.4, 100.0);
+        let (m, c, k): (f64, f64, f64) = (1.0, 0.4, 100.0);
         let (w, zeta) = ((k / m).sqrt(), c / (2.0 * (k * m).sqrt()));
         let wd = w * (1.0 - zeta * zeta).sqrt();
         let t_end = 2.0;
