@@ -202,18 +202,22 @@ mod tests {
 
     #[test]
     fn natural_frequencies_match_the_simply_supported_closed_form() {
-        // omega_n = (n pi / L)^2 sqrt(EI / m). Hermite elements converge as h^4:
-        // with 64 elements the first 4 modes are within 1e-6 relative.
+        // omega_n = (n pi / L)^2 sqrt(EI / m). Consistent-mass Hermite elements are
+        // a Rayleigh–Ritz method, so they overestimate, by about (k h)^4 / 1440
+        // (k = n pi / L, h the element length): assert both the sign and the size.
         let beam = paper_beam(64);
         let p = *beam.params();
+        let h = p.length / 64.0;
         let omegas = lowest_circular_frequencies(beam.stiffness(), beam.mass(), 4).unwrap();
         for (i, omega) in omegas.iter().enumerate() {
-            let n = (i + 1) as f64;
-            let exact = (n * std::f64::consts::PI / p.length).powi(2)
-                * (p.flexural_rigidity / p.mass_per_length).sqrt();
+            let k = (i + 1) as f64 * std::f64::consts::PI / p.length;
+            let exact = k * k * (p.flexural_rigidity / p.mass_per_length).sqrt();
+            let relative = (omega - exact) / exact;
+            let estimate = (k * h).powi(4) / 1440.0;
             assert!(
-                ((omega - exact) / exact).abs() < 1e-6,
-                "mode {n}: {omega} vs {exact}"
+                relative > 0.0 && relative < 1.5 * estimate,
+                "mode {}: {omega} vs {exact} (relative {relative:e}, estimate {estimate:e})",
+                i + 1
             );
         }
     }
