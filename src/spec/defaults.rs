@@ -1,6 +1,43 @@
 //! The paper's numerical example as defaults (API.md, "Job spec").
+//!
+//! Two defaults depend on what else was given and are filled in by
+//! normalisation instead: `bridge.thickness` ([`DEFAULT_THICKNESS`] unless
+//! `width_thickness_ratio` is given) and `analysis.dx` ([`DEFAULT_DX`] unless
+//! `dt` is given).
 
 use super::*;
+
+/// Deck thickness when neither `thickness` nor `width_thickness_ratio` is
+/// given: the paper's W_t = 5 on its 13 m deck, m. A fixed thickness (not a
+/// fixed ratio), so changing only `width` keeps the same deck depth.
+pub const DEFAULT_THICKNESS: f64 = 2.6;
+
+/// Distance travelled per step when neither `dx` nor `dt` is given (the
+/// paper's 0.05 m, i.e. dt = 6e-4 s at 300 km/h), m.
+pub const DEFAULT_DX: f64 = 0.05;
+
+// Field defaults of `BridgeSpec` (it has no `Default`: `model` is required).
+pub(super) fn spans() -> usize {
+    1
+}
+pub(super) fn span_length() -> f64 {
+    32.0
+}
+pub(super) fn width() -> f64 {
+    13.0
+}
+pub(super) fn youngs_modulus() -> f64 {
+    3.451e10
+}
+pub(super) fn poisson_ratio() -> f64 {
+    0.2
+}
+pub(super) fn density() -> f64 {
+    2650.0
+}
+pub(super) fn damping_ratio() -> f64 {
+    0.05
+}
 
 impl Default for TrackSpec {
     fn default() -> Self {
@@ -20,6 +57,16 @@ impl Default for SprungTrainSpec {
             cars: CarsSpec::Count(4),
             car_length: 25.0,
             speed_kmh: 300.0,
+        }
+    }
+}
+
+impl Default for MovingForcesSpec {
+    /// No axles: a `moving_forces` train must list them (validation says so).
+    fn default() -> Self {
+        Self {
+            speed_kmh: SprungTrainSpec::default().speed_kmh,
+            axles: Vec::new(),
         }
     }
 }
@@ -45,6 +92,30 @@ impl Default for GermanSpec {
     }
 }
 
+impl Default for HarmonicSpec {
+    /// API.md's example: 1 mm at 20 m wavelength, unmodulated.
+    fn default() -> Self {
+        Self {
+            amplitude: 0.001,
+            wavelength: 20.0,
+            phase: 0.0,
+            modulation: None,
+        }
+    }
+}
+
+impl Default for ProfileSpec {
+    /// No samples: a `profile` must give its `values` (validation says so).
+    fn default() -> Self {
+        Self {
+            start: -200.0,
+            spacing: 0.25,
+            values: Vec::new(),
+            modulation: None,
+        }
+    }
+}
+
 impl Default for ModulationSpec {
     fn default() -> Self {
         Self {
@@ -57,7 +128,7 @@ impl Default for ModulationSpec {
 impl Default for AnalysisSpec {
     fn default() -> Self {
         Self {
-            dx: Some(0.05),
+            dx: Some(DEFAULT_DX),
             dt: None,
             lead_in: 150.0,
             lead_out: 150.0,
@@ -105,15 +176,15 @@ impl BridgeSpec {
     pub fn paper(model: BridgeModelKind) -> Self {
         Self {
             model,
-            spans: 1,
-            span_length: 32.0,
-            width: 13.0,
-            thickness: Some(2.6),
+            spans: spans(),
+            span_length: span_length(),
+            width: width(),
+            thickness: Some(DEFAULT_THICKNESS),
             width_thickness_ratio: None,
-            youngs_modulus: 3.451e10,
-            poisson_ratio: 0.2,
-            density: 2650.0,
-            damping_ratio: 0.05,
+            youngs_modulus: youngs_modulus(),
+            poisson_ratio: poisson_ratio(),
+            density: density(),
+            damping_ratio: damping_ratio(),
             plate: PlateSpec::default(),
             beam: BeamSpec::default(),
         }
@@ -121,7 +192,9 @@ impl BridgeSpec {
 }
 
 impl Spec {
-    /// The paper's numerical example with the given bridge model.
+    /// The paper's numerical example with the given bridge model, as the
+    /// defaults read (not normalised: `dx` set, `cars` a count; see
+    /// [`Spec::validated`]).
     pub fn paper(model: BridgeModelKind) -> Self {
         Self {
             name: None,

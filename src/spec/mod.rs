@@ -3,17 +3,34 @@
 //!
 //! A `Spec` that `parse` returned is *normalised*: every default is filled in
 //! (`thickness` is set and `width_thickness_ratio` cleared, `cars` is an
-//! explicit list with all 11 parameters, `analysis.dt` is set), so that the
-//! solver never re-checks anything and the serialised spec is the spec as run.
+//! explicit list with all 11 parameters and the `type` of each car,
+//! `analysis.dt` is set and `analysis.dx` cleared, moving-force axles are
+//! sorted by offset), so that the solver never re-checks anything and the
+//! serialised spec is the spec as run: parsing it again gives the same `Spec`.
+//! `outputs.probes` stays `None` when not given ("the model's defaults").
+//!
+//! Deserialisation alone (`serde_json::from_*`) fills defaults and rejects
+//! unknown fields everywhere but neither normalises nor validates; use
+//! [`Spec::parse`] for a document, [`Spec::validated`] for a spec built in code.
 
+mod de;
 mod defaults;
+mod derived;
+mod limits;
+mod normalise;
 mod validate;
 
+#[cfg(test)]
+mod tests;
+
+pub use defaults::{DEFAULT_DX, DEFAULT_THICKNESS};
+pub use derived::JobSize;
+pub use limits::{MAX_BRIDGE_WORK, MAX_PLATE_NODES_PER_SPAN, MAX_STEPS, MAX_STORED_VALUES};
 pub use validate::{Problem, SpecError};
 
 use serde::{Deserialize, Serialize};
 
-/// A whole simulation job.
+/// A whole simulation job (API.md, "Job spec").
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Spec {
@@ -32,6 +49,7 @@ pub struct Spec {
     pub outputs: OutputsSpec,
 }
 
+/// `bridge.model`, the one field without a default.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum BridgeModelKind {
@@ -44,27 +62,41 @@ pub enum BridgeModelKind {
 #[serde(deny_unknown_fields)]
 pub struct BridgeSpec {
     pub model: BridgeModelKind,
+    #[serde(default = "defaults::spans")]
     pub spans: usize,
     /// m
+    #[serde(default = "defaults::span_length")]
     pub span_length: f64,
     /// m
+    #[serde(default = "defaults::width")]
     pub width: f64,
-    /// m; exactly one of `thickness` and `width_thickness_ratio` may be given.
+    /// m; at most one of `thickness` and `width_thickness_ratio` may be given
+    /// (neither: 2.6 m). Normalised: always set.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub thickness: Option<f64>,
+    /// `W_t = width / thickness`. Normalised: always `None`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub width_thickness_ratio: Option<f64>,
     /// Pa
+    #[serde(default = "defaults::youngs_modulus")]
     pub youngs_modulus: f64,
+    #[serde(default = "defaults::poisson_ratio")]
     pub poisson_ratio: f64,
     /// kg/m³
+    #[serde(default = "defaults::density")]
     pub density: f64,
+    /// Rayleigh damping ratio of the two lowest modes (MODEL.md, Damping).
+    #[serde(default = "defaults::damping_ratio")]
     pub damping_ratio: f64,
+    #[serde(default)]
     pub plate: PlateSpec,
+    #[serde(default)]
     pub beam: BeamSpec,
 }
 
 /// `bridge.plate`: the RPIM discretisation (MODEL.md, RPIM shape functions).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct PlateSpec {
     /// Nodes along the span.
     pub nodes_x: usize,
@@ -81,6 +113,7 @@ pub struct PlateSpec {
     pub shear_integration: ShearIntegration,
 }
 
+/// `bridge.plate.shear_integration` (MODEL.md: shear locking of thin decks).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ShearIntegration {
@@ -88,44 +121,50 @@ pub enum ShearIntegration {
     Reduced,
 }
 
+/// `bridge.beam`: Hermite elements of the Euler–Bernoulli beam (MODEL.md, Beam model).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct BeamSpec {
     pub elements_per_span: usize,
 }
 
 /// `track.rail_y`: lateral positions of the left and right contact lines, m.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct TrackSpec {
     pub rail_y: [f64; 2],
 }
 
-/// `train`, tagged by `kind` (`sprung` when absent).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// `train`, tagged by `kind` (`sprung` when absent). `Deserialize` is written
+/// by hand (`de.rs`) so that the tag may be absent, unknown fields are
+/// rejected per kind, and errors keep exact JSON pointers.
+#[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum TrainSpec {
     Sprung(SprungTrainSpec),
     MovingForces(MovingForcesSpec),
 }
 
+/// The paper's 6-DOF cars (MODEL.md, Train).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct SprungTrainSpec {
     pub cars: CarsSpec,
-    /// m
+    /// m, between the same points of consecutive cars.
     pub car_length: f64,
     pub speed_kmh: f64,
 }
 
-/// A paper formation by count, or an explicit list.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// A paper formation by count (motor + (N - 2) trailers + motor; one motor car
+/// for N = 1), or an explicit list. Normalised: always `List`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum CarsSpec {
     Count(usize),
     List(Vec<CarSpec>),
 }
 
+/// The paper's two car presets (MODEL.md, Train; paper Table 2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum CarType {
@@ -134,42 +173,58 @@ pub enum CarType {
 }
 
 /// One car: a preset (`type`, default trailer) with per-parameter overrides.
+/// Normalised: `type` and every parameter set.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CarSpec {
-    #[serde(rename = "type")]
+    #[serde(rename = "type", default, skip_serializing_if = "Option::is_none")]
     pub car_type: Option<CarType>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub m_c: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub j_c: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub m_t: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub j_t: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub m_w: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub k_s: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub c_s: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub k_p: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub c_p: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub l_c: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub l_t: Option<f64>,
 }
 
+/// Constant axle forces (MODEL.md, Moving forces). Normalised: `axles`
+/// sorted by offset.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct MovingForcesSpec {
     pub speed_kmh: f64,
     pub axles: Vec<AxleSpec>,
 }
 
+/// One moving axle force.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AxleSpec {
-    /// Distance behind the first axle, m.
+    /// Distance behind the first axle, m (so the smallest offset is 0).
     pub offset: f64,
     /// Downward force, N.
     pub force: f64,
 }
 
-/// `irregularity`, tagged by `kind` (`german` when absent).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// `irregularity`, tagged by `kind` (`german` when absent); `Deserialize` by
+/// hand like [`TrainSpec`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum IrregularitySpec {
     German(GermanSpec),
@@ -178,6 +233,7 @@ pub enum IrregularitySpec {
     Profile(ProfileSpec),
 }
 
+/// Low or high interference German spectrum (MODEL.md, Rail irregularity).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum InterferenceLevel {
@@ -185,6 +241,7 @@ pub enum InterferenceLevel {
     High,
 }
 
+/// Whether both rails share one generated profile.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum RailsSpec {
@@ -194,7 +251,7 @@ pub enum RailsSpec {
 
 /// German spectrum by the trigonometric series (MODEL.md, Rail irregularity).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct GermanSpec {
     pub level: InterferenceLevel,
     pub seed: u64,
@@ -206,13 +263,13 @@ pub struct GermanSpec {
     pub omega_max: f64,
     pub bands: usize,
     pub rails: RailsSpec,
-    /// Eq. (63); `null` for none.
+    /// Eq. (63); `null` for none, absent for the paper's (c = 0.7, 20 m).
     pub modulation: Option<ModulationSpec>,
 }
 
 /// `r(x) = amplitude cos(2 pi x / wavelength + phase)` on both rails.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct HarmonicSpec {
     /// m
     pub amplitude: f64,
@@ -220,12 +277,13 @@ pub struct HarmonicSpec {
     pub wavelength: f64,
     /// rad
     pub phase: f64,
+    /// Eq. (63); absent or `null` for none.
     pub modulation: Option<ModulationSpec>,
 }
 
 /// Measured samples `values[i]` at `start + i * spacing`, both rails.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct ProfileSpec {
     /// m
     pub start: f64,
@@ -233,18 +291,20 @@ pub struct ProfileSpec {
     pub spacing: f64,
     /// m
     pub values: Vec<f64>,
+    /// Eq. (63); absent or `null` for none.
     pub modulation: Option<ModulationSpec>,
 }
 
 /// Paper Eq. (63): `sqrt(c)` on the bridge, half-sine transitions of `transition` m.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct ModulationSpec {
     pub c: f64,
     /// m
     pub transition: f64,
 }
 
+/// `analysis.solver`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum SolverKind {
@@ -253,11 +313,14 @@ pub enum SolverKind {
 
 /// `analysis`: time grid and Newmark parameters (MODEL.md, Time integration).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct AnalysisSpec {
-    /// m travelled per step; exactly one of `dx` and `dt` may be given.
+    /// m travelled per step; at most one of `dx` and `dt` may be given
+    /// (neither: dx = 0.05 m). Normalised: always `None`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dx: Option<f64>,
-    /// s
+    /// s. Normalised: always set (`dx / v`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dt: Option<f64>,
     /// m before the bridge where the first axle starts.
     pub lead_in: f64,
@@ -281,10 +344,13 @@ pub struct ProbeSpec {
     pub y: f64,
 }
 
+/// `outputs`: what is recorded.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct OutputsSpec {
-    /// `None`: the mid-span line of every span (the bridge model's default probes).
+    /// `None`: the mid-span line of every span (the bridge model's default
+    /// probes; see [`Spec::default_probe_count`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub probes: Option<Vec<ProbeSpec>>,
     /// Keep every k-th step.
     pub every: usize,
