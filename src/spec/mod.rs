@@ -12,6 +12,8 @@
 //! Deserialisation alone (`serde_json::from_*`) fills defaults and rejects
 //! unknown fields everywhere but neither normalises nor validates; use
 //! [`Spec::parse`] for a document, [`Spec::validated`] for a spec built in code.
+//! (serde's derived structs also accept a complete positional array in place
+//! of an object; harmless, since every field must then be given in order.)
 
 mod de;
 mod defaults;
