@@ -567,11 +567,19 @@ impl RailIrregularity {
         Self::new(left, right, modulation)
     }
 
-    /// The same harmonic on both rails.
+    /// The same harmonic `amplitude cos(2πx/wavelength + phase)` on both
+    /// rails (m, m, rad).
     pub fn harmonic(
-        harmonic: Harmonic,
+        amplitude: f64,
+        wavelength: f64,
+        phase: f64,
         modulation: Option<Modulation>,
     ) -> Result<Self, IrregularityError> {
+        let harmonic = Harmonic {
+            amplitude,
+            wavelength,
+            phase,
+        };
         harmonic.validate()?;
         Self::new(Profile::Harmonic(harmonic), None, modulation)
     }
@@ -581,10 +589,10 @@ impl RailIrregularity {
     pub fn sampled(
         start: f64,
         spacing: f64,
-        values: Vec<f64>,
+        values: &[f64],
         modulation: Option<Modulation>,
     ) -> Result<Self, IrregularityError> {
-        let spline = CubicSpline::new(start, spacing, values)?;
+        let spline = CubicSpline::new(start, spacing, values.to_vec())?;
         Self::new(Profile::Sampled(spline), None, modulation)
     }
 
@@ -788,7 +796,7 @@ mod tests {
             transition: 20.0,
             bridge_length: 32.0,
         };
-        let r = RailIrregularity::harmonic(harmonic, Some(modulation)).unwrap();
+        let r = RailIrregularity::harmonic(2e-3, 20.0, 0.4, Some(modulation)).unwrap();
         let xs = [-25.0, -13.0, -5.0, 10.0, 35.0, 45.0, 60.0];
         assert_derivatives(|x| r.sample(Rail::Left, x), &xs, 0.01, 1e-5);
     }
@@ -913,10 +921,10 @@ mod tests {
             RailIrregularity::german(InterferenceLevel::Low, 1, 0.05, 0.3, 0, false, None),
             Err(IrregularityError::NoBands)
         );
-        assert!(RailIrregularity::sampled(0.0, 0.0, vec![0.0, 1.0], None).is_err());
-        assert!(RailIrregularity::sampled(0.0, 1.0, vec![0.0], None).is_err());
+        assert!(RailIrregularity::sampled(0.0, 0.0, &[0.0, 1.0], None).is_err());
+        assert!(RailIrregularity::sampled(0.0, 1.0, &[0.0], None).is_err());
         assert_eq!(
-            RailIrregularity::sampled(0.0, 1.0, vec![0.0, f64::NAN], None),
+            RailIrregularity::sampled(0.0, 1.0, &[0.0, f64::NAN], None),
             Err(IrregularityError::NonFiniteSample { index: 1 })
         );
         let bad = Modulation {
@@ -924,28 +932,8 @@ mod tests {
             transition: 20.0,
             bridge_length: 32.0,
         };
-        assert!(
-            RailIrregularity::harmonic(
-                Harmonic {
-                    amplitude: 1e-3,
-                    wavelength: 10.0,
-                    phase: 0.0
-                },
-                Some(bad)
-            )
-            .is_err()
-        );
-        assert!(
-            RailIrregularity::harmonic(
-                Harmonic {
-                    amplitude: 1e-3,
-                    wavelength: 0.0,
-                    phase: 0.0
-                },
-                None
-            )
-            .is_err()
-        );
+        assert!(RailIrregularity::harmonic(1e-3, 10.0, 0.0, Some(bad)).is_err());
+        assert!(RailIrregularity::harmonic(1e-3, 0.0, 0.0, None).is_err());
         // A zero-length transition is a step: Phi finite everywhere.
         let step = Modulation {
             c: 0.7,
