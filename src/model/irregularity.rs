@@ -36,12 +36,15 @@ pub struct RailSample {
 /// the solver only sees these if it builds a model from unvalidated numbers.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum IrregularityError {
+    /// `omega_min`, `omega_max` in rad/m.
     #[error(
         "frequency band [{omega_min}, {omega_max}] rad/m must satisfy 0 <= omega_min < omega_max (finite)"
     )]
     InvalidBand { omega_min: f64, omega_max: f64 },
+    /// Zero bands asked for.
     #[error("the trigonometric series needs at least one band")]
     NoBands,
+    /// Non-finite amplitude or phase, or a wavelength that is not positive.
     #[error(
         "harmonic: amplitude and phase must be finite and the wavelength positive, got amplitude {amplitude} m, wavelength {wavelength} m, phase {phase} rad"
     )]
@@ -50,14 +53,18 @@ pub enum IrregularityError {
         wavelength: f64,
         phase: f64,
     },
+    /// Non-finite start or non-positive spacing of the samples.
     #[error(
         "sampled profile: start must be finite and spacing positive, got start {start} m, spacing {spacing} m"
     )]
     InvalidGrid { start: f64, spacing: f64 },
+    /// A spline needs two knots.
     #[error("sampled profile: needs at least 2 values, got {count}")]
     TooFewSamples { count: usize },
+    /// The first non-finite sample.
     #[error("sampled profile: value {index} is not finite")]
     NonFiniteSample { index: usize },
+    /// A negative or non-finite modulation parameter.
     #[error(
         "modulation: needs c >= 0, transition >= 0 and bridge_length >= 0 (finite), got c {c}, transition {transition} m, bridge_length {bridge_length} m"
     )]
@@ -490,8 +497,11 @@ impl Modulation {
 pub enum Profile {
     /// A perfectly smooth rail, `r = 0`.
     None,
+    /// A random profile of a spectrum.
     Series(TrigonometricSeries),
+    /// One cosine.
     Harmonic(Harmonic),
+    /// Measured values.
     Sampled(CubicSpline),
 }
 
@@ -934,6 +944,30 @@ mod tests {
         };
         assert!(RailIrregularity::harmonic(1e-3, 10.0, 0.0, Some(bad)).is_err());
         assert!(RailIrregularity::harmonic(1e-3, 0.0, 0.0, None).is_err());
+        // The façade applies the modulation to both rails of a German profile.
+        let m = Modulation {
+            c: 0.7,
+            transition: 20.0,
+            bridge_length: 64.0,
+        };
+        let raw = RailIrregularity::german(InterferenceLevel::High, 9, 0.05, 0.3, 100, true, None)
+            .unwrap();
+        let modulated =
+            RailIrregularity::german(InterferenceLevel::High, 9, 0.05, 0.3, 100, true, Some(m))
+                .unwrap();
+        for rail in Rail::BOTH {
+            for (x, phi) in [
+                (-40.0, 1.0),
+                (10.0, 0.7f64.sqrt()),
+                (63.0, 0.7f64.sqrt()),
+                (90.0, 1.0),
+            ] {
+                let (r, r_hat) = (modulated.sample(rail, x), raw.sample(rail, x));
+                assert!((r.r - phi * r_hat.r).abs() < 1e-18);
+                assert!((r.slope - phi * r_hat.slope).abs() < 1e-18);
+                assert!((r.curvature - phi * r_hat.curvature).abs() < 1e-18);
+            }
+        }
         // A zero-length transition is a step: Phi finite everywhere.
         let step = Modulation {
             c: 0.7,

@@ -26,8 +26,10 @@ use crate::model::train::Train;
 /// Why a frequency response could not be computed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CarResponseError {
+    /// The phasors do not match [`Train::contact_points`].
     #[error("expected one rail phasor per contact point ({expected}), got {got}")]
     PhasorCount { expected: usize, got: usize },
+    /// `omega` in rad/s; only for a train without suspension stiffness.
     #[error("the dynamic stiffness K - w^2 M + i w C is singular at w = {omega} rad/s")]
     Singular { omega: f64 },
 }
