@@ -915,6 +915,45 @@ mod tests {
         }
     }
 
+    proptest::proptest! {
+        /// Samples of any straight line give that line, slope and zero
+        /// curvature everywhere, extension included.
+        #[test]
+        fn spline_reproduces_any_line(
+            start in -100.0f64..100.0,
+            spacing in 0.01f64..5.0,
+            count in 2usize..40,
+            offset in -1e-2f64..1e-2,
+            gradient in -1e-3f64..1e-3,
+            at in -0.5f64..1.5,
+        ) {
+            let values: Vec<f64> = (0..count)
+                .map(|i| offset + gradient * (start + i as f64 * spacing))
+                .collect();
+            let spline = CubicSpline::new(start, spacing, values).unwrap();
+            let x = start + at * (count - 1) as f64 * spacing;
+            let s = spline.sample(x);
+            proptest::prop_assert!((s.r - (offset + gradient * x)).abs() < 1e-13);
+            proptest::prop_assert!((s.slope - gradient).abs() < 1e-13);
+            proptest::prop_assert!(s.curvature.abs() < 1e-12);
+        }
+
+        /// `Phi` stays between `sqrt c` and 1 and its slope is bounded by the
+        /// half-sine's `π (1 - sqrt c) / (2 L_0)`.
+        #[test]
+        fn modulation_is_bounded(
+            c in 0.0f64..1.0,
+            transition in 1.0f64..50.0,
+            bridge_length in 0.0f64..200.0,
+            x in -300.0f64..500.0,
+        ) {
+            let m = Modulation { c, transition, bridge_length };
+            let (p, dp, _) = m.factor(x);
+            proptest::prop_assert!(c.sqrt() - 1e-15 <= p && p <= 1.0 + 1e-15);
+            proptest::prop_assert!(dp.abs() <= PI * (1.0 - c.sqrt()) / (2.0 * transition) + 1e-15);
+        }
+    }
+
     #[test]
     fn facade_constructors_and_errors() {
         let none = RailIrregularity::none();

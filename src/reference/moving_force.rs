@@ -373,6 +373,27 @@ mod tests {
         }
     }
 
+    proptest::proptest! {
+        /// The two exact forms (Duhamel, steady state + transient) agree
+        /// wherever both are well conditioned, away from ζ = 0 and ζ = 1.
+        #[test]
+        fn both_closed_forms_agree(
+            zeta in 0.05f64..0.9,
+            omega in 1.0f64..200.0,
+            ratio in 0.0f64..3.0,
+            cycles in 0.01f64..5.0,
+        ) {
+            let (p, forcing) = (1.0, ratio * omega);
+            let t = cycles * 2.0 * PI / omega;
+            let impulse = ImpulseResponse::new(omega, zeta);
+            let (q1, v1) = impulse.duhamel_sine(p, forcing, t);
+            let (q2, v2) = steady_plus_transient(&impulse, p, forcing, t);
+            // Scale: the static modal deflection p/ω² and its rate p/ω.
+            proptest::prop_assert!((q1 - q2).abs() < 1e-10 * p / (omega * omega) / zeta);
+            proptest::prop_assert!((v1 - v2).abs() < 1e-10 * p / omega / zeta);
+        }
+    }
+
     #[test]
     fn sdof_acceleration_satisfies_the_equation_of_motion_by_differences() {
         // q̈ vs a central difference of q̇ inside the forced and free phases.
