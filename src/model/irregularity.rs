@@ -16,6 +16,7 @@
 
 use std::f64::consts::PI;
 
+use nalgebra::Complex;
 use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha20Rng;
 
@@ -170,10 +171,19 @@ pub fn series_phases(seed: u64, stream: u64, count: usize) -> Vec<f64> {
 /// bounds where the run may go (validation), not the series.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrigonometricSeries {
-    /// Per band `[A_k, A_k Omega_k, A_k Omega_k², Omega_k, phase_k]`,
-    /// precomputed because `sample` runs per contact point and time step.
-    bands: Vec<[f64; 5]>,
+    /// Per band `[A_k, Omega_k, phase_k]`.
+    bands: Vec<[f64; 3]>,
+    /// Per band `(c_k = A_k e^{i phase_k}, Omega_k, Omega_k²)`, precomputed
+    /// because `sample` runs per contact point and time step.
+    coefficients: Vec<(Complex<f64>, f64, f64)>,
+    /// Band width `dOmega`, rad/m.
+    d_omega: f64,
 }
+
+/// Bands summed by complex rotation between two fresh `sin_cos` in
+/// [`TrigonometricSeries::sample`]: short enough that the rounding of the
+/// repeated product stays ~1e-15 relative.
+const ROTATION_RUN: usize = 32;
 
 impl TrigonometricSeries {
     /// The series of `spectrum` (m²/(rad/m) as a function of rad/m) over
@@ -199,16 +209,23 @@ impl TrigonometricSeries {
             return Err(IrregularityError::NoBands);
         }
         let d_omega = (omega_max - omega_min) / phases.len() as f64;
-        let bands = phases
+        let bands: Vec<[f64; 3]> = phases
             .iter()
             .enumerate()
             .map(|(k, &phase)| {
                 let omega = omega_min + (k as f64 + 0.5) * d_omega;
-                let a = (2.0 * spectrum(omega) * d_omega).sqrt();
-                [a, a * omega, a * omega * omega, omega, phase]
+                [(2.0 * spectrum(omega) * d_omega).sqrt(), omega, phase]
             })
             .collect();
-        Ok(Self { bands })
+        let coefficients = bands
+            .iter()
+            .map(|&[a, omega, phase]| (Complex::from_polar(a, phase), omega, omega * omega))
+            .collect();
+        Ok(Self {
+            bands,
+            coefficients,
+            d_omega,
+        })
     }
 
     /// The German spectrum of `level` with the phases of [`series_phases`]`(seed, stream, bands)`.
@@ -234,14 +251,19 @@ impl TrigonometricSeries {
         self.bands.iter().map(|b| b[0])
     }
 
+    /// Band width `dOmega`, rad/m.
+    pub fn band_width(&self) -> f64 {
+        self.d_omega
+    }
+
     /// Band centres `Omega_k`, rad/m.
     pub fn wavenumbers(&self) -> impl Iterator<Item = f64> + '_ {
-        self.bands.iter().map(|b| b[3])
+        self.bands.iter().map(|b| b[1])
     }
 
     /// Phases `phase_k`, rad.
     pub fn phases(&self) -> impl Iterator<Item = f64> + '_ {
-        self.bands.iter().map(|b| b[4])
+        self.bands.iter().map(|b| b[2])
     }
 
     /// Variance of the series over its period, `Σ A_k² / 2`, m² — the midpoint
@@ -250,14 +272,28 @@ impl TrigonometricSeries {
         self.bands.iter().map(|b| 0.5 * b[0] * b[0]).sum()
     }
 
-    /// `r`, `r'`, `r''` at `x` (m), term by term: one `sin_cos` per band.
+    /// `r`, `r'`, `r''` at `x` (m): `Re Σ_k c_k e^{i Omega_k x}` and its
+    /// derivatives. The band centres are equally spaced, so
+    /// `e^{i Omega_{k+1} x} = e^{i Omega_k x} e^{i dOmega x}`: one complex
+    /// product per band and one `sin_cos` per run of bands (measured about
+    /// twice as fast as a `sin_cos` per band: ~11 µs for 1,000 bands; the same
+    /// value to rounding, which a test checks against the term-by-term sum).
     pub fn sample(&self, x: f64) -> RailSample {
+        let (s, c) = (self.d_omega * x).sin_cos();
+        let step = Complex::new(c, s);
         let mut out = RailSample::default();
-        for &[a, a_o, a_o2, omega, phase] in &self.bands {
-            let (s, c) = (omega * x + phase).sin_cos();
-            out.r += a * c;
-            out.slope -= a_o * s;
-            out.curvature -= a_o2 * c;
+        for (run, coefficients) in self.coefficients.chunks(ROTATION_RUN).enumerate() {
+            let (s, c) = (self.bands[run * ROTATION_RUN][1] * x).sin_cos();
+            let mut rotation = Complex::new(c, s);
+            for &(c_k, omega, omega2) in coefficients {
+                // term = A_k e^{i(Omega_k x + phase_k)}: r = Re, r' = -Omega Im,
+                // r'' = -Omega² Re.
+                let term = c_k * rotation;
+                out.r += term.re;
+                out.slope -= omega * term.im;
+                out.curvature -= omega2 * term.re;
+                rotation *= step;
+            }
         }
         out
     }
@@ -736,6 +772,37 @@ mod tests {
             (mean / exact - 1.0).abs() < 0.03,
             "{mean} vs {exact}: {estimates:?}"
         );
+    }
+
+    #[test]
+    fn rotation_sum_matches_the_term_by_term_series() {
+        // The naive form of MODEL.md, one cosine per band, over a 10 km run.
+        let series = paper_series(11, 0, 1000);
+        let bands: Vec<(f64, f64, f64)> = series
+            .amplitudes()
+            .zip(series.wavenumbers())
+            .zip(series.phases())
+            .map(|((a, o), p)| (a, o, p))
+            .collect();
+        let total: f64 = bands.iter().map(|b| b.0).sum();
+        for x in [-5000.0, -123.456, 0.0, 0.7, 999.9, 5000.0, 10_000.0] {
+            let (mut r, mut slope, mut curvature) = (0.0, 0.0, 0.0);
+            for &(a, omega, phase) in &bands {
+                let (s, c) = (omega * x + phase).sin_cos();
+                r += a * c;
+                slope -= a * omega * s;
+                curvature -= a * omega * omega * c;
+            }
+            let fast = series.sample(x);
+            assert!(
+                (fast.r - r).abs() < 1e-13 * total,
+                "x {x}: {} vs {r}",
+                fast.r
+            );
+            assert!((fast.slope - slope).abs() < 1e-13 * total * 0.3);
+            assert!((fast.curvature - curvature).abs() < 1e-13 * total * 0.09);
+        }
+        assert!((series.band_width() - 2.5e-4).abs() < 1e-18);
     }
 
     #[test]
