@@ -186,9 +186,9 @@ pub struct TrigonometricSeries {
 const ROTATION_RUN: usize = 32;
 
 impl TrigonometricSeries {
-    /// The series of `spectrum` (m²/(rad/m) as a function of rad/m) over
-    /// `bands` bands of `[omega_min, omega_max]` with the given phases
-    /// (one per band, rad).
+    /// The series of a one-sided `spectrum` (m²/(rad/m) as a function of
+    /// rad/m, non-negative) over `phases.len()` equal bands of
+    /// `[omega_min, omega_max]`, with the given phases (one per band, rad).
     pub fn new(
         spectrum: impl Fn(f64) -> f64,
         omega_min: f64,

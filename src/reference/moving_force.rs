@@ -47,7 +47,7 @@ impl SimplySupportedBeam {
     }
 
     /// Static deflection at `x` under a downward point force `force` (N) at
-    /// `a` (both m from the left support): the influence line
+    /// `a` (both m from the left support, within `[0, L]`): the influence line
     /// `-F b x (L² - b² - x²) / (6 EI L)` for `x <= a`, `b = L - a`, and its
     /// mirror image for `x > a`. m, negative down.
     pub fn static_deflection(&self, a: f64, force: f64, x: f64) -> f64 {
