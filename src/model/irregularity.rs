@@ -539,6 +539,8 @@ pub enum Profile {
     Harmonic(Harmonic),
     /// Measured values.
     Sampled(CubicSpline),
+    /// A series tabulated for speed (see [`QuinticTable`]).
+    Tabulated(QuinticTable),
 }
 
 impl Profile {
@@ -549,6 +551,76 @@ impl Profile {
             Profile::Series(series) => series.sample(x),
             Profile::Harmonic(harmonic) => harmonic.sample(x),
             Profile::Sampled(spline) => spline.sample(x),
+            Profile::Tabulated(table) => table.sample(x),
+        }
+    }
+}
+
+/// A smooth profile tabulated on a uniform grid with its *exact* value, slope
+/// and curvature at every node, interpolated by the quintic Hermite polynomial
+/// of each cell (C², interpolation error at most `h^6 max|r^(6)| / 46080`).
+///
+/// Why: a 1,000-band series costs ~10 µs per evaluation, and a run evaluates it
+/// for every wheel at every step (32 × 8,500 for the paper's case, > 1 s). The
+/// table costs one series evaluation per node and ~30 flops per lookup. At the
+/// spacing [`QuinticTable::spacing_for`] picks (`0.05 / Omega_max`) the error
+/// bound is ~`2e-11` of the amplitude for the value, ~`1e-7` for the
+/// curvature (`tabulated_series_matches_the_series`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct QuinticTable {
+    start: f64,
+    spacing: f64,
+    nodes: Vec<RailSample>,
+}
+
+impl QuinticTable {
+    /// Grid spacing for a profile whose highest wavenumber is `omega_max` rad/m.
+    pub fn spacing_for(omega_max: f64) -> f64 {
+        0.05 / omega_max
+    }
+
+    /// Tabulates `profile` over `[start, end]` (m) at about `spacing` m.
+    pub fn new(profile: impl Fn(f64) -> RailSample, start: f64, end: f64, spacing: f64) -> Self {
+        let cells = ((end - start) / spacing).ceil().max(1.0) as usize;
+        let spacing = (end - start).max(spacing) / cells as f64;
+        let nodes = (0..=cells)
+            .map(|i| profile(start + i as f64 * spacing))
+            .collect();
+        Self {
+            start,
+            spacing,
+            nodes,
+        }
+    }
+
+    /// Value, slope and curvature at `x`; outside the table the end cell's
+    /// polynomial continues (validation keeps every wheel inside).
+    pub fn sample(&self, x: f64) -> RailSample {
+        let h = self.spacing;
+        let last = self.nodes.len() - 2;
+        let u = (x - self.start) / h;
+        let i = (u.floor().max(0.0) as usize).min(last);
+        let t = u - i as f64;
+        let (n0, n1) = (&self.nodes[i], &self.nodes[i + 1]);
+        let (p0, p1) = (n0.r, n1.r);
+        let (m0, m1) = (n0.slope * h, n1.slope * h);
+        let (a0, a1) = (n0.curvature * h * h, n1.curvature * h * h);
+        let dp = p1 - p0;
+        let c = [
+            p0,
+            m0,
+            0.5 * a0,
+            10.0 * dp - 6.0 * m0 - 4.0 * m1 - 0.5 * (3.0 * a0 - a1),
+            -15.0 * dp + 8.0 * m0 + 7.0 * m1 + 0.5 * (3.0 * a0 - 2.0 * a1),
+            6.0 * dp - 3.0 * (m0 + m1) - 0.5 * (a0 - a1),
+        ];
+        let value = c[0] + t * (c[1] + t * (c[2] + t * (c[3] + t * (c[4] + t * c[5]))));
+        let slope = c[1] + t * (2.0 * c[2] + t * (3.0 * c[3] + t * (4.0 * c[4] + t * 5.0 * c[5])));
+        let curvature = 2.0 * c[2] + t * (6.0 * c[3] + t * (12.0 * c[4] + t * 20.0 * c[5]));
+        RailSample {
+            r: value,
+            slope: slope / h,
+            curvature: curvature / (h * h),
         }
     }
 }
@@ -661,6 +733,29 @@ impl RailIrregularity {
     }
 
     /// `r`, `r'`, `r''` of `rail` at `x` (m, from the start of the first span).
+    /// The same irregularity with every series profile replaced by a
+    /// [`QuinticTable`] over `[start, end]` (m): what a time integration over
+    /// that range should sample.
+    pub fn tabulated(&self, start: f64, end: f64) -> Self {
+        let table = |profile: &Profile| match profile {
+            Profile::Series(series) => {
+                let omega_max = series.wavenumbers().fold(0.0, f64::max);
+                Profile::Tabulated(QuinticTable::new(
+                    |x| series.sample(x),
+                    start,
+                    end,
+                    QuinticTable::spacing_for(omega_max),
+                ))
+            }
+            other => other.clone(),
+        };
+        Self {
+            left: table(&self.left),
+            right: self.right.as_ref().map(table),
+            modulation: self.modulation,
+        }
+    }
+
     pub fn sample(&self, rail: Rail, x: f64) -> RailSample {
         let raw = self.profile(rail).sample(x);
         match &self.modulation {
@@ -678,6 +773,32 @@ mod tests {
     fn finite_differences(f: impl Fn(f64) -> f64, x: f64, h: f64) -> (f64, f64) {
         let (fm, f0, fp) = (f(x - h), f(x), f(x + h));
         ((fp - fm) / (2.0 * h), (fp - 2.0 * f0 + fm) / (h * h))
+    }
+
+    #[test]
+    fn tabulated_series_matches_the_series() {
+        // The bound h^6 max|r^(6)| / 46080 with |r^(6)| <= Omega^6 sum A_k gives
+        // ~2e-11 of sum A_k for the value; slope and curvature lose h and h^2.
+        let series =
+            TrigonometricSeries::german(InterferenceLevel::Low, 7, 0, 0.05, 0.3, 1000).unwrap();
+        let scale: f64 = series.amplitudes().sum();
+        let table = QuinticTable::new(
+            |x| series.sample(x),
+            -300.0,
+            300.0,
+            QuinticTable::spacing_for(0.3),
+        );
+        let mut worst = [0.0f64; 3];
+        for k in 0..5000 {
+            let x = -299.0 + 598.0 * (k as f64 * 0.618_033_988_75).fract();
+            let (a, b) = (series.sample(x), table.sample(x));
+            worst[0] = worst[0].max((a.r - b.r).abs() / scale);
+            worst[1] = worst[1].max((a.slope - b.slope).abs() / (0.3 * scale));
+            worst[2] = worst[2].max((a.curvature - b.curvature).abs() / (0.09 * scale));
+        }
+        assert!(worst[0] < 1e-10, "value error {worst:?}");
+        assert!(worst[1] < 1e-8, "slope error {worst:?}");
+        assert!(worst[2] < 1e-6, "curvature error {worst:?}");
     }
 
     #[test]

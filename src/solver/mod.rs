@@ -8,10 +8,12 @@ pub mod linear;
 pub mod newmark;
 pub mod output;
 pub mod record;
+pub mod simulation;
 
 use crate::model::bridge::BridgeError;
-use crate::spec::Spec;
+use crate::model::irregularity::IrregularityError;
 pub use output::SimulationOutput;
+pub use simulation::simulate;
 
 /// What a progress callback tells the solver.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -27,6 +29,8 @@ pub enum SolveError {
     Bridge(#[from] BridgeError),
     #[error(transparent)]
     Eigen(#[from] eigen::EigenError),
+    #[error(transparent)]
+    Irregularity(#[from] IrregularityError),
     #[error("the effective system matrix could not be factored: {0}")]
     Factorization(String),
     #[error("the response diverged at t = {t} s (step {step}): a non-finite value appeared")]
@@ -35,15 +39,4 @@ pub enum SolveError {
     Cancelled { step: usize },
     #[error("internal model inconsistency: {0}")]
     ModelContract(String),
-}
-
-/// Runs one job. `progress` is called with the completed fraction (0..=1) at
-/// least every few hundred steps and at the end; returning [`Control::Stop`]
-/// ends the run promptly with [`SolveError::Cancelled`].
-pub fn simulate(
-    spec: &Spec,
-    progress: &mut dyn FnMut(f64) -> Control,
-) -> Result<SimulationOutput, SolveError> {
-    let _ = (spec, progress);
-    unimplemented!("the coupled solver lands with the numerical-core issue")
 }

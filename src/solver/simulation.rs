@@ -10,7 +10,7 @@ use super::output::{Probe, ResultsIndex, SERIES, SimulationOutput, Timing};
 use super::{Control, SolveError};
 use crate::model::beam::{BeamParameters, BeamSpan};
 use crate::model::bridge::SpanModel;
-use crate::model::irregularity::{Modulation, RailIrregularity};
+use crate::model::irregularity::{InterferenceLevel, Modulation, RailIrregularity};
 use crate::model::plate::{PlateParameters, PlateSpan};
 use crate::spec::{
     BridgeModelKind, IrregularitySpec, ModulationSpec, RailsSpec, ShearIntegration, Spec,
@@ -53,7 +53,7 @@ pub fn span_model(spec: &Spec) -> Result<Box<dyn SpanModel>, SolveError> {
 }
 
 /// The rail irregularity a spec describes (MODEL.md, Rail irregularity).
-pub fn rail_irregularity(spec: &Spec) -> RailIrregularity {
+pub fn rail_irregularity(spec: &Spec) -> Result<RailIrregularity, SolveError> {
     let bridge_length = spec.bridge_length();
     let modulation = |m: &Option<ModulationSpec>| {
         m.map(|m| Modulation {
@@ -62,24 +62,30 @@ pub fn rail_irregularity(spec: &Spec) -> RailIrregularity {
             bridge_length,
         })
     };
-    match &spec.irregularity {
+    Ok(match &spec.irregularity {
         IrregularitySpec::None => RailIrregularity::none(),
         IrregularitySpec::German(g) => RailIrregularity::german(
-            g.level.into(),
+            match g.level {
+                crate::spec::InterferenceLevel::Low => InterferenceLevel::Low,
+                crate::spec::InterferenceLevel::High => InterferenceLevel::High,
+            },
             g.seed,
             g.omega_min,
             g.omega_max,
             g.bands,
             g.rails == RailsSpec::Independent,
             modulation(&g.modulation),
-        ),
-        IrregularitySpec::Harmonic(h) => {
-            RailIrregularity::harmonic(h.amplitude, h.wavelength, h.phase, modulation(&h.modulation))
-        }
+        )?,
+        IrregularitySpec::Harmonic(h) => RailIrregularity::harmonic(
+            h.amplitude,
+            h.wavelength,
+            h.phase,
+            modulation(&h.modulation),
+        )?,
         IrregularitySpec::Profile(p) => {
-            RailIrregularity::sampled(p.start, p.spacing, &p.values, modulation(&p.modulation))
+            RailIrregularity::sampled(p.start, p.spacing, &p.values, modulation(&p.modulation))?
         }
-    }
+    })
 }
 
 /// The probes of a spec, or the model's default mid-span line of every span.
@@ -105,7 +111,9 @@ pub fn probes(spec: &Spec, span: &dyn SpanModel) -> Vec<Probe> {
     }
 }
 
-/// Runs one job (see [`super::simulate`]).
+/// Runs one job. `progress` is called with the completed fraction (0..=1)
+/// every few steps and at the end; returning [`Control::Stop`] ends the run
+/// promptly with [`SolveError::Cancelled`].
 pub fn simulate(
     spec: &Spec,
     progress: &mut dyn FnMut(f64) -> Control,
@@ -122,7 +130,8 @@ pub fn simulate(
 
     let grid = spec.time_grid();
     let train = spec.train();
-    let irregularity = rail_irregularity(spec);
+    let (first, last) = spec.contact_range();
+    let irregularity = rail_irregularity(spec)?.tabulated(first, last);
     let rails = |rail, x| {
         let s = irregularity.sample(rail, x);
         [s.r, s.slope, s.curvature]
