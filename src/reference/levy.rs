@@ -222,8 +222,8 @@ impl Plate {
     /// `m = 1..=terms_x` and `n = 0..=terms_y` of the `sin(m pi x / L)
     /// cos(n pi y / b)` expansion of the load.
     ///
-    /// Converges like the double Fourier series of a plate, `O(1 / (m n)^3)`
-    /// away from the patch edges; 100 x 100 terms give about 5 digits there.
+    /// For the paper deck under a 2 m x 2 m patch, 120 x 120 terms agree
+    /// with 240 x 240 to about 1e-6 (relative), under and away from the load.
     pub fn static_deflection(
         &self,
         load: &PatchLoad,
