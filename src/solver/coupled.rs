@@ -20,7 +20,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::linear::{SymmetricFactor, linear_combination, spmv_add};
+use super::linear::{Ordering, SymmetricFactor, linear_combination, spmv_add};
 use super::newmark::Newmark;
 use super::output::{Probe, RayleighCoefficients};
 use super::record::{Recorder, Sample};
@@ -66,6 +66,9 @@ pub struct FinalState {
     pub train_velocity: Vec<f64>,
 }
 
+/// Fill-reducing ordering of the span factor (see `Ordering`).
+const ORDERING: Ordering = Ordering::ReverseCuthillMckee;
+
 /// How many steps pass between two progress callbacks.
 const PROGRESS_INTERVAL: usize = 16;
 
@@ -105,7 +108,7 @@ impl SpanOperators {
         a_b: &faer::sparse::SparseColMat<usize, f64>,
     ) -> Result<Self, SolveError> {
         let n = problem.span.dofs();
-        let factor = SymmetricFactor::new(a_b).map_err(SolveError::Factorization)?;
+        let factor = SymmetricFactor::new(a_b, ORDERING).map_err(SolveError::Factorization)?;
         let mut band: Vec<usize> = problem
             .rail_y
             .iter()
