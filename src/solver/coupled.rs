@@ -20,7 +20,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::linear::{Ordering, SymmetricFactor, linear_combination, spmv_add};
+use super::linear::{Ordering, SymmetricFactor, linear_combination, symmetric_spmv_add};
 use super::newmark::Newmark;
 use super::output::{Probe, RayleighCoefficients};
 use super::record::{Recorder, Sample};
@@ -337,7 +337,7 @@ impl<'a> CoupledSystem<'a> {
         }
         let out = &mut w.x_b[range.clone()];
         out.fill(0.0);
-        spmv_add(self.problem.span.mass(), &w.scratch, 1.0, out);
+        symmetric_spmv_add(self.problem.span.mass(), &w.scratch, 1.0, out);
         self.ops.factor.solve_in_place(out);
         for (o, q) in out.iter_mut().zip(&w.hist_q[range]) {
             *o += self.q_direct * q;
