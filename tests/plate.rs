@@ -164,35 +164,44 @@ fn static_patch_load_matches_levy_away_from_the_load() {
 fn thin_deck_locks_and_reduced_shear_integration_relieves_it() {
     // b / h = 260 on a coarse 9x17 grid, against the Kirchhoff Lévy values
     // (the Mindlin ones differ by < 0.11 % here). Measured errors of the two
-    // lowest modes:
-    //   n_g = 4 full (shear 4x4)     +5.0 %  +7.0 %   <- locking
-    //   n_g = 4 reduced (shear 3x3)  +7.1 %  +12.5 %  (3 points do not help)
-    //   n_g = 3 full (shear 3x3)     +7.1 %  +12.6 %
-    //   n_g = 3 reduced (shear 2x2)  +2.3 %  +4.6 %
-    //   n_g = 2 reduced (shear 1x1)  +0.3 %  +0.04 %
-    // The RPIM shape functions are not polynomials, so "n_g - 1" relieves
-    // locking only once the shear rule is coarse enough (2x2 or less).
-    let thin = |gauss_points, reduced_shear| PlateParameters {
+    // lowest modes with n_g = 4 for bending:
+    //   shear 4x4 (full)     +5.0 %  +7.0 %   <- locking
+    //   shear 3x3            +7.1 %  +12.5 %  (n_g - 1 does not help)
+    //   shear 1x1 (reduced)  ~0.3 %           (selective reduced integration)
+    // The RPIM shape functions are not polynomials, so the shear rule has to
+    // be coarse (one point per cell) before the constraint count drops enough.
+    let thin = |reduced_shear| PlateParameters {
         thickness: 0.05,
-        gauss_points,
         reduced_shear,
         ..deck(9, 17)
     };
-    let kirchhoff = levy_modes(&thin(4, false), Theory::Kirchhoff, 2);
-    let locked = relative_errors(&rpim_omegas(thin(4, false), 2), &kirchhoff);
+    let kirchhoff = levy_modes(&thin(false), Theory::Kirchhoff, 2);
+    let locked = relative_errors(&rpim_omegas(thin(false), 2), &kirchhoff);
     assert!(
         locked.iter().all(|&e| e > 0.03),
-        "expected locking at n_g = 4: {locked:?}"
+        "expected locking with full integration: {locked:?}"
     );
-    let full = relative_errors(&rpim_omegas(thin(3, false), 2), &kirchhoff);
-    let reduced = relative_errors(&rpim_omegas(thin(3, true), 2), &kirchhoff);
-    for mode in 0..2 {
+    let reduced = relative_errors(&rpim_omegas(thin(true), 2), &kirchhoff);
+    assert!(
+        reduced.iter().all(|&e| e < 0.01),
+        "reduced shear integration must relieve locking: {reduced:?}"
+    );
+    // On the thick paper deck reduced integration must not add spurious soft
+    // modes: its six lowest frequencies stay within 2 % of full integration.
+    let full = rpim_omegas(deck(9, 17), 6);
+    let reduced = rpim_omegas(
+        PlateParameters {
+            reduced_shear: true,
+            ..deck(9, 17)
+        },
+        6,
+    );
+    for (f, r) in full.iter().zip(&reduced) {
         assert!(
-            reduced[mode] < 0.5 * full[mode],
-            "n_g = 3: full {full:?}, reduced {reduced:?}"
+            ((r - f) / f).abs() < 0.02,
+            "full {full:?}, reduced {reduced:?}"
         );
     }
-    // The thick paper deck does not lock: 9x17 is within 1 % (see above).
 }
 
 #[test]

@@ -110,8 +110,9 @@ pub struct PlateSpec {
     pub rbf_q: f64,
     /// Gauss points per direction per background cell.
     pub gauss_points: usize,
-    /// Shear-term quadrature: `full` (`gauss_points`) or `reduced`
-    /// (`gauss_points - 1`), the mitigation of shear locking for thin decks.
+    /// Shear-term quadrature: `full` (`gauss_points`) or `reduced` (one point
+    /// per background cell, bending unchanged): selective reduced integration,
+    /// the mitigation of shear locking for thin decks (width / h >~ 50).
     pub shear_integration: ShearIntegration,
 }
 

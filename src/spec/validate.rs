@@ -263,7 +263,8 @@ fn check_bridge(spec: &Spec, c: &mut Checker) {
     if c.count("/bridge/plate/gauss_points", p.gauss_points, 1, 8)
         && p.shear_integration == ShearIntegration::Reduced
     {
-        // Reduced shear integration uses gauss_points - 1 points.
+        // Reduced shear integration uses one point per cell: selective only
+        // if bending keeps more.
         c.require(p.gauss_points >= 2, "/bridge/plate/gauss_points", || {
             "must be >= 2 with reduced shear integration, got 1".to_owned()
         });

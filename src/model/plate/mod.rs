@@ -61,9 +61,11 @@ pub struct PlateParameters {
     pub rbf_q: f64,
     /// `n_g`: Gauss points per direction per background cell (paper: 4).
     pub gauss_points: usize,
-    /// Selective reduced integration of the shear term with
-    /// `max(n_g - 1, 1)` points per direction, against shear locking of thin
-    /// decks (MODEL.md; the paper needs none for `W_t <= 7`).
+    /// Selective reduced integration: the shear term with one point per
+    /// background cell (bending keeps `n_g x n_g`), against shear locking of
+    /// thin decks (MODEL.md; the paper needs none for `W_t <= 7`). `n_g - 1`
+    /// points do not relieve locking with RPIM shape functions at `n_g = 4`
+    /// (`tests/plate.rs`, `thin_deck_locks_and_reduced_shear_integration_relieves_it`).
     pub reduced_shear: bool,
 }
 
@@ -162,7 +164,7 @@ impl PlateSpan {
             support_factor: params.support_factor,
             gauss_points: params.gauss_points,
             shear_gauss_points: if params.reduced_shear {
-                params.gauss_points.saturating_sub(1).max(1)
+                1
             } else {
                 params.gauss_points
             },
