@@ -1,1 +1,21 @@
-fn main() {}
+//! `tbis serve` and `tbis run SPEC [--out DIR]`: config -> telemetry -> run.
+
+use std::time::Duration;
+
+use clap::Parser;
+use tbis::config::{Cli, Command};
+
+fn main() -> anyhow::Result<()> {
+    let cli = Cli::parse();
+    tbis::app::init_telemetry();
+    match cli.command {
+        Command::Serve(config) => {
+            let runtime = tokio::runtime::Runtime::new()?;
+            let result = runtime.block_on(tbis::app::run(config));
+            // A solver that ignores Stop must not hold the process open.
+            runtime.shutdown_timeout(Duration::from_secs(2));
+            result
+        }
+        Command::Run(args) => tbis::cli::run(&args.spec, args.out.as_deref()),
+    }
+}

@@ -1,1 +1,234 @@
-//! (in progress)
+//! The life of a job: submit, read, cancel, delete, recover, and the worker
+//! pool that claims and runs queued jobs. No numerics (that is
+//! [`crate::solver`]) and no SQL (that is [`crate::store`]).
+
+mod blocking;
+mod error;
+mod worker;
+
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+
+use chrono::Utc;
+use tokio::sync::Notify;
+use uuid::Uuid;
+
+use crate::spec::Spec;
+use crate::store::{CancelOutcome, DeleteOutcome, Store};
+
+pub use crate::store::{
+    JobFailure, JobRecord, JobStatus, Page, Recovery, StoredColumn, StoredSeries,
+};
+pub use error::JobError;
+pub use worker::{WorkerPool, WorkerSettings};
+
+/// The job service: what the HTTP layer and the workers share.
+#[derive(Debug, Clone)]
+pub struct Jobs {
+    inner: Arc<Inner>,
+}
+
+#[derive(Debug)]
+struct Inner {
+    store: Store,
+    /// Wakes one idle worker when a job is submitted.
+    wake: Notify,
+    /// The jobs this process is running, by id.
+    running: Mutex<HashMap<Uuid, Arc<RunControl>>>,
+}
+
+/// Shared between a worker and the solver's progress callback of one run.
+#[derive(Debug, Default)]
+struct RunControl {
+    /// Completed fraction as `f64` bits.
+    progress: AtomicU64,
+    /// Set to make the next progress callback return `Control::Stop`.
+    stop: AtomicBool,
+}
+
+impl RunControl {
+    fn set_progress(&self, fraction: f64) {
+        let fraction = if fraction.is_finite() {
+            fraction.clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        self.progress.store(fraction.to_bits(), Ordering::Relaxed);
+    }
+
+    fn progress(&self) -> f64 {
+        f64::from_bits(self.progress.load(Ordering::Relaxed))
+    }
+
+    fn request_stop(&self) {
+        self.stop.store(true, Ordering::Relaxed);
+    }
+
+    fn stop_requested(&self) -> bool {
+        self.stop.load(Ordering::Relaxed)
+    }
+}
+
+impl Jobs {
+    /// A job service over `store`.
+    pub fn new(store: Store) -> Self {
+        Jobs {
+            inner: Arc::new(Inner {
+                store,
+                wake: Notify::new(),
+                running: Mutex::new(HashMap::new()),
+            }),
+        }
+    }
+
+    fn store(&self) -> &Store {
+        &self.inner.store
+    }
+
+    /// Queues a validated spec (stored as run: normalised) and wakes a worker.
+    pub async fn submit(&self, spec: &Spec) -> Result<JobRecord, JobError> {
+        let spec_json =
+            serde_json::to_string(spec).map_err(|e| JobError::Internal(e.to_string()))?;
+        let id = Uuid::new_v4();
+        let job = self
+            .store()
+            .insert_job(id, spec.name.as_deref(), &spec_json, Utc::now())
+            .await?;
+        tracing::info!(job_id = %id, "job queued");
+        self.inner.wake.notify_one();
+        Ok(job)
+    }
+
+    /// One job.
+    pub async fn get(&self, id: Uuid) -> Result<JobRecord, JobError> {
+        self.store()
+            .get_job(id)
+            .await?
+            .ok_or(JobError::NotFound(id))
+    }
+
+    /// Newest first, optionally of one status, below `before` (a `seq`).
+    pub async fn list(
+        &self,
+        status: Option<JobStatus>,
+        before: Option<i64>,
+        limit: u32,
+    ) -> Result<Page, JobError> {
+        Ok(self.store().list_jobs(status, before, limit).await?)
+    }
+
+    /// Cancels a queued job, or makes a running one stop at its next
+    /// progress callback. A finished job is a conflict.
+    pub async fn cancel(&self, id: Uuid) -> Result<JobRecord, JobError> {
+        match self.store().request_cancel(id, Utc::now()).await? {
+            CancelOutcome::Cancelled(job) => {
+                tracing::info!(job_id = %id, "queued job cancelled");
+                Ok(job)
+            }
+            CancelOutcome::Requested(job) => {
+                if let Some(control) = self.lock_running().get(&id) {
+                    control.request_stop();
+                }
+                tracing::info!(job_id = %id, "cancel requested for a running job");
+                Ok(job)
+            }
+            CancelOutcome::AlreadyFinished(status) => Err(JobError::Conflict(format!(
+                "job {id} has already {}; there is nothing to cancel",
+                finished_verb(status)
+            ))),
+            CancelOutcome::NotFound => Err(JobError::NotFound(id)),
+        }
+    }
+
+    /// Deletes a finished job and its results; a queued or running job is a
+    /// conflict (cancel it first).
+    pub async fn delete(&self, id: Uuid) -> Result<(), JobError> {
+        match self.store().delete_job(id).await? {
+            DeleteOutcome::Deleted => {
+                tracing::info!(job_id = %id, "job deleted");
+                Ok(())
+            }
+            DeleteOutcome::NotFinished(status) => Err(JobError::Conflict(format!(
+                "job {id} is {status}; cancel it and wait until it has finished before deleting it"
+            ))),
+            DeleteOutcome::NotFound => Err(JobError::NotFound(id)),
+        }
+    }
+
+    /// The result index (JSON text) of a succeeded job.
+    pub async fn results(&self, id: Uuid) -> Result<String, JobError> {
+        self.ensure_succeeded(id).await?;
+        self.store()
+            .results_index(id)
+            .await?
+            .ok_or(JobError::NotFound(id))
+    }
+
+    /// The envelopes (JSON text) of a succeeded job.
+    pub async fn envelopes(&self, id: Uuid) -> Result<String, JobError> {
+        self.ensure_succeeded(id).await?;
+        self.store()
+            .envelopes(id)
+            .await?
+            .ok_or(JobError::NotFound(id))
+    }
+
+    /// One series of a succeeded job.
+    pub async fn series(&self, id: Uuid, name: &str) -> Result<StoredSeries, JobError> {
+        self.ensure_succeeded(id).await?;
+        self.store()
+            .series(id, name)
+            .await?
+            .ok_or_else(|| JobError::UnknownSeries {
+                job: id,
+                name: name.to_owned(),
+            })
+    }
+
+    /// Whether the store answers.
+    pub async fn health(&self) -> Result<(), JobError> {
+        Ok(self.store().ping().await?)
+    }
+
+    /// Deals with jobs an earlier process left running (see [`Store::recover`]).
+    pub async fn recover(&self, max_attempts: u32) -> Result<Recovery, JobError> {
+        let recovery = self.store().recover(max_attempts, Utc::now()).await?;
+        if recovery != Recovery::default() {
+            tracing::warn!(
+                requeued = recovery.requeued,
+                failed = recovery.failed,
+                cancelled = recovery.cancelled,
+                "recovered jobs left running by an earlier process"
+            );
+        }
+        Ok(recovery)
+    }
+
+    async fn ensure_succeeded(&self, id: Uuid) -> Result<(), JobError> {
+        let job = self.get(id).await?;
+        match job.status {
+            JobStatus::Succeeded => Ok(()),
+            status => Err(JobError::Conflict(format!(
+                "job {id} is {status}: results exist only once it has succeeded"
+            ))),
+        }
+    }
+
+    fn lock_running(&self) -> std::sync::MutexGuard<'_, HashMap<Uuid, Arc<RunControl>>> {
+        // A panic while holding this lock cannot leave the map inconsistent.
+        self.inner
+            .running
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner())
+    }
+}
+
+fn finished_verb(status: JobStatus) -> &'static str {
+    match status {
+        JobStatus::Succeeded => "succeeded",
+        JobStatus::Failed => "failed",
+        JobStatus::Cancelled => "been cancelled",
+        JobStatus::Queued | JobStatus::Running => "finished",
+    }
+}

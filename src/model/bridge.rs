@@ -8,8 +8,15 @@ use faer::sparse::SparseColMat;
 /// Errors a bridge model reports for points it cannot interpolate.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum BridgeError {
-    #[error("point (x = {x} m, y = {y} m) is outside the span (length {length} m, width {width} m)")]
-    OutsideSpan { x: f64, y: f64, length: f64, width: f64 },
+    #[error(
+        "point (x = {x} m, y = {y} m) is outside the span (length {length} m, width {width} m)"
+    )]
+    OutsideSpan {
+        x: f64,
+        y: f64,
+        length: f64,
+        width: f64,
+    },
     #[error(
         "the support domain of point (x = {x} m, y = {y} m) holds {nodes} nodes; RPIM with a quadratic basis needs at least 6: increase support_factor"
     )]
@@ -19,7 +26,10 @@ pub enum BridgeError {
     )]
     SingularMoment { x: f64, y: f64 },
     #[error("the {matrix} matrix of a span is not positive definite: {detail}")]
-    NotPositiveDefinite { matrix: &'static str, detail: String },
+    NotPositiveDefinite {
+        matrix: &'static str,
+        detail: String,
+    },
 }
 
 /// A row of interpolation coefficients over a span's free DOFs:
@@ -40,7 +50,8 @@ pub trait SpanModel: Send + Sync {
     fn width(&self) -> f64;
     /// Coefficients of the vertical deflection at `(x, y)` of the span
     /// (`0 <= x <= length`, `0 <= y <= width`); `row` is cleared first.
-    fn deflection_row(&self, x: f64, y: f64, row: &mut InterpolationRow) -> Result<(), BridgeError>;
+    fn deflection_row(&self, x: f64, y: f64, row: &mut InterpolationRow)
+    -> Result<(), BridgeError>;
     /// Every DOF a deflection row on the line `y = const` can touch, sorted:
     /// the solver precomputes the response to unit loads on these DOFs.
     fn line_dofs(&self, y: f64) -> Vec<usize>;

@@ -324,7 +324,11 @@ impl Train {
                 }
             }
         }
-        points.sort_by(|a, b| a.offset.total_cmp(&b.offset).then(a.rail.index().cmp(&b.rail.index())));
+        points.sort_by(|a, b| {
+            a.offset
+                .total_cmp(&b.offset)
+                .then(a.rail.index().cmp(&b.rail.index()))
+        });
         for (i, point) in points.iter_mut().enumerate() {
             point.axle = i / 2;
         }
@@ -340,9 +344,12 @@ impl Train {
         if let Train::Sprung { cars } = self {
             for (i, car) in cars.iter().enumerate() {
                 let o = CAR_DOFS * i;
-                m.view_mut((o, o), (6, 6)).copy_from(&car.params.mass_matrix());
-                c.view_mut((o, o), (6, 6)).copy_from(&car.params.damping_matrix());
-                k.view_mut((o, o), (6, 6)).copy_from(&car.params.stiffness_matrix());
+                m.view_mut((o, o), (6, 6))
+                    .copy_from(&car.params.mass_matrix());
+                c.view_mut((o, o), (6, 6))
+                    .copy_from(&car.params.damping_matrix());
+                k.view_mut((o, o), (6, 6))
+                    .copy_from(&car.params.stiffness_matrix());
             }
         }
         (m, c, k)

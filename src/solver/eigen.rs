@@ -25,7 +25,10 @@ pub fn lowest_circular_frequencies(
 ) -> Result<Vec<f64>, EigenError> {
     let n = k.nrows();
     if count > n {
-        return Err(EigenError::TooFewDofs { asked: count, dofs: n });
+        return Err(EigenError::TooFewDofs {
+            asked: count,
+            dofs: n,
+        });
     }
     dense_lowest(&k.to_dense(), &m.to_dense(), count)
 }

@@ -1,0 +1,581 @@
+openapi: 3.0.3
+info:
+  title: tbis — train–bridge interaction simulation
+  version: 1.0.0
+  description: |
+    Submit a job spec (a train crossing a beam or plate bridge), watch its
+    progress, read its results. All quantities are SI except `speed_kmh`.
+    Errors are `application/problem+json` (RFC 9457); a spec that fails
+    validation carries an `errors` list of JSON Pointers into the submitted
+    document. Human-readable contract: API.md.
+servers:
+  - url: http://127.0.0.1:8080
+tags:
+  - name: jobs
+  - name: results
+  - name: service
+paths:
+  /v1/jobs:
+    post:
+      tags: [jobs]
+      operationId: submitJob
+      summary: Submit a job spec
+      description: |
+        The spec is validated at once; every default is filled in and the
+        normalised spec is what the job runs (see `spec` in the response).
+        Unknown fields are an error.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/JobSpec'
+            example:
+              bridge: { model: beam }
+      responses:
+        '202':
+          description: Accepted and queued.
+          headers:
+            Location:
+              description: URL of the job resource.
+              schema: { type: string }
+          content:
+            application/json:
+              schema: { $ref: '#/components/schemas/Job' }
+        '400': { $ref: '#/components/responses/BadRequest' }
+        '413': { $ref: '#/components/responses/PayloadTooLarge' }
+        '422': { $ref: '#/components/responses/Unprocessable' }
+        '500': { $ref: '#/components/responses/Internal' }
+    get:
+      tags: [jobs]
+      operationId: listJobs
+      summary: List jobs, newest first
+      parameters:
+        - name: status
+          in: query
+          schema: { $ref: '#/components/schemas/JobStatus' }
+        - name: limit
+          in: query
+          description: Page size.
+          schema: { type: integer, minimum: 1, maximum: 100, default: 20 }
+        - name: cursor
+          in: query
+          description: '`next_cursor` of the previous page (opaque).'
+          schema: { type: string }
+      responses:
+        '200':
+          description: One page of jobs (without their specs).
+          content:
+            application/json:
+              schema: { $ref: '#/components/schemas/JobList' }
+        '422': { $ref: '#/components/responses/Unprocessable' }
+        '500': { $ref: '#/components/responses/Internal' }
+  /v1/jobs/{id}:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    get:
+      tags: [jobs]
+      operationId: getJob
+      summary: A job's status, progress and spec
+      responses:
+        '200':
+          description: The job resource.
+          content:
+            application/json:
+              schema: { $ref: '#/components/schemas/Job' }
+        '400': { $ref: '#/components/responses/BadRequest' }
+        '404': { $ref: '#/components/responses/NotFound' }
+        '500': { $ref: '#/components/responses/Internal' }
+    delete:
+      tags: [jobs]
+      operationId: deleteJob
+      summary: Delete a finished job and its results
+      responses:
+        '204': { description: Deleted. }
+        '400': { $ref: '#/components/responses/BadRequest' }
+        '404': { $ref: '#/components/responses/NotFound' }
+        '409': { $ref: '#/components/responses/Conflict' }
+        '500': { $ref: '#/components/responses/Internal' }
+  /v1/jobs/{id}/cancel:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    post:
+      tags: [jobs]
+      operationId: cancelJob
+      summary: Cancel a queued or running job
+      description: |
+        A queued job is cancelled at once; a running job stops at its
+        solver's next progress report (within about a second) and is then
+        `cancelled` (`cancel_requested` is true meanwhile).
+      responses:
+        '202':
+          description: Cancelled, or asked to stop.
+          headers:
+            Location:
+              description: URL of the job resource.
+              schema: { type: string }
+          content:
+            application/json:
+              schema: { $ref: '#/components/schemas/Job' }
+        '400': { $ref: '#/components/responses/BadRequest' }
+        '404': { $ref: '#/components/responses/NotFound' }
+        '409': { $ref: '#/components/responses/Conflict' }
+        '500': { $ref: '#/components/responses/Internal' }
+  /v1/jobs/{id}/results:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    get:
+      tags: [results]
+      operationId: getResults
+      summary: Result index and summary of a succeeded job
+      responses:
+        '200':
+          description: The result index.
+          content:
+            application/json:
+              schema: { $ref: '#/components/schemas/ResultsIndex' }
+        '400': { $ref: '#/components/responses/BadRequest' }
+        '404': { $ref: '#/components/responses/NotFound' }
+        '409': { $ref: '#/components/responses/Conflict' }
+        '500': { $ref: '#/components/responses/Internal' }
+  /v1/jobs/{id}/results/{series}:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+      - name: series
+        in: path
+        required: true
+        description: A name from the result index's `series`.
+        schema: { type: string }
+        example: bridge_displacement
+    get:
+      tags: [results]
+      operationId: getSeries
+      summary: One time history, as JSON or CSV
+      description: |
+        `from`/`to` keep the steps with `from <= t <= to`; `every` then keeps
+        every k-th of those, starting with the first. CSV: a header
+        `t,<label>,...` and one row per kept step.
+      parameters:
+        - name: format
+          in: query
+          schema: { type: string, enum: [json, csv], default: json }
+        - name: every
+          in: query
+          schema: { type: integer, minimum: 1, default: 1 }
+        - name: from
+          in: query
+          description: s
+          schema: { type: number }
+        - name: to
+          in: query
+          description: s
+          schema: { type: number }
+      responses:
+        '200':
+          description: The series.
+          content:
+            application/json:
+              schema: { $ref: '#/components/schemas/Series' }
+            text/csv:
+              schema: { type: string }
+        '400': { $ref: '#/components/responses/BadRequest' }
+        '404': { $ref: '#/components/responses/NotFound' }
+        '409': { $ref: '#/components/responses/Conflict' }
+        '422': { $ref: '#/components/responses/Unprocessable' }
+        '500': { $ref: '#/components/responses/Internal' }
+  /v1/jobs/{id}/envelopes:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    get:
+      tags: [results]
+      operationId: getEnvelopes
+      summary: Probe, car and contact envelopes of a succeeded job
+      responses:
+        '200':
+          description: The envelopes.
+          content:
+            application/json:
+              schema: { $ref: '#/components/schemas/Envelopes' }
+        '400': { $ref: '#/components/responses/BadRequest' }
+        '404': { $ref: '#/components/responses/NotFound' }
+        '409': { $ref: '#/components/responses/Conflict' }
+        '500': { $ref: '#/components/responses/Internal' }
+  /healthz:
+    get:
+      tags: [service]
+      operationId: health
+      summary: 200 when the store answers
+      responses:
+        '200':
+          description: Healthy.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [status]
+                properties:
+                  status: { type: string, enum: [ok] }
+        '503': { $ref: '#/components/responses/Unavailable' }
+  /openapi.yaml:
+    get:
+      tags: [service]
+      operationId: openapi
+      summary: This document
+      responses:
+        '200':
+          description: The OpenAPI document the server implements.
+          content:
+            application/yaml:
+              schema: { type: string }
+components:
+  parameters:
+    JobId:
+      name: id
+      in: path
+      required: true
+      description: Job id (UUID); anything else is a 400.
+      schema: { type: string, format: uuid }
+  responses:
+    BadRequest:
+      description: Malformed JSON body or malformed path parameter.
+      content:
+        application/problem+json:
+          schema: { $ref: '#/components/schemas/Problem' }
+    NotFound:
+      description: No such job, series or resource.
+      content:
+        application/problem+json:
+          schema: { $ref: '#/components/schemas/Problem' }
+    Conflict:
+      description: |
+        The request does not fit the job's state: cancel of a finished job,
+        delete of a queued or running job, results of a job that has not
+        succeeded.
+      content:
+        application/problem+json:
+          schema: { $ref: '#/components/schemas/Problem' }
+    PayloadTooLarge:
+      description: Body larger than the server's limit (8 MiB by default).
+      content:
+        application/problem+json:
+          schema: { $ref: '#/components/schemas/Problem' }
+    Unprocessable:
+      description: A well-formed spec that fails validation (with `errors`), or a bad query parameter.
+      content:
+        application/problem+json:
+          schema: { $ref: '#/components/schemas/Problem' }
+    Unavailable:
+      description: The store does not answer.
+      content:
+        application/problem+json:
+          schema: { $ref: '#/components/schemas/Problem' }
+    Internal:
+      description: A server fault; details are logged, not returned.
+      content:
+        application/problem+json:
+          schema: { $ref: '#/components/schemas/Problem' }
+  schemas:
+    Problem:
+      type: object
+      description: RFC 9457 problem details.
+      required: [type, title, status, detail]
+      properties:
+        type: { type: string, example: 'urn:tbis:problem:invalid-spec' }
+        title: { type: string }
+        status: { type: integer }
+        detail: { type: string }
+        errors:
+          type: array
+          description: Present for an invalid spec.
+          items:
+            type: object
+            required: [pointer, detail]
+            properties:
+              pointer: { type: string, example: /bridge/plate/nodes_x }
+              detail: { type: string, example: must be >= 4 }
+    JobStatus:
+      type: string
+      enum: [queued, running, succeeded, failed, cancelled]
+    JobError:
+      type: object
+      nullable: true
+      required: [title, detail]
+      properties:
+        title: { type: string }
+        detail: { type: string }
+    Job:
+      type: object
+      required: [id, status, progress, created_at, started_at, finished_at, attempts, cancel_requested, error, spec]
+      properties:
+        id: { type: string, format: uuid }
+        name: { type: string, description: 'spec.name, when given' }
+        status: { $ref: '#/components/schemas/JobStatus' }
+        progress: { type: number, minimum: 0, maximum: 1 }
+        created_at: { type: string, format: date-time }
+        started_at: { type: string, format: date-time, nullable: true }
+        finished_at: { type: string, format: date-time, nullable: true }
+        attempts:
+          type: integer
+          minimum: 0
+          description: Claims so far (more than one after a restart interrupted a run; 3 interrupted runs fail the job).
+        cancel_requested: { type: boolean }
+        error: { $ref: '#/components/schemas/JobError' }
+        spec:
+          type: object
+          description: The spec as run, every default filled in.
+          additionalProperties: true
+    JobSummary:
+      type: object
+      description: A job in a list (the job resource without `spec`).
+      required: [id, status, progress, created_at, started_at, finished_at, attempts, cancel_requested, error]
+      properties:
+        id: { type: string, format: uuid }
+        name: { type: string }
+        status: { $ref: '#/components/schemas/JobStatus' }
+        progress: { type: number, minimum: 0, maximum: 1 }
+        created_at: { type: string, format: date-time }
+        started_at: { type: string, format: date-time, nullable: true }
+        finished_at: { type: string, format: date-time, nullable: true }
+        attempts: { type: integer, minimum: 0 }
+        cancel_requested: { type: boolean }
+        error: { $ref: '#/components/schemas/JobError' }
+    JobList:
+      type: object
+      required: [jobs, next_cursor]
+      properties:
+        jobs:
+          type: array
+          items: { $ref: '#/components/schemas/JobSummary' }
+        next_cursor: { type: string, nullable: true }
+    JobSpec:
+      type: object
+      description: The job document (API.md, "Job spec"). Everything but `bridge.model` has a default.
+      required: [bridge]
+      additionalProperties: false
+      properties:
+        name: { type: string }
+        bridge:
+          type: object
+          required: [model]
+          additionalProperties: false
+          properties:
+            model: { type: string, enum: [plate, beam] }
+            spans: { type: integer, minimum: 1 }
+            span_length: { type: number, description: m }
+            width: { type: number, description: m }
+            thickness: { type: number, description: m; or width_thickness_ratio }
+            width_thickness_ratio: { type: number }
+            youngs_modulus: { type: number, description: Pa }
+            poisson_ratio: { type: number }
+            density: { type: number, description: kg/m^3 }
+            damping_ratio: { type: number }
+            plate:
+              type: object
+              additionalProperties: false
+              properties:
+                nodes_x: { type: integer }
+                nodes_y: { type: integer }
+                support_factor: { type: number }
+                rbf_alpha: { type: number }
+                rbf_q: { type: number }
+                gauss_points: { type: integer }
+                shear_integration: { type: string, enum: [full, reduced] }
+            beam:
+              type: object
+              additionalProperties: false
+              properties:
+                elements_per_span: { type: integer }
+        track:
+          type: object
+          additionalProperties: false
+          properties:
+            rail_y:
+              type: array
+              description: Lateral positions of the left and right contact lines, m.
+              minItems: 2
+              maxItems: 2
+              items: { type: number }
+        train:
+          type: object
+          description: '`kind: sprung` (default; `cars`, `car_length`, `speed_kmh`) or `kind: moving_forces` (`speed_kmh`, `axles`).'
+          properties:
+            kind: { type: string, enum: [sprung, moving_forces] }
+            cars:
+              description: A paper formation by count, or a list of cars.
+              oneOf:
+                - type: integer
+                  minimum: 1
+                - type: array
+                  items:
+                    type: object
+                    additionalProperties: false
+                    properties:
+                      type: { type: string, enum: [motor, trailer] }
+                      m_c: { type: number }
+                      j_c: { type: number }
+                      m_t: { type: number }
+                      j_t: { type: number }
+                      m_w: { type: number }
+                      k_s: { type: number }
+                      c_s: { type: number }
+                      k_p: { type: number }
+                      c_p: { type: number }
+                      l_c: { type: number }
+                      l_t: { type: number }
+            car_length: { type: number }
+            speed_kmh: { type: number }
+            axles:
+              type: array
+              items:
+                type: object
+                required: [offset, force]
+                additionalProperties: false
+                properties:
+                  offset: { type: number, description: m behind the first axle }
+                  force: { type: number, description: 'N, downward' }
+        irregularity:
+          type: object
+          description: '`kind`: german (default), none, harmonic or profile, with that kind''s fields.'
+          properties:
+            kind: { type: string, enum: [german, none, harmonic, profile] }
+            level: { type: string, enum: [low, high] }
+            seed: { type: integer, minimum: 0 }
+            length: { type: number }
+            omega_min: { type: number }
+            omega_max: { type: number }
+            bands: { type: integer }
+            rails: { type: string, enum: [identical, independent] }
+            amplitude: { type: number }
+            wavelength: { type: number }
+            phase: { type: number }
+            start: { type: number }
+            spacing: { type: number }
+            values:
+              type: array
+              items: { type: number }
+            modulation:
+              type: object
+              nullable: true
+              additionalProperties: false
+              properties:
+                c: { type: number }
+                transition: { type: number }
+        analysis:
+          type: object
+          additionalProperties: false
+          properties:
+            dx: { type: number, description: m per step; or dt }
+            dt: { type: number, description: s }
+            lead_in: { type: number }
+            lead_out: { type: number }
+            tail: { type: number }
+            newmark_beta: { type: number }
+            newmark_gamma: { type: number }
+            solver: { type: string, enum: [direct, modal] }
+        outputs:
+          type: object
+          additionalProperties: false
+          properties:
+            probes:
+              type: array
+              items: { $ref: '#/components/schemas/Probe' }
+            every: { type: integer, minimum: 1 }
+    Probe:
+      type: object
+      required: [span, x, y]
+      properties:
+        span: { type: integer, minimum: 0 }
+        x: { type: number }
+        y: { type: number }
+    ResultsIndex:
+      type: object
+      required: [steps, dt, every, frequencies_hz, rayleigh, series, summary, timing]
+      properties:
+        steps: { type: integer }
+        dt: { type: number }
+        every: { type: integer }
+        frequencies_hz:
+          type: array
+          items: { type: number }
+        rayleigh:
+          type: object
+          required: [a, b]
+          properties:
+            a: { type: number }
+            b: { type: number }
+        series:
+          type: array
+          items: { type: string }
+        summary:
+          type: object
+          additionalProperties: true
+          properties:
+            min_bridge_displacement: { type: number }
+            max_bridge_displacement: { type: number }
+            max_abs_bridge_acceleration: { type: number }
+            max_abs_carbody_acceleration: { type: number, nullable: true }
+            min_contact_force: { type: number }
+            max_contact_force: { type: number }
+            max_unloading_ratio: { type: number }
+        timing:
+          type: object
+          additionalProperties: true
+          properties:
+            assembly_s: { type: number }
+            eigen_s: { type: number }
+            integration_s: { type: number }
+    Series:
+      type: object
+      required: [name, unit, t, columns]
+      properties:
+        name: { type: string }
+        unit: { type: string }
+        t:
+          type: array
+          items: { type: number }
+        columns:
+          type: array
+          items:
+            type: object
+            required: [label, values]
+            properties:
+              label: { type: string }
+              probe: { $ref: '#/components/schemas/Probe' }
+              values:
+                type: array
+                items: { type: number }
+    Extremes:
+      type: object
+      required: [min, t_min, max, t_max]
+      properties:
+        min: { type: number }
+        t_min: { type: number }
+        max: { type: number }
+        t_max: { type: number }
+    Envelopes:
+      type: object
+      required: [probes, cars, contact]
+      properties:
+        probes:
+          type: array
+          items:
+            type: object
+            required: [probe, displacement, acceleration]
+            properties:
+              probe: { $ref: '#/components/schemas/Probe' }
+              displacement: { $ref: '#/components/schemas/Extremes' }
+              acceleration: { $ref: '#/components/schemas/Extremes' }
+        cars:
+          type: array
+          items:
+            type: object
+            required: [car, max_abs_acceleration]
+            properties:
+              car: { type: integer }
+              max_abs_acceleration: { type: number }
+        contact:
+          type: object
+          required: [min_force, max_unloading_ratio]
+          properties:
+            min_force: { type: number }
+            max_unloading_ratio: { type: number }

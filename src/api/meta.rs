@@ -1,0 +1,34 @@
+//! `/healthz` and `/openapi.yaml`.
+
+use axum::Json;
+use axum::extract::State;
+use axum::http::{Method, header};
+use axum::response::IntoResponse;
+use serde_json::{Value, json};
+
+use super::{ApiError, AppState, Route, route};
+
+/// The contract this server implements (checked against [`super::route_table`] by a test).
+const OPENAPI_YAML: &str = include_str!("../../openapi.yaml");
+
+pub(super) fn routes() -> Vec<Route> {
+    vec![
+        route(Method::GET, "/healthz", healthz),
+        route(Method::GET, "/openapi.yaml", openapi),
+    ]
+}
+
+/// `GET /healthz`: 200 when the store answers, 503 otherwise.
+async fn healthz(State(state): State<AppState>) -> Result<Json<Value>, ApiError> {
+    state
+        .jobs
+        .health()
+        .await
+        .map_err(|e| ApiError::Unavailable(e.to_string()))?;
+    Ok(Json(json!({ "status": "ok" })))
+}
+
+/// `GET /openapi.yaml`
+async fn openapi() -> impl IntoResponse {
+    ([(header::CONTENT_TYPE, "application/yaml")], OPENAPI_YAML)
+}

@@ -1,0 +1,21 @@
+//! Errors of the job layer; the HTTP layer maps them to problem responses.
+
+use uuid::Uuid;
+
+use crate::store::StoreError;
+
+#[derive(Debug, thiserror::Error)]
+pub enum JobError {
+    #[error("no job with id {0}")]
+    NotFound(Uuid),
+    #[error("job {job} has no series {name:?}")]
+    UnknownSeries { job: Uuid, name: String },
+    /// The request does not fit the job's state (cancel a finished job,
+    /// delete a running one, results of an unfinished one).
+    #[error("{0}")]
+    Conflict(String),
+    #[error(transparent)]
+    Store(#[from] StoreError),
+    #[error("internal error: {0}")]
+    Internal(String),
+}

@@ -1,0 +1,223 @@
+//! Test harness: a real server on 127.0.0.1 port 0 with a fresh SQLite file
+//! per test, real HTTP through reqwest, the real solver. Waiting is polling
+//! with a deadline, never a fixed sleep.
+
+#![allow(dead_code)] // each test binary uses a different part of this
+
+use std::future::Future;
+use std::net::SocketAddr;
+use std::time::{Duration, Instant};
+
+use reqwest::{Client, Response, StatusCode};
+use serde_json::{Value, json};
+use tbis::app::Server;
+use tbis::config::ServeConfig;
+use tempfile::TempDir;
+
+/// A small beam job that finishes in well under a second.
+pub fn fast_spec() -> Value {
+    json!({
+        "bridge": {"model": "beam", "beam": {"elements_per_span": 16}},
+        "irregularity": {"kind": "none"},
+        "train": {"cars": 2},
+        "analysis": {"dx": 0.5, "lead_in": 10, "lead_out": 10}
+    })
+}
+
+/// A beam job that runs for a few seconds (cancel and crash tests).
+pub fn long_spec() -> Value {
+    json!({
+        "bridge": {"model": "beam", "beam": {"elements_per_span": 16}},
+        "irregularity": {"kind": "none"},
+        "train": {"cars": 2},
+        "analysis": {"dx": 0.005, "lead_in": 300, "lead_out": 300}
+    })
+}
+
+/// How long any wait may take before the test fails.
+pub const PATIENCE: Duration = Duration::from_secs(120);
+
+/// A running in-process server.
+pub struct TestApp {
+    pub addr: SocketAddr,
+    pub client: Client,
+    pub database_url: String,
+    server: Option<Server>,
+    _dir: TempDir,
+}
+
+impl TestApp {
+    /// A server with two workers.
+    pub async fn spawn() -> TestApp {
+        TestApp::spawn_with(2).await
+    }
+
+    /// A server with `workers` workers (0: jobs stay queued).
+    pub async fn spawn_with(workers: u16) -> TestApp {
+        tbis::app::init_telemetry();
+        let dir = tempfile::tempdir().expect("temp dir");
+        let database_url = format!("sqlite://{}", dir.path().join("tbis.db").display());
+        let mut config = ServeConfig::new("127.0.0.1:0".parse().unwrap(), database_url.clone());
+        config.workers = workers;
+        config.poll_interval_ms = 200;
+        let server = Server::start(&config).await.expect("server starts");
+        TestApp {
+            addr: server.local_addr(),
+            client: Client::new(),
+            database_url,
+            server: Some(server),
+            _dir: dir,
+        }
+    }
+
+    pub fn url(&self, path: &str) -> String {
+        format!("http://{}{}", self.addr, path)
+    }
+
+    pub async fn get(&self, path: &str) -> Response {
+        self.client.get(self.url(path)).send().await.expect("GET")
+    }
+
+    pub async fn post_json(&self, path: &str, body: &Value) -> Response {
+        self.client
+            .post(self.url(path))
+            .json(body)
+            .send()
+            .await
+            .expect("POST")
+    }
+
+    pub async fn post_raw(&self, path: &str, body: impl Into<reqwest::Body>) -> Response {
+        self.client
+            .post(self.url(path))
+            .header("content-type", "application/json")
+            .body(body)
+            .send()
+            .await
+            .expect("POST")
+    }
+
+    pub async fn delete(&self, path: &str) -> Response {
+        self.client
+            .delete(self.url(path))
+            .send()
+            .await
+            .expect("DELETE")
+    }
+
+    /// Submits a spec, expects 202, returns the job resource.
+    pub async fn submit(&self, spec: &Value) -> Value {
+        submit(&self.client, self.addr, spec).await
+    }
+
+    /// The job resource.
+    pub async fn job(&self, id: &str) -> Value {
+        job(&self.client, self.addr, id).await
+    }
+
+    /// Polls the job until `done` holds.
+    pub async fn wait_for(&self, id: &str, what: &str, done: impl Fn(&Value) -> bool) -> Value {
+        wait_for(&self.client, self.addr, id, what, done).await
+    }
+
+    /// Polls until the job has `status`.
+    pub async fn wait_status(&self, id: &str, status: &str) -> Value {
+        self.wait_for(id, status, |j| j["status"] == status).await
+    }
+
+    /// Graceful shutdown.
+    pub async fn shutdown(mut self) {
+        if let Some(server) = self.server.take() {
+            server.shutdown().await.expect("clean shutdown");
+        }
+    }
+}
+
+pub async fn submit(client: &Client, addr: SocketAddr, spec: &Value) -> Value {
+    let resp = client
+        .post(format!("http://{addr}/v1/jobs"))
+        .json(spec)
+        .send()
+        .await
+        .expect("POST /v1/jobs");
+    let status = resp.status();
+    let location = resp.headers().get("location").cloned();
+    let body: Value = resp.json().await.expect("JSON body");
+    assert_eq!(status, StatusCode::ACCEPTED, "submit: {body}");
+    let id = body["id"].as_str().expect("id").to_owned();
+    assert_eq!(
+        location.expect("Location header").to_str().unwrap(),
+        format!("/v1/jobs/{id}")
+    );
+    body
+}
+
+pub async fn job(client: &Client, addr: SocketAddr, id: &str) -> Value {
+    let resp = client
+        .get(format!("http://{addr}/v1/jobs/{id}"))
+        .send()
+        .await
+        .expect("GET job");
+    assert_eq!(resp.status(), StatusCode::OK);
+    resp.json().await.expect("JSON job")
+}
+
+pub async fn wait_for(
+    client: &Client,
+    addr: SocketAddr,
+    id: &str,
+    what: &str,
+    done: impl Fn(&Value) -> bool,
+) -> Value {
+    let deadline = Instant::now() + PATIENCE;
+    loop {
+        let j = job(client, addr, id).await;
+        if done(&j) {
+            return j;
+        }
+        let status = j["status"].as_str().unwrap_or_default().to_owned();
+        if ["succeeded", "failed", "cancelled"].contains(&status.as_str())
+            && !what.contains(&status)
+        {
+            panic!("waiting for {what}, but job {id} ended {status}: {j}");
+        }
+        assert!(
+            Instant::now() < deadline,
+            "job {id} not {what} in time: {j}"
+        );
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+}
+
+/// Polls `check` until it gives `Some`, within [`PATIENCE`].
+pub async fn eventually<T, F, Fut>(what: &str, mut check: F) -> T
+where
+    F: FnMut() -> Fut,
+    Fut: Future<Output = Option<T>>,
+{
+    let deadline = Instant::now() + PATIENCE;
+    loop {
+        if let Some(v) = check().await {
+            return v;
+        }
+        assert!(Instant::now() < deadline, "not {what} in time");
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+}
+
+/// Asserts a problem+json response with `status` and returns its body.
+pub async fn expect_problem(resp: Response, status: u16) -> Value {
+    assert_eq!(resp.status().as_u16(), status, "status of {}", resp.url());
+    let content_type = resp
+        .headers()
+        .get("content-type")
+        .map(|v| v.to_str().unwrap().to_owned())
+        .unwrap_or_default();
+    assert_eq!(content_type, "application/problem+json");
+    let body: Value = resp.json().await.expect("problem JSON");
+    assert_eq!(body["status"], status, "{body}");
+    for field in ["type", "title", "detail"] {
+        assert!(body[field].is_string(), "problem without {field}: {body}");
+    }
+    body
+}
