@@ -54,7 +54,9 @@ impl TestApp {
 
     /// A server with `workers` workers (0: jobs stay queued).
     pub async fn spawn_with(workers: u16) -> TestApp {
-        tbis::app::init_telemetry();
+        if std::env::var_os("RUST_LOG").is_some() {
+            tbis::app::init_telemetry();
+        }
         let dir = tempfile::tempdir().expect("temp dir");
         let database_url = format!("sqlite://{}", dir.path().join("tbis.db").display());
         let mut config = ServeConfig::new("127.0.0.1:0".parse().unwrap(), database_url.clone());
