@@ -9,6 +9,11 @@ use chrono::{DateTime, Utc};
 use common::{TestApp, expect_problem, fast_spec, long_spec};
 use serde_json::Value;
 
+/// Equal up to a few ulps (JSON floats parsed by serde_json).
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-12 * a.abs().max(b.abs()).max(1e-300)
+}
+
 fn id_of(job: &Value) -> String {
     job["id"].as_str().unwrap().to_owned()
 }
@@ -26,7 +31,15 @@ async fn a_job_runs_from_submit_to_results() {
     assert!(submitted["error"].is_null());
     // The spec as run: defaults filled in.
     assert_eq!(submitted["spec"]["bridge"]["model"], "beam");
-    assert_eq!(submitted["spec"]["analysis"]["dx"], 0.5);
+    assert_eq!(submitted["spec"]["bridge"]["beam"]["elements_per_span"], 16);
+    assert!(
+        submitted["spec"]["analysis"]["dt"].as_f64().unwrap() > 0.0,
+        "{submitted}"
+    );
+    assert!(
+        submitted["spec"]["train"]["cars"].is_array(),
+        "defaults filled in: {submitted}"
+    );
 
     let done = app.wait_status(&id, "succeeded").await;
     assert_eq!(done["progress"], 1.0);
@@ -103,17 +116,24 @@ async fn a_job_runs_from_submit_to_results() {
     assert_eq!(rows.len(), n.div_ceil(10));
     for (k, row) in rows.iter().enumerate() {
         assert_eq!(row.len(), header.len());
-        assert_eq!(
-            row[0],
-            t[10 * k].as_f64().unwrap(),
+        // The CSV text is exact; serde_json's float parsing may be 1 ulp off.
+        assert!(
+            close(row[0], t[10 * k].as_f64().unwrap()),
             "row {k} is step {}",
             10 * k
         );
-        assert_eq!(row[1], columns[0]["values"][10 * k].as_f64().unwrap());
+        assert!(close(
+            row[1],
+            columns[0]["values"][10 * k].as_f64().unwrap()
+        ));
     }
 
-    // A time window: only from <= t <= to, in order.
-    let (t0, t1) = (t[n / 4].as_f64().unwrap(), t[n / 2].as_f64().unwrap());
+    // A time window: only from <= t <= to, in order (bounds between samples).
+    let at = |i: usize| t[i].as_f64().unwrap();
+    let (t0, t1) = (
+        (at(n / 4 - 1) + at(n / 4)) / 2.0,
+        (at(n / 2) + at(n / 2 + 1)) / 2.0,
+    );
     let window: Value = app
         .get(&format!(
             "/v1/jobs/{id}/results/bridge_displacement?from={t0}&to={t1}"

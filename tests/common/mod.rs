@@ -24,13 +24,15 @@ pub fn fast_spec() -> Value {
     })
 }
 
-/// A beam job that runs for a few seconds (cancel and crash tests).
+/// A beam job that runs for a few seconds (cancel and crash tests): about
+/// 10^6 small steps, every 50th kept.
 pub fn long_spec() -> Value {
     json!({
         "bridge": {"model": "beam", "beam": {"elements_per_span": 16}},
         "irregularity": {"kind": "none"},
         "train": {"cars": 2},
-        "analysis": {"dx": 0.005, "lead_in": 300, "lead_out": 300}
+        "analysis": {"dx": 0.002, "lead_in": 1000, "lead_out": 1000},
+        "outputs": {"every": 50}
     })
 }
 
