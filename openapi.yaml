@@ -226,7 +226,10 @@ paths:
           description: The OpenAPI document the server implements.
           content:
             application/yaml:
-              schema: { type: string }
+              schema:
+                type: object
+                description: An OpenAPI 3 document.
+                required: [openapi, info, paths]
 components:
   parameters:
     JobId:
