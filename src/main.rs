@@ -1,26 +1,21 @@
-use std::path::PathBuf;
+//! `tbis serve` and `tbis run SPEC [--out DIR]`: config -> telemetry -> run.
 
-use clap::{Parser, Subcommand};
+use std::time::Duration;
 
-#[derive(Parser)]
-#[command(version, about = "Train-bridge interaction simulation")]
-struct Cli {
-    #[command(subcommand)]
-    command: Command,
-}
-
-#[derive(Subcommand)]
-enum Command {
-    /// Runs one job in-process and prints its summary.
-    Run {
-        spec: PathBuf,
-        #[arg(long)]
-        out: Option<PathBuf>,
-    },
-}
+use clap::Parser;
+use tbis::config::{Cli, Command};
 
 fn main() -> anyhow::Result<()> {
-    match Cli::parse().command {
-        Command::Run { spec, out } => tbis::cli::run(&spec, out.as_deref()),
+    let cli = Cli::parse();
+    tbis::app::init_telemetry();
+    match cli.command {
+        Command::Serve(config) => {
+            let runtime = tokio::runtime::Runtime::new()?;
+            let result = runtime.block_on(tbis::app::run(config));
+            // A solver that ignores Stop must not hold the process open.
+            runtime.shutdown_timeout(Duration::from_secs(2));
+            result
+        }
+        Command::Run(args) => tbis::cli::run(&args.spec, args.out.as_deref()),
     }
 }
