@@ -116,7 +116,12 @@ impl Worker {
             tokio::select! {
                 _ = &mut wake => {}
                 _ = tokio::time::sleep(self.poll_interval) => {}
-                _ = self.shutdown.changed() => {}
+                changed = self.shutdown.changed() => {
+                    // The sender is gone: nobody can stop us later, so stop now.
+                    if changed.is_err() {
+                        break;
+                    }
+                }
             }
         }
         tracing::debug!("worker stopped");
