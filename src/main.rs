@@ -1,11 +1,24 @@
 //! `tbis serve` and `tbis run SPEC [--out DIR]`: config -> telemetry -> run.
 
+use std::process::ExitCode;
 use std::time::Duration;
 
 use clap::Parser;
 use tbis::config::{Cli, Command};
 
-fn main() -> anyhow::Result<()> {
+fn main() -> ExitCode {
+    // An error here is for a person at a terminal: its message chain, not a
+    // stack trace (which `anyhow` would print under RUST_BACKTRACE).
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(error) => {
+            eprintln!("error: {error:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run() -> anyhow::Result<()> {
     let cli = Cli::parse();
     tbis::app::init_telemetry();
     match cli.command {
