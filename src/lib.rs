@@ -12,6 +12,7 @@ pub mod cli;
 pub mod config;
 pub mod jobs;
 pub mod model;
+pub mod plots;
 pub mod reference;
 pub mod solver;
 pub mod spec;
