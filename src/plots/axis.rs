@@ -26,10 +26,6 @@ impl Scale {
     pub(crate) fn map(&self, v: f64) -> f64 {
         self.p0 + (v - self.d0) / (self.d1 - self.d0) * (self.p1 - self.p0)
     }
-
-    pub(crate) fn domain(&self) -> (f64, f64) {
-        (self.d0, self.d1)
-    }
 }
 
 /// The plot area of a panel in pixels (`y` grows downwards).

@@ -33,6 +33,9 @@ impl<'a> EnvelopeRequest<'a> {
     }
 }
 
+/// Picks the displacement or the acceleration extremes of a probe.
+type Pick = fn(&ProbeEnvelope) -> Extremes;
+
 const MAX_COLOUR: Rgb = Rgb(0xd6, 0x27, 0x28);
 const MIN_COLOUR: Rgb = Rgb(0x1f, 0x77, 0xb4);
 
@@ -61,7 +64,7 @@ pub fn envelope(envelopes: &Envelopes, request: &EnvelopeRequest<'_>) -> Result<
     title(&mut svg, size, &text);
     let ys: Vec<f64> = line.iter().map(|p| p.probe.y).collect();
     let y_domain = padded(ys[0], ys[ys.len() - 1]);
-    let panels: [(&str, &str, fn(&ProbeEnvelope) -> Extremes); 2] = [
+    let panels: [(&str, &str, Pick); 2] = [
         ("displacement", "m", |p| p.displacement),
         ("acceleration", "m/s^2", |p| p.acceleration),
     ];
