@@ -4,7 +4,7 @@
 
 use super::axis::{Area, AxisTitles, Scale, draw_axes, padded};
 use super::colour::Rgb;
-use super::lines::{Legend, Trace, clip, path, title};
+use super::lines::{Legend, clip, path, title};
 use super::svg::{Svg, escape, pretty_unit, px};
 use super::{PlotError, Size};
 use crate::solver::output::{Envelopes, Extremes, ProbeEnvelope};
@@ -105,13 +105,15 @@ pub fn envelope(envelopes: &Envelopes, request: &EnvelopeRequest<'_>) -> Result<
             (&min, &min_t, MIN_COLOUR, "min"),
         ];
         for (j, (points, times, colour, which)) in curves.into_iter().enumerate() {
-            let trace = Trace {
-                label: format!("{quantity} {which}"),
-                t: &[],
-                values: &[],
-                dashed: false,
-            };
-            path(&mut svg, points, xs, vs, 2 * k + j, &trace, colour);
+            let label = format!("{quantity} {which}");
+            path(
+                &mut svg,
+                points,
+                (xs, vs),
+                2 * k + j,
+                &label,
+                (colour, false),
+            );
             markers(&mut svg, points, times, (xs, vs), colour, unit);
         }
         svg.raw(format_args!("</g>\n"));

@@ -191,7 +191,14 @@ fn render(plot: &LinePlot<'_>, column_numbers: Option<&[usize]>) -> Result<Strin
     let colours = trace_colours(&plot.traces);
     for (k, (curve, trace)) in curves.iter().zip(&plot.traces).enumerate() {
         let index = column_numbers.map_or(k, |c| c[k]);
-        path(&mut svg, curve, xs, ys, index, trace, colours[k]);
+        path(
+            &mut svg,
+            curve,
+            (xs, ys),
+            index,
+            &trace.label,
+            (colours[k], trace.dashed),
+        );
     }
     svg.raw(format_args!("</g>\n"));
     legend.draw(
@@ -255,28 +262,27 @@ pub(crate) fn clip(svg: &mut Svg, area: Area, id: &str) {
     ));
 }
 
-/// One data curve as a `<path class="series">`.
+/// One data curve as a `<path class="series">`; `index` is its number in
+/// the request (the column index for a series), for scripts and tests.
 pub(crate) fn path(
     svg: &mut Svg,
     points: &[(f64, f64)],
-    xs: Scale,
-    ys: Scale,
+    (xs, ys): (Scale, Scale),
     index: usize,
-    trace: &Trace<'_>,
-    colour: Rgb,
+    label: &str,
+    (colour, dashed): (Rgb, bool),
 ) {
     let mut d = String::with_capacity(points.len() * 12);
     for (k, &(t, v)) in points.iter().enumerate() {
-        d.push_str(if k == 0 {
-            "M"
-        } else if k == 1 {
-            "L"
-        } else {
-            " "
+        // "M x y L x y x y ...": the repeated line-to is implicit.
+        d.push_str(match k {
+            0 => "M",
+            1 => "L",
+            _ => " ",
         });
         d.push_str(&format!("{} {}", px(xs.map(t)), px(ys.map(v))));
     }
-    let dash = if trace.dashed {
+    let dash = if dashed {
         " stroke-dasharray=\"7 4\""
     } else {
         ""
@@ -284,7 +290,7 @@ pub(crate) fn path(
     svg.raw(format_args!(
         "<path class=\"series\" data-index=\"{index}\" data-label=\"{}\" d=\"{d}\" fill=\"none\" \
          stroke=\"{colour}\" stroke-width=\"1.4\" stroke-linejoin=\"round\"{dash}/>\n",
-        super::svg::escape(&trace.label)
+        super::svg::escape(label)
     ));
 }
 

@@ -77,8 +77,9 @@ pub fn acceleration_map(series: &Series, request: &MapRequest<'_>) -> Result<Str
     };
     let n = range.len();
     let cells = n
-        .min(request.max_time_cells.max(1))
-        .min(area.width() as usize);
+        .min(request.max_time_cells)
+        .min(area.width() as usize)
+        .max(1);
     // Sample index where each time cell starts, and one past the end.
     let starts: Vec<usize> = (0..=cells).map(|k| range.start + k * n / cells).collect();
     let t = &series.t;
