@@ -693,19 +693,7 @@ fn table3(runner: &mut Runner, r: &mut Report) {
         let (ny, nx) = DENSITIES[j];
         for &i in &chis {
             let chi = CHI[i];
-            // Only the one probe is kept, and the run stops when the last axle
-            // leaves the span (lead_out 0): the response at the instant read
-            // is causal, so what comes after it cannot change it.
-            let doc = json!({
-                "name": format!("Table 3: {ny} x {nx}, chi = {chi:.1}"),
-                "bridge": {
-                    "model": "plate",
-                    "width_thickness_ratio": 5.0,
-                    "plate": {"nodes_y": ny, "nodes_x": nx, "support_factor": chi}
-                },
-                "analysis": {"lead_out": 0.0},
-                "outputs": {"probes": [{"span": 0, "x": 16.0, "y": 0.0}]}
-            });
+            let doc = table3_document(ny, nx, chi);
             let outcome = runner.run("generated", doc);
             ours[i][j] = Some(ok(&outcome).map_err(|e| e.to_string()).and_then(|run| {
                 displacement_at_mid_span_arrival(run).map_err(|e| format!("{e:#}"))
@@ -753,6 +741,22 @@ fn table3(runner: &mut Runner, r: &mut Report) {
         r.line(format!("Failed cases: {}.\n", failures.join("; ")));
     }
     r.agreement_placeholder();
+}
+
+/// One case of Table 3. Only the one probe is kept, and the run stops when
+/// the last axle leaves the span (`lead_out` 0): the response at the
+/// instant read is causal, so what comes after it cannot change it.
+fn table3_document(ny: usize, nx: usize, chi: f64) -> Value {
+    json!({
+        "name": format!("Table 3: {ny} x {nx}, chi = {chi:.1}"),
+        "bridge": {
+            "model": "plate",
+            "width_thickness_ratio": 5.0,
+            "plate": {"nodes_y": ny, "nodes_x": nx, "support_factor": chi}
+        },
+        "analysis": {"lead_out": 0.0},
+        "outputs": {"probes": [{"span": 0, "x": 16.0, "y": 0.0}]}
+    })
 }
 
 /// The displacement of the probe at (span 0, x = 16, y = 0) at
@@ -825,5 +829,31 @@ fn run_log(r: &mut Report, records: &[Record]) {
             record.source,
             record.result.replace('|', "\\|")
         ));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_study_spec_is_a_valid_job() {
+        for (file, text) in SPECS {
+            if let Err(e) = Spec::parse(text.as_bytes()) {
+                panic!("{file}: {e:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn table3_cases_are_valid_jobs() {
+        for (ny, nx) in DENSITIES {
+            for chi in CHI {
+                let doc = table3_document(ny, nx, chi).to_string();
+                if let Err(e) = Spec::parse(doc.as_bytes()) {
+                    panic!("{ny} x {nx}, chi = {chi}: {e:?}");
+                }
+            }
+        }
     }
 }
