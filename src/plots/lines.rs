@@ -189,7 +189,12 @@ fn render(plot: &LinePlot<'_>, column_numbers: Option<&[usize]>) -> Result<Strin
         "<g class=\"data\" clip-path=\"url(#plot-area)\">\n"
     ));
     let colours = trace_colours(&plot.traces);
-    for (k, (curve, trace)) in curves.iter().zip(&plot.traces).enumerate() {
+    // Dashed references go on top, where a bundle of solid curves cannot
+    // hide them; the legend keeps the given order.
+    let mut order: Vec<usize> = (0..plot.traces.len()).collect();
+    order.sort_by_key(|&k| plot.traces[k].dashed);
+    for k in order {
+        let (curve, trace) = (&curves[k], &plot.traces[k]);
         let index = column_numbers.map_or(k, |c| c[k]);
         path(
             &mut svg,
@@ -491,7 +496,7 @@ mod tests {
     fn comparisons_draw_dashed_references_and_runs_of_different_lengths() {
         let a = plate_series("bridge_displacement", 1, 1_000);
         let b = plate_series("bridge_displacement", 1, 1_500);
-        let plot = LinePlot {
+        let mut plot = LinePlot {
             title: "speeds".into(),
             y_title: axis_title("bridge_displacement", "m"),
             traces: vec![
@@ -511,12 +516,16 @@ mod tests {
             window: Window::ALL,
             size: Size::default(),
         };
+        // The reference first in the legend, last (on top) in the drawing.
+        plot.traces.swap(0, 1);
         let svg = line_plot(&plot).unwrap();
         let doc = parse(&svg);
         let paths = paths(&doc);
         assert_eq!(paths.len(), 2);
+        assert_eq!(paths[1].attribute("data-label"), Some("beam"));
         assert_eq!(paths[1].attribute("stroke-dasharray"), Some("7 4"));
         assert_eq!(paths[1].attribute("stroke"), Some("#222222"));
+        assert_eq!(texts_of_class(&doc, "legend-label"), ["beam", "plate"]);
     }
 
     #[test]
