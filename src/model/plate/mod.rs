@@ -61,9 +61,11 @@ pub struct PlateParameters {
     pub rbf_q: f64,
     /// `n_g`: Gauss points per direction per background cell (paper: 4).
     pub gauss_points: usize,
-    /// Selective reduced integration of the shear term with
-    /// `max(n_g - 1, 1)` points per direction, against shear locking of thin
-    /// decks (MODEL.md; the paper needs none for `W_t <= 7`).
+    /// Selective reduced integration: the shear term with one point per
+    /// background cell (bending keeps `n_g x n_g`), against shear locking of
+    /// thin decks (MODEL.md; the paper needs none for `W_t <= 7`). `n_g - 1`
+    /// points do not relieve locking with RPIM shape functions at `n_g = 4`
+    /// (`tests/plate.rs`, `thin_deck_locks_and_reduced_shear_integration_relieves_it`).
     pub reduced_shear: bool,
 }
 
@@ -96,9 +98,10 @@ impl PlateParameters {
 /// window (the node index rectangle of the point's support), building it on
 /// first use under a write lock; every later point with the same support
 /// pays only a back-substitution under a read lock. The cache is never
-/// evicted: it holds one entry per window actually touched, which for the
-/// contact lines of a run is about `2 nodes_x` per rail (roughly 100 kB per
-/// rail at 27 x 65). Assembly uses its own short-lived cache, so the Gauss
+/// evicted: it holds one entry per window actually touched, which for a
+/// contact line is about `2 nodes_x` windows (the window changes twice per
+/// cell for `chi = 2.4`) of about 8 kB each: roughly 1 MB per rail at
+/// 27 x 65. Assembly uses its own short-lived cache, so the Gauss
 /// points do not fill this one.
 pub struct PlateSpan {
     params: PlateParameters,
@@ -161,7 +164,7 @@ impl PlateSpan {
             support_factor: params.support_factor,
             gauss_points: params.gauss_points,
             shear_gauss_points: if params.reduced_shear {
-                params.gauss_points.saturating_sub(1).max(1)
+                1
             } else {
                 params.gauss_points
             },
