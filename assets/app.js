@@ -70,9 +70,10 @@ async function api(path, options = {}) {
 }
 
 function jobLabel(job) {
-  return (job.spec && job.spec.name) || job.id.slice(0, 8);
+  return job.name || (job.spec && job.spec.name) || job.id.slice(0, 8);
 }
 
+/** The bridge model; only the full job resource carries the spec, list items do not. */
 function jobModel(job) {
   return (job.spec && job.spec.bridge && job.spec.bridge.model) || '';
 }
@@ -115,8 +116,7 @@ async function refreshJobs() {
     const select = () => selectJob(job.id);
     return el('tr', { class: job.id === state.selected ? 'selected' : null, 'data-status': job.status },
       el('td', {}, el('a', { href: `#job=${job.id}`, title: job.id }, jobLabel(job))),
-      el('td', {}, jobModel(job)),
-      el('td', {}, el('span', { class: `badge ${job.status}` }, job.status)),
+      el('td', {}, el('span', { class: `badge ${job.status}` }, job.cancel_requested ? 'cancelling' : job.status)),
       progressCell(job),
       el('td', {}, formatTime(job.created_at)),
       el('td', {}, ACTIVE.has(job.status)
@@ -281,9 +281,18 @@ function peaksTable(results) {
 }
 
 function figure(src, caption) {
-  return el('figure', {},
-    el('img', { src, alt: caption, loading: 'lazy' }),
-    el('figcaption', {}, caption));
+  const img = el('img', { alt: caption, loading: 'lazy' });
+  const message = el('p', { class: 'errors', role: 'status' });
+  explainFailures(img, message);
+  img.src = src;
+  return el('figure', {}, img, message, el('figcaption', {}, caption));
+}
+
+/** An <img> cannot show a problem+json body: on failure, fetch it to say what went wrong. */
+function explainFailures(img, message) {
+  img.addEventListener('error', async () => {
+    message.textContent = problemText(await api(img.src));
+  });
 }
 
 /**
@@ -311,11 +320,7 @@ async function seriesPlot(id, name, results) {
     message.textContent = '';
     img.src = `/v1/jobs/${id}/plots/${encodeURIComponent(name)}.svg?${query}`;
   };
-  // An <img> cannot show a problem+json body: fetch it to say what went wrong.
-  img.addEventListener('error', async () => {
-    const failed = await api(img.src);
-    message.textContent = problemText(failed);
-  });
+  explainFailures(img, message);
   const form = el('form', { class: 'plot-controls', onsubmit: (e) => { e.preventDefault(); draw(); } },
     el('label', {}, 'Columns ', select),
     el('label', {}, 'From (s) ', from),
