@@ -101,6 +101,29 @@ mod tests {
         assert!(d.iter().all(|p| (t[0]..=t[8_523]).contains(&p.0)));
     }
 
+    proptest::proptest! {
+        /// Whatever the signal and the bucket count: at most two points per
+        /// bucket, every point a sample of the input, the extremes kept.
+        #[test]
+        fn extremes_survive_any_decimation(
+            values in proptest::collection::vec(-1e3f64..1e3, 1..3_000),
+            buckets in 1usize..400,
+        ) {
+            let t: Vec<f64> = (0..values.len()).map(|i| i as f64 * 1e-3).collect();
+            let d = downsample_min_max(&t, &values, buckets);
+            let bound = if values.len() <= 2 * buckets { values.len() } else { 2 * buckets };
+            proptest::prop_assert!(d.len() <= bound);
+            for &(ti, vi) in &d {
+                let i = (ti / 1e-3).round() as usize;
+                proptest::prop_assert_eq!(values[i], vi);
+            }
+            let max = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let min = values.iter().copied().fold(f64::INFINITY, f64::min);
+            proptest::prop_assert!(d.iter().any(|p| p.1 == max));
+            proptest::prop_assert!(d.iter().any(|p| p.1 == min));
+        }
+    }
+
     #[test]
     fn short_series_are_unchanged_and_non_finite_samples_skipped() {
         let t = [0.0, 1.0, 2.0];

@@ -528,6 +528,20 @@ mod tests {
         assert_eq!(texts_of_class(&doc, "legend-label"), ["beam", "plate"]);
     }
 
+    proptest::proptest! {
+        /// Any job name and column label, markup and control characters
+        /// included, still gives well-formed XML with the name in the title.
+        #[test]
+        fn any_text_is_escaped(name in "\\PC{0,40}", label in ".{0,40}") {
+            let mut series = plate_series("bridge_displacement", 1, 50);
+            series.columns[0].label = label;
+            let svg = time_history(&series, &HistoryRequest::new(&name)).unwrap();
+            let doc = parse(&svg);
+            let title = texts_of_class(&doc, "title").concat();
+            proptest::prop_assert!(title.starts_with(&name), "{title:?}");
+        }
+    }
+
     #[test]
     fn a_flat_single_sample_series_still_draws() {
         let mut series = plate_series("bridge_displacement", 1, 1);
