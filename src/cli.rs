@@ -6,6 +6,7 @@ use std::path::Path;
 
 use anyhow::Context;
 
+use crate::plots;
 use crate::solver::{self, Control, SimulationOutput};
 use crate::spec::{Spec, SpecError};
 
@@ -14,6 +15,10 @@ use crate::spec::{Spec, SpecError};
 pub fn run(spec_path: &Path, out: Option<&Path>) -> anyhow::Result<()> {
     let bytes = fs::read(spec_path).with_context(|| format!("reading {}", spec_path.display()))?;
     let spec = Spec::parse(&bytes).map_err(|e| describe(spec_path, e))?;
+    let job = spec
+        .name
+        .clone()
+        .unwrap_or_else(|| spec_path.display().to_string());
     let mut last_tenth = 0;
     let output = solver::simulate(&spec, &mut |fraction| {
         let tenth = (fraction * 10.0) as usize;
@@ -28,7 +33,7 @@ pub fn run(spec_path: &Path, out: Option<&Path>) -> anyhow::Result<()> {
     })?;
     println!("{}", serde_json::to_string_pretty(&output.results)?);
     if let Some(dir) = out {
-        write_outputs(&output, dir)?;
+        write_outputs(&output, &job, dir)?;
         eprintln!("wrote {}", dir.display());
     }
     Ok(())
@@ -52,8 +57,10 @@ fn describe(path: &Path, error: SpecError) -> anyhow::Error {
     }
 }
 
-/// `DIR/results.json`, `DIR/envelopes.json` and `DIR/<series>.csv`.
-pub fn write_outputs(output: &SimulationOutput, dir: &Path) -> anyhow::Result<()> {
+/// `DIR/results.json`, `DIR/envelopes.json`, `DIR/<series>.csv`, and the
+/// plots the service serves: `DIR/<series>.svg`, `DIR/envelope.svg` and, for a
+/// deck with probes across its width, `DIR/acceleration_map.svg`.
+pub fn write_outputs(output: &SimulationOutput, job: &str, dir: &Path) -> anyhow::Result<()> {
     fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     write_json(&dir.join("results.json"), &output.results)?;
     write_json(&dir.join("envelopes.json"), &output.envelopes)?;
@@ -64,8 +71,26 @@ pub fn write_outputs(output: &SimulationOutput, dir: &Path) -> anyhow::Result<()
         let mut w = BufWriter::new(file);
         series.write_csv(&mut w)?;
         w.flush()?;
+        let svg = plots::time_history(series, &plots::HistoryRequest::new(job))?;
+        write_text(&dir.join(format!("{}.svg", series.name)), &svg)?;
+    }
+    let envelope = plots::envelope(&output.envelopes, &plots::EnvelopeRequest::new(job))?;
+    write_text(&dir.join("envelope.svg"), &envelope)?;
+    let acceleration = output
+        .series
+        .iter()
+        .find(|s| s.name == "bridge_acceleration")
+        .expect("every run records bridge_acceleration");
+    // A beam, or a single probe, has no width to map: skip the map, say why.
+    match plots::acceleration_map(acceleration, &plots::MapRequest::new(job)) {
+        Ok(svg) => write_text(&dir.join("acceleration_map.svg"), &svg)?,
+        Err(e) => eprintln!("no acceleration map: {e}"),
     }
     Ok(())
+}
+
+fn write_text(path: &Path, text: &str) -> anyhow::Result<()> {
+    fs::write(path, text).with_context(|| format!("writing {}", path.display()))
 }
 
 fn write_json(path: &Path, value: &impl serde::Serialize) -> anyhow::Result<()> {
