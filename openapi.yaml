@@ -13,6 +13,8 @@ servers:
 tags:
   - name: jobs
   - name: results
+  - name: plots
+  - name: page
   - name: service
 paths:
   /v1/jobs:
@@ -200,6 +202,83 @@ paths:
         '404': { $ref: '#/components/responses/NotFound' }
         '409': { $ref: '#/components/responses/Conflict' }
         '500': { $ref: '#/components/responses/Internal' }
+  /v1/jobs/{id}/plots/envelope.svg:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    get:
+      tags: [plots]
+      operationId: plotEnvelope
+      summary: Envelopes across the width at mid-span, as SVG
+      description: |
+        Two panels, displacement above acceleration: the maximum and the
+        minimum over time of each probe on the fullest line across the
+        width of span 0 (the mid-span line for the default probes),
+        against the probe's `y`. Titled with the job's name (or id).
+      responses:
+        '200': { $ref: '#/components/responses/Svg' }
+        '400': { $ref: '#/components/responses/BadRequest' }
+        '404': { $ref: '#/components/responses/NotFound' }
+        '409': { $ref: '#/components/responses/Conflict' }
+        '422': { $ref: '#/components/responses/Unprocessable' }
+        '500': { $ref: '#/components/responses/Internal' }
+  /v1/jobs/{id}/plots/acceleration_map.svg:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    get:
+      tags: [plots]
+      operationId: plotAccelerationMap
+      summary: Mid-span acceleration across the width against time, as SVG
+      description: |
+        A `y` × time map of `bridge_acceleration` at the probes on the
+        fullest line across the width of span 0, on a diverging colour
+        scale symmetric about zero. Needs probes at two or more positions
+        across the width (a plate job's default probes): a beam job is a
+        422.
+      parameters:
+        - $ref: '#/components/parameters/PlotFrom'
+        - $ref: '#/components/parameters/PlotTo'
+      responses:
+        '200': { $ref: '#/components/responses/Svg' }
+        '400': { $ref: '#/components/responses/BadRequest' }
+        '404': { $ref: '#/components/responses/NotFound' }
+        '409': { $ref: '#/components/responses/Conflict' }
+        '422': { $ref: '#/components/responses/Unprocessable' }
+        '500': { $ref: '#/components/responses/Internal' }
+  /v1/jobs/{id}/plots/{file}:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+      - name: file
+        in: path
+        required: true
+        description: |
+          `<series>.svg`, a name from the result index's `series` followed
+          by `.svg`; a name without `.svg` is a 404. (`envelope.svg` and
+          `acceleration_map.svg` are the plots above.)
+        schema: { type: string }
+        example: bridge_displacement.svg
+    get:
+      tags: [plots]
+      operationId: plotSeries
+      summary: Time history of one series, as SVG
+      description: |
+        One curve (`<path class="series">`) per chosen column against time,
+        the vertical axis titled with the series' quantity and unit, a
+        legend of the column labels, titled with the job's name (or id).
+      parameters:
+        - name: columns
+          in: query
+          description: Comma-separated column indices (from 0); all columns when absent.
+          schema: { type: string, pattern: '^[0-9]+(,[0-9]+)*$' }
+          example: '0,2'
+        - $ref: '#/components/parameters/PlotFrom'
+        - $ref: '#/components/parameters/PlotTo'
+      responses:
+        '200': { $ref: '#/components/responses/Svg' }
+        '400': { $ref: '#/components/responses/BadRequest' }
+        '404': { $ref: '#/components/responses/NotFound' }
+        '409': { $ref: '#/components/responses/Conflict' }
+        '422': { $ref: '#/components/responses/Unprocessable' }
+        '500': { $ref: '#/components/responses/Internal' }
   /healthz:
     get:
       tags: [service]
@@ -230,6 +309,39 @@ paths:
                 type: object
                 description: An OpenAPI 3 document.
                 required: [openapi, info, paths]
+  /:
+    get:
+      tags: [page]
+      operationId: page
+      summary: The web page (submit jobs, follow them, look at their plots)
+      responses:
+        '200':
+          description: The page; it loads `/app.js` and `/style.css`.
+          content:
+            text/html:
+              schema: { type: string }
+  /app.js:
+    get:
+      tags: [page]
+      operationId: pageScript
+      summary: The page's script
+      responses:
+        '200':
+          description: JavaScript.
+          content:
+            text/javascript:
+              schema: { type: string }
+  /style.css:
+    get:
+      tags: [page]
+      operationId: pageStyle
+      summary: The page's style sheet
+      responses:
+        '200':
+          description: CSS.
+          content:
+            text/css:
+              schema: { type: string }
 components:
   parameters:
     JobId:
@@ -238,7 +350,22 @@ components:
       required: true
       description: Job id (UUID); anything else is a 400.
       schema: { type: string, format: uuid }
+    PlotFrom:
+      name: from
+      in: query
+      description: Start of the time window, s (the run's start when absent); must be before `to`.
+      schema: { type: number }
+    PlotTo:
+      name: to
+      in: query
+      description: End of the time window, s (the run's end when absent).
+      schema: { type: number }
   responses:
+    Svg:
+      description: The plot.
+      content:
+        image/svg+xml:
+          schema: { type: string }
     BadRequest:
       description: Malformed JSON body or malformed path parameter.
       content:
@@ -263,7 +390,11 @@ components:
         application/problem+json:
           schema: { $ref: '#/components/schemas/Problem' }
     Unprocessable:
-      description: A well-formed spec that fails validation (with `errors`), or a bad query parameter.
+      description: |
+        A well-formed spec that fails validation (with `errors`), a bad
+        query parameter (an unknown plot column, a time window that is not
+        an interval or holds no samples), or a plot the job's results
+        cannot give (an acceleration map of a beam job).
       content:
         application/problem+json:
           schema: { $ref: '#/components/schemas/Problem' }

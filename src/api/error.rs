@@ -8,6 +8,7 @@ use axum::response::{IntoResponse, Response};
 use serde::Serialize;
 
 use crate::jobs::JobError;
+use crate::plots::PlotError;
 use crate::spec::{Problem, SpecError};
 
 /// Why a request failed.
@@ -23,6 +24,9 @@ pub enum ApiError {
     InvalidSpec(Vec<Problem>),
     /// 422: a query parameter out of range or unknown.
     BadQuery(String),
+    /// 422: the job's results cannot be drawn as the plot asked for (an
+    /// acceleration map of a beam job).
+    Unplottable(String),
     /// 404
     NotFound(String),
     /// 405
@@ -73,6 +77,11 @@ impl ApiError {
                 "invalid-query",
                 "Invalid query parameter",
             ),
+            Unplottable(_) => (
+                StatusCode::UNPROCESSABLE_ENTITY,
+                "unplottable",
+                "These results cannot be drawn as this plot",
+            ),
             NotFound(_) => (StatusCode::NOT_FOUND, "not-found", "Not found"),
             MethodNotAllowed => (
                 StatusCode::METHOD_NOT_ALLOWED,
@@ -119,6 +128,7 @@ impl IntoResponse for ApiError {
             | ApiError::MalformedPath(d)
             | ApiError::PayloadTooLarge(d)
             | ApiError::BadQuery(d)
+            | ApiError::Unplottable(d)
             | ApiError::NotFound(d)
             | ApiError::Conflict(d) => d.clone(),
         };
@@ -160,6 +170,22 @@ impl From<JobError> for ApiError {
             }
             JobError::Conflict(detail) => ApiError::Conflict(detail),
             e @ (JobError::Store(_) | JobError::Internal(_)) => ApiError::Internal(e.to_string()),
+        }
+    }
+}
+
+impl From<PlotError> for ApiError {
+    fn from(e: PlotError) -> Self {
+        match e {
+            e @ (PlotError::UnknownColumn { .. }
+            | PlotError::BadColumnList { .. }
+            | PlotError::InvalidWindow { .. }
+            | PlotError::EmptyWindow { .. }) => ApiError::BadQuery(e.to_string()),
+            e @ (PlotError::NoColumns
+            | PlotError::NoProbes { .. }
+            | PlotError::NotAcrossTheWidth { .. }) => ApiError::Unplottable(e.to_string()),
+            // Stored columns that do not match their times: a broken store.
+            e @ PlotError::MismatchedLengths { .. } => ApiError::Internal(e.to_string()),
         }
     }
 }

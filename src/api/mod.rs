@@ -9,6 +9,8 @@ mod error;
 mod extract;
 mod jobs;
 mod meta;
+mod page;
+mod plots;
 mod results;
 
 use std::time::Duration;
@@ -114,10 +116,16 @@ where
 
 /// Every route the server serves, by resource.
 fn routes() -> Vec<Route> {
-    [jobs::routes(), results::routes(), meta::routes()]
-        .into_iter()
-        .flatten()
-        .collect()
+    [
+        jobs::routes(),
+        results::routes(),
+        plots::routes(),
+        meta::routes(),
+        page::routes(),
+    ]
+    .into_iter()
+    .flatten()
+    .collect()
 }
 
 /// `(method, path)` of every route the server serves.

@@ -19,3 +19,11 @@ pub enum JobError {
     #[error("internal error: {0}")]
     Internal(String),
 }
+
+/// Only stored JSON (written by this program) is parsed in the job layer:
+/// failing to read it back is an internal error.
+impl From<serde_json::Error> for JobError {
+    fn from(e: serde_json::Error) -> Self {
+        JobError::Internal(format!("stored JSON: {e}"))
+    }
+}

@@ -14,6 +14,7 @@ use chrono::Utc;
 use tokio::sync::Notify;
 use uuid::Uuid;
 
+use crate::solver::output::{Column, Envelopes, Series};
 use crate::spec::Spec;
 use crate::store::{CancelOutcome, DeleteOutcome, Store};
 
@@ -186,6 +187,37 @@ impl Jobs {
             })
     }
 
+    /// One series of a succeeded job, decoded for plotting, with the job's label.
+    pub async fn plot_series(&self, id: Uuid, name: &str) -> Result<PlotInput<Series>, JobError> {
+        let job = self.ensure_succeeded(id).await?;
+        let stored =
+            self.store()
+                .series(id, name)
+                .await?
+                .ok_or_else(|| JobError::UnknownSeries {
+                    job: id,
+                    name: name.to_owned(),
+                })?;
+        Ok(PlotInput {
+            label: label(&job),
+            data: Series::try_from(stored)?,
+        })
+    }
+
+    /// The envelopes of a succeeded job, decoded for plotting, with the job's label.
+    pub async fn plot_envelopes(&self, id: Uuid) -> Result<PlotInput<Envelopes>, JobError> {
+        let job = self.ensure_succeeded(id).await?;
+        let text = self
+            .store()
+            .envelopes(id)
+            .await?
+            .ok_or(JobError::NotFound(id))?;
+        Ok(PlotInput {
+            label: label(&job),
+            data: serde_json::from_str(&text)?,
+        })
+    }
+
     /// Whether the store answers.
     pub async fn health(&self) -> Result<(), JobError> {
         Ok(self.store().ping().await?)
@@ -205,10 +237,11 @@ impl Jobs {
         Ok(recovery)
     }
 
-    async fn ensure_succeeded(&self, id: Uuid) -> Result<(), JobError> {
+    /// The job, if it has succeeded; a conflict otherwise.
+    async fn ensure_succeeded(&self, id: Uuid) -> Result<JobRecord, JobError> {
         let job = self.get(id).await?;
         match job.status {
-            JobStatus::Succeeded => Ok(()),
+            JobStatus::Succeeded => Ok(job),
             status => Err(JobError::Conflict(format!(
                 "job {id} is {status}: results exist only once it has succeeded"
             ))),
@@ -221,6 +254,44 @@ impl Jobs {
             .running
             .lock()
             .unwrap_or_else(|poisoned| poisoned.into_inner())
+    }
+}
+
+/// What a plot of a succeeded job is drawn from.
+#[derive(Debug, Clone)]
+pub struct PlotInput<T> {
+    /// The job's name, or its id when it has none (for plot titles).
+    pub label: String,
+    pub data: T,
+}
+
+/// How a job is named to people: its `name`, else its id.
+fn label(job: &JobRecord) -> String {
+    job.name.clone().unwrap_or_else(|| job.id.to_string())
+}
+
+/// A stored series back in the solver's shape (the probes were stored as
+/// JSON by the worker; failing to read them back is a broken store).
+impl TryFrom<StoredSeries> for Series {
+    type Error = JobError;
+    fn try_from(s: StoredSeries) -> Result<Self, JobError> {
+        let columns = s
+            .columns
+            .into_iter()
+            .map(|c| {
+                Ok(Column {
+                    label: c.label,
+                    probe: c.probe.map(serde_json::from_value).transpose()?,
+                    values: c.values,
+                })
+            })
+            .collect::<Result<Vec<_>, JobError>>()?;
+        Ok(Series {
+            name: s.name,
+            unit: s.unit,
+            t: s.t,
+            columns,
+        })
     }
 }
 

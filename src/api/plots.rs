@@ -1,0 +1,107 @@
+//! `/v1/jobs/{id}/plots/...`: SVG plots of a succeeded job's results, drawn
+//! by [`crate::plots`] from the data the results routes serve.
+
+use axum::extract::State;
+use axum::http::{Method, header};
+use axum::response::{IntoResponse, Response};
+use serde::Deserialize;
+use uuid::Uuid;
+
+use super::extract::{ApiPath, ApiQuery};
+use super::{ApiError, AppState, Route, route};
+use crate::plots::{self, EnvelopeRequest, HistoryRequest, MapRequest, Window};
+
+/// The series the acceleration map is drawn from.
+const MAP_SERIES: &str = "bridge_acceleration";
+
+pub(super) fn routes() -> Vec<Route> {
+    vec![
+        // The two fixed names are matched before the `{file}` capture.
+        route(Method::GET, "/v1/jobs/{id}/plots/envelope.svg", envelope),
+        route(
+            Method::GET,
+            "/v1/jobs/{id}/plots/acceleration_map.svg",
+            acceleration_map,
+        ),
+        route(Method::GET, "/v1/jobs/{id}/plots/{file}", time_history),
+    ]
+}
+
+/// An SVG document.
+fn svg(body: String) -> Response {
+    ([(header::CONTENT_TYPE, "image/svg+xml")], body).into_response()
+}
+
+/// `from`/`to`, s: the time window of a map.
+#[derive(Debug, Deserialize)]
+struct WindowQuery {
+    from: Option<f64>,
+    to: Option<f64>,
+}
+
+/// `columns=0,2` (all when absent) and the time window `from`/`to`, s.
+/// (Not `WindowQuery` flattened: `serde(flatten)` reads query numbers as
+/// strings and refuses them.)
+#[derive(Debug, Deserialize)]
+struct HistoryQuery {
+    columns: Option<String>,
+    from: Option<f64>,
+    to: Option<f64>,
+}
+
+/// `GET /v1/jobs/{id}/plots/{series}.svg?columns=0,2&from=t0&to=t1`: a time
+/// history of one series; a file name without `.svg` is a 404.
+async fn time_history(
+    State(state): State<AppState>,
+    ApiPath((id, file)): ApiPath<(Uuid, String)>,
+    ApiQuery(query): ApiQuery<HistoryQuery>,
+) -> Result<Response, ApiError> {
+    let name = file
+        .strip_suffix(".svg")
+        .ok_or_else(|| ApiError::NotFound(format!("no plot {file:?}; plots end in .svg")))?;
+    let columns = query
+        .columns
+        .as_deref()
+        .map(plots::parse_columns)
+        .transpose()?;
+    let input = state.jobs.plot_series(id, name).await?;
+    let request = HistoryRequest {
+        columns: columns.as_deref(),
+        window: Window {
+            from: query.from,
+            to: query.to,
+        },
+        ..HistoryRequest::new(&input.label)
+    };
+    Ok(svg(plots::time_history(&input.data, &request)?))
+}
+
+/// `GET /v1/jobs/{id}/plots/envelope.svg`: displacement and acceleration
+/// envelopes across the width at mid-span of the first span.
+async fn envelope(
+    State(state): State<AppState>,
+    ApiPath(id): ApiPath<Uuid>,
+) -> Result<Response, ApiError> {
+    let input = state.jobs.plot_envelopes(id).await?;
+    let request = EnvelopeRequest::new(&input.label);
+    Ok(svg(plots::envelope(&input.data, &request)?))
+}
+
+/// `GET /v1/jobs/{id}/plots/acceleration_map.svg?from=t0&to=t1`: mid-span
+/// acceleration across the width against time (plate jobs; a beam job has
+/// one probe across the width and is a 422).
+async fn acceleration_map(
+    State(state): State<AppState>,
+    ApiPath(id): ApiPath<Uuid>,
+    ApiQuery(query): ApiQuery<WindowQuery>,
+) -> Result<Response, ApiError> {
+    let input = state.jobs.plot_series(id, MAP_SERIES).await?;
+    let request = MapRequest {
+        window: Window {
+            from: query.from,
+            to: query.to,
+        },
+        ..MapRequest::new(&input.label)
+    };
+    Ok(svg(plots::acceleration_map(&input.data, &request)?))
+}
