@@ -129,7 +129,8 @@ async fn the_server_serves_its_document_and_every_route_is_routed() {
         let url = app.url(
             &path
                 .replace("{id}", id)
-                .replace("{series}", "bridge_displacement"),
+                .replace("{series}", "bridge_displacement")
+                .replace("{file}", "bridge_displacement.svg"),
         );
         let method: reqwest::Method = method.parse().unwrap();
         let resp = app

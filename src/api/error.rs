@@ -228,3 +228,42 @@ pub(super) async fn not_found() -> ApiError {
 pub(super) async fn method_not_allowed() -> ApiError {
     ApiError::MethodNotAllowed
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn status(e: impl Into<ApiError>) -> StatusCode {
+        e.into().describe().0
+    }
+
+    #[test]
+    fn plot_errors_are_the_requests_fault_unless_the_store_is_broken() {
+        let unprocessable = StatusCode::UNPROCESSABLE_ENTITY;
+        for e in [
+            PlotError::UnknownColumn {
+                series: "s".into(),
+                index: 9,
+                count: 2,
+            },
+            PlotError::BadColumnList { input: "x".into() },
+            PlotError::InvalidWindow { from: 2.0, to: 1.0 },
+            PlotError::EmptyWindow { from: 5.0, to: 6.0 },
+            PlotError::NoColumns,
+            PlotError::NoProbes { span: 0 },
+            PlotError::NotAcrossTheWidth {
+                series: "bridge_acceleration".into(),
+                span: 0,
+                rows: 1,
+            },
+        ] {
+            assert_eq!(status(e), unprocessable);
+        }
+        let broken = PlotError::MismatchedLengths {
+            label: "c".into(),
+            values: 1,
+            times: 2,
+        };
+        assert_eq!(status(broken), StatusCode::INTERNAL_SERVER_ERROR);
+    }
+}
