@@ -171,10 +171,12 @@ impl Store {
     }
 
     /// Claims the oldest queued job, atomically (one statement): it becomes
-    /// `running` and its attempt count goes up.
+    /// `running` and its attempt count goes up. `now` is read before the
+    /// statement waits for the write lock, so a job submitted meanwhile may be
+    /// newer than it: `started_at` is never before `created_at`.
     pub async fn claim_next(&self, now: DateTime<Utc>) -> Result<Option<ClaimedJob>, StoreError> {
         let row: Option<ClaimRow> = sqlx::query_as(
-            "UPDATE jobs SET status = 'running', started_at = ?1, heartbeat_at = ?1, \
+            "UPDATE jobs SET status = 'running', started_at = MAX(?1, created_at), heartbeat_at = ?1, \
                  progress = 0, attempts = attempts + 1 \
              WHERE id = (SELECT id FROM jobs WHERE status = 'queued' \
                          ORDER BY created_at, seq LIMIT 1) \

@@ -169,3 +169,17 @@ async fn cancel_and_requeue() {
         CancelOutcome::NotFound
     );
 }
+
+#[tokio::test]
+async fn a_claim_timed_before_a_late_submission_never_starts_it_before_its_creation() {
+    // A worker reads the clock, then waits for the write lock while a job is
+    // submitted: the job must not appear to start before it was created.
+    let (store, _dir) = store().await;
+    let worker_clock = Utc::now();
+    let created = worker_clock + chrono::Duration::milliseconds(5);
+    let id = Uuid::new_v4();
+    store.insert_job(id, None, "{}", created).await.unwrap();
+    store.claim_next(worker_clock).await.unwrap().unwrap();
+    let job = store.get_job(id).await.unwrap().unwrap();
+    assert_eq!(job.started_at, Some(job.created_at));
+}
