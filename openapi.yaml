@@ -513,7 +513,10 @@ components:
                 rbf_alpha: { type: number }
                 rbf_q: { type: number }
                 gauss_points: { type: integer }
-                shear_integration: { type: string, enum: [full, reduced] }
+                shear_integration:
+                  type: string
+                  enum: [full, reduced]
+                  description: '`reduced`: the shear term with one Gauss point per background cell (bending keeps gauss_points), against shear locking of thin decks.'
             beam:
               type: object
               additionalProperties: false
@@ -569,7 +572,17 @@ components:
                   force: { type: number, description: 'N, downward' }
         irregularity:
           type: object
-          description: '`kind`: german (default), none, harmonic or profile, with that kind''s fields.'
+          description: >-
+            `kind`: german (default), none, harmonic or profile, with that kind's fields.
+            `german`: the German vertical spectrum S(O) = A_v O_c^2 / ((O^2 + O_r^2)(O^2 + O_c^2))
+            (the published form, with the O_c^2 factor the paper's Eq. 61 omits), low A_v = 4.032e-7,
+            high 1.080e-6, O_r = 0.0206, O_c = 0.8246 rad/m, by the trigonometric series over `bands`
+            equal bands of [omega_min, omega_max]; phases from ChaCha20 (seed_from_u64(seed); stream 0
+            for the left or both rails, 1 for an independent right rail), stable across releases.
+            The profile of `length` m is centred on the bridge and must cover every wheel for the whole run.
+            `harmonic`: amplitude cos(2 pi x / wavelength + phase). `profile`: samples at start + i spacing,
+            natural cubic spline. `modulation` (Eq. 63): sqrt(c) on the bridge with half-sine transitions
+            of `transition` m; default for german {c: 0.7, transition: 20}, none for the others.
           properties:
             kind: { type: string, enum: [german, none, harmonic, profile] }
             level: { type: string, enum: [low, high] }
@@ -605,7 +618,10 @@ components:
             tail: { type: number }
             newmark_beta: { type: number }
             newmark_gamma: { type: number }
-            solver: { type: string, enum: [direct, modal] }
+            solver:
+              type: string
+              enum: [direct]
+              description: '`direct` (the only one so far): the coupled system integrated in full with the bridge matrices factored once. A modal solver is planned.'
         outputs:
           type: object
           additionalProperties: false
