@@ -8,6 +8,7 @@ use axum::response::{IntoResponse, Response};
 use serde::Serialize;
 
 use crate::jobs::JobError;
+use crate::plots::PlotError;
 use crate::spec::{Problem, SpecError};
 
 /// Why a request failed.
@@ -23,6 +24,9 @@ pub enum ApiError {
     InvalidSpec(Vec<Problem>),
     /// 422: a query parameter out of range or unknown.
     BadQuery(String),
+    /// 422: the job's results cannot be drawn as the plot asked for (an
+    /// acceleration map of a beam job).
+    Unplottable(String),
     /// 404
     NotFound(String),
     /// 405
@@ -73,6 +77,11 @@ impl ApiError {
                 "invalid-query",
                 "Invalid query parameter",
             ),
+            Unplottable(_) => (
+                StatusCode::UNPROCESSABLE_ENTITY,
+                "unplottable",
+                "These results cannot be drawn as this plot",
+            ),
             NotFound(_) => (StatusCode::NOT_FOUND, "not-found", "Not found"),
             MethodNotAllowed => (
                 StatusCode::METHOD_NOT_ALLOWED,
@@ -119,6 +128,7 @@ impl IntoResponse for ApiError {
             | ApiError::MalformedPath(d)
             | ApiError::PayloadTooLarge(d)
             | ApiError::BadQuery(d)
+            | ApiError::Unplottable(d)
             | ApiError::NotFound(d)
             | ApiError::Conflict(d) => d.clone(),
         };
@@ -164,6 +174,22 @@ impl From<JobError> for ApiError {
     }
 }
 
+impl From<PlotError> for ApiError {
+    fn from(e: PlotError) -> Self {
+        match e {
+            e @ (PlotError::UnknownColumn { .. }
+            | PlotError::BadColumnList { .. }
+            | PlotError::InvalidWindow { .. }
+            | PlotError::EmptyWindow { .. }) => ApiError::BadQuery(e.to_string()),
+            e @ (PlotError::NoColumns
+            | PlotError::NoProbes { .. }
+            | PlotError::NotAcrossTheWidth { .. }) => ApiError::Unplottable(e.to_string()),
+            // Stored columns that do not match their times: a broken store.
+            e @ PlotError::MismatchedLengths { .. } => ApiError::Internal(e.to_string()),
+        }
+    }
+}
+
 /// Only stored data is parsed outside the extractors: a failure is ours.
 impl From<serde_json::Error> for ApiError {
     fn from(e: serde_json::Error) -> Self {
@@ -201,4 +227,43 @@ pub(super) async fn not_found() -> ApiError {
 /// Fallback for a known path with a method it does not serve.
 pub(super) async fn method_not_allowed() -> ApiError {
     ApiError::MethodNotAllowed
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn status(e: impl Into<ApiError>) -> StatusCode {
+        e.into().describe().0
+    }
+
+    #[test]
+    fn plot_errors_are_the_requests_fault_unless_the_store_is_broken() {
+        let unprocessable = StatusCode::UNPROCESSABLE_ENTITY;
+        for e in [
+            PlotError::UnknownColumn {
+                series: "s".into(),
+                index: 9,
+                count: 2,
+            },
+            PlotError::BadColumnList { input: "x".into() },
+            PlotError::InvalidWindow { from: 2.0, to: 1.0 },
+            PlotError::EmptyWindow { from: 5.0, to: 6.0 },
+            PlotError::NoColumns,
+            PlotError::NoProbes { span: 0 },
+            PlotError::NotAcrossTheWidth {
+                series: "bridge_acceleration".into(),
+                span: 0,
+                rows: 1,
+            },
+        ] {
+            assert_eq!(status(e), unprocessable);
+        }
+        let broken = PlotError::MismatchedLengths {
+            label: "c".into(),
+            values: 1,
+            times: 2,
+        };
+        assert_eq!(status(broken), StatusCode::INTERNAL_SERVER_ERROR);
+    }
 }
