@@ -8,7 +8,7 @@ use tbis::solver::Control;
 use tbis::solver::coupled::{Problem, Response, integrate};
 use tbis::solver::damping::rayleigh_coefficients;
 use tbis::solver::eigen::lowest_circular_frequencies;
-use tbis::solver::linear::spmv_add;
+use tbis::solver::linear::symmetric_spmv_add;
 use tbis::solver::newmark::Newmark;
 use tbis::solver::output::{Probe, RayleighCoefficients};
 
@@ -142,8 +142,8 @@ fn undamped_free_vibration_after_a_moving_force_conserves_energy() {
         let s = r.final_state;
         let mut ku = vec![0.0; span.dofs()];
         let mut mv = vec![0.0; span.dofs()];
-        spmv_add(span.stiffness(), &s.bridge_displacement, 1.0, &mut ku);
-        spmv_add(span.mass(), &s.bridge_velocity, 1.0, &mut mv);
+        symmetric_spmv_add(span.stiffness(), &s.bridge_displacement, 1.0, &mut ku);
+        symmetric_spmv_add(span.mass(), &s.bridge_velocity, 1.0, &mut mv);
         let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
         0.5 * (dot(&ku, &s.bridge_displacement) + dot(&mv, &s.bridge_velocity))
     };

@@ -9,25 +9,9 @@ use faer::sparse::linalg::cholesky::{
 use faer::sparse::{SparseColMat, Triplet};
 use faer::{Conj, MatMut, Par, Side};
 
-/// `y += alpha * A x` for a CSC matrix with full symmetric (or general) storage.
-pub fn spmv_add(a: &SparseColMat<usize, f64>, x: &[f64], alpha: f64, y: &mut [f64]) {
-    let a = a.as_ref();
-    let rows = a.row_idx();
-    let vals = a.val();
-    for (j, &xj) in x.iter().enumerate() {
-        if xj == 0.0 {
-            continue;
-        }
-        let s = alpha * xj;
-        for p in a.col_range(j) {
-            y[rows[p]] += vals[p] * s;
-        }
-    }
-}
-
 /// `y += alpha * A x` for a *symmetric* CSC matrix in full storage: column `j`
 /// is row `j`, so each entry of `y` is a gathered dot product (sequential
-/// writes, no scatter), about twice as fast as [`spmv_add`] on the plate.
+/// writes, no scatter).
 pub fn symmetric_spmv_add(a: &SparseColMat<usize, f64>, x: &[f64], alpha: f64, y: &mut [f64]) {
     let a = a.as_ref();
     let rows = a.row_idx();
@@ -130,10 +114,6 @@ impl SymmetricFactor {
         })
     }
 
-    pub fn dim(&self) -> usize {
-        self.n
-    }
-
     /// Overwrites `b` with `A^-1 b`.
     pub fn solve_in_place(&self, b: &mut [f64]) {
         let n = self.n;
@@ -229,14 +209,11 @@ mod tests {
         let a = tridiagonal(7);
         let x: Vec<f64> = (0..7).map(|i| (i as f64).sin() + 0.3).collect();
         let mut y = vec![0.0; 7];
-        spmv_add(&a, &x, 2.0, &mut y);
-        let mut y_sym = vec![0.0; 7];
-        symmetric_spmv_add(&a, &x, 2.0, &mut y_sym);
+        symmetric_spmv_add(&a, &x, 2.0, &mut y);
         let dense = a.to_dense();
         for i in 0..7 {
             let expected: f64 = (0..7).map(|j| 2.0 * dense[(i, j)] * x[j]).sum();
             assert!((y[i] - expected).abs() < 1e-12);
-            assert!((y_sym[i] - expected).abs() < 1e-12);
         }
         for ordering in [Ordering::Amd, Ordering::ReverseCuthillMckee] {
             let f = SymmetricFactor::new(&a, ordering).unwrap();
