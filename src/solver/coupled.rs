@@ -202,6 +202,9 @@ struct CoupledSystem<'a> {
     c_v: DMatrix<f64>,
     a_v_inv: DMatrix<f64>,
     contacts: Vec<Contact>,
+    /// `W = G E A_v^-1 E^T G` over all contact points: how the train couples
+    /// two wheels, constant for the run.
+    train_coupling: DMatrix<f64>,
     probe_rows: Vec<(usize, InterpolationRow)>,
 }
 
@@ -247,7 +250,11 @@ impl<'a> CoupledSystem<'a> {
                 },
                 point,
             })
-            .collect();
+            .collect::<Vec<Contact>>();
+        let train_coupling = DMatrix::from_fn(contacts.len(), contacts.len(), |i, j| {
+            let (ci, cj) = (&contacts[i], &contacts[j]);
+            ci.g * cj.g * bogie_dot(&ci.point, &cj.f)
+        });
         let mut probe_rows = Vec::with_capacity(problem.probes.len());
         for probe in &problem.probes {
             let mut row = InterpolationRow::new();
@@ -265,6 +272,7 @@ impl<'a> CoupledSystem<'a> {
             c_v,
             a_v_inv,
             contacts,
+            train_coupling,
             probe_rows,
         })
     }
@@ -432,8 +440,7 @@ impl<'a> CoupledSystem<'a> {
             rhs[i] += dot_row(&set.rows[c], &w.x_b[range]);
             g_ex[i] = ci.g * bogie_dot(&ci.point, x_v0.as_slice());
             for (j, &d) in active.iter().enumerate() {
-                let coupling =
-                    ci.g * self.contacts[d].g * bogie_dot(&ci.point, &self.contacts[d].f);
+                let coupling = self.train_coupling[(c, d)];
                 d_minus_w[(i, j)] = if i == j { ci.d - coupling } else { -coupling };
             }
         }
