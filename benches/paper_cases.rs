@@ -72,10 +72,17 @@ fn peak_rss_mib() -> Option<f64> {
 }
 
 fn main() {
-    let filter: Vec<String> = std::env::args()
-        .skip(1)
-        .filter(|a| !a.starts_with('-'))
-        .collect();
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    // `cargo bench` passes `--bench`; `cargo test --all-targets` does not, and
+    // then only the specs are checked, so the test command never runs the cases.
+    if !args.iter().any(|a| a == "--bench") {
+        for case in CASES {
+            Spec::parse(case.spec.as_bytes()).expect("benchmark specs are valid");
+        }
+        println!("{} benchmark specs parse; run them with `cargo bench`", CASES.len());
+        return;
+    }
+    let filter: Vec<String> = args.into_iter().filter(|a| !a.starts_with('-')).collect();
     println!("| case | steps | median wall (s) | min | max | paper (s) | peak RSS (MiB) |");
     println!("|---|---|---|---|---|---|---|");
     for case in CASES {
