@@ -123,6 +123,47 @@ paths:
         '404': { $ref: '#/components/responses/NotFound' }
         '409': { $ref: '#/components/responses/Conflict' }
         '500': { $ref: '#/components/responses/Internal' }
+  /v1/jobs/{id}/events:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    get:
+      tags: [jobs]
+      operationId: jobEvents
+      summary: The job's status and progress, live (server-sent events)
+      description: |
+        A `text/event-stream`. Each event's `data` is the JSON object
+        `{"status": ..., "progress": ...}` (as in the job resource).
+
+        - `progress`: sent whenever the status or progress changed, at most
+          four times a second; the first one is the state at connection.
+        - `status`: sent once the job has succeeded, failed or been
+          cancelled; then the stream ends.
+        - Comment lines (`:`) keep an idle connection open (every 15 s).
+        - Event ids rise with every change of the job. A client that
+          reconnects with `Last-Event-ID` gets only what changed since; if it
+          already saw the final state the stream ends at once.
+
+        It works whichever process runs the job (the API process reads the
+        database), on SQLite and on PostgreSQL.
+      parameters:
+        - name: Last-Event-ID
+          in: header
+          required: false
+          description: The id of the last event received (a reconnecting client).
+          schema: { type: string }
+      responses:
+        '200':
+          description: The event stream.
+          content:
+            text/event-stream:
+              schema:
+                type: string
+                description: |
+                  Server-sent events, for example
+                  `event: progress`, `id: 7`, `data: {"status":"running","progress":0.42}`.
+        '400': { $ref: '#/components/responses/BadRequest' }
+        '404': { $ref: '#/components/responses/NotFound' }
+        '500': { $ref: '#/components/responses/Internal' }
   /v1/jobs/{id}/results:
     parameters:
       - $ref: '#/components/parameters/JobId'
@@ -283,7 +324,7 @@ paths:
     get:
       tags: [service]
       operationId: health
-      summary: 200 when the store answers
+      summary: 200 when the store answers, with its size and the queue's depth
       responses:
         '200':
           description: Healthy.
@@ -291,9 +332,29 @@ paths:
             application/json:
               schema:
                 type: object
-                required: [status]
+                required: [status, database, queue]
                 properties:
                   status: { type: string, enum: [ok] }
+                  database:
+                    type: object
+                    required: [backend, size_bytes]
+                    properties:
+                      backend: { type: string, enum: [sqlite, postgres] }
+                      size_bytes:
+                        type: integer
+                        minimum: 0
+                        description: |
+                          Bytes the database takes: SQLite `page_count *
+                          page_size` (free pages included: SQLite reuses them,
+                          the file does not shrink), PostgreSQL
+                          `pg_database_size`. Finished jobs can be deleted
+                          after some days with `--retention-days`.
+                  queue:
+                    type: object
+                    required: [queued, running]
+                    properties:
+                      queued: { type: integer, minimum: 0, description: Jobs waiting for a worker. }
+                      running: { type: integer, minimum: 0, description: Jobs held by a worker (under a lease). }
         '503': { $ref: '#/components/responses/Unavailable' }
   /openapi.yaml:
     get:
@@ -451,7 +512,7 @@ components:
         attempts:
           type: integer
           minimum: 0
-          description: Claims so far (more than one after a restart interrupted a run; 3 interrupted runs fail the job).
+          description: Claims so far (more than one after a worker died while running it and its lease expired; 3 such claims fail the job).
         cancel_requested: { type: boolean }
         error: { $ref: '#/components/schemas/JobError' }
         spec:

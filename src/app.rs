@@ -1,9 +1,11 @@
-//! The service: open the store (migrations, recovery), start the worker
-//! pool, serve HTTP, and shut down gracefully.
+//! The processes: `tbis serve` (open the store, start the worker pool,
+//! serve HTTP) and `tbis worker` (the pool alone), each shutting down
+//! gracefully.
 //!
 //! Shutdown order: stop accepting requests and stop claiming; running jobs
-//! are asked to stop and go back to the queue (the next start runs them);
-//! then the pool closes.
+//! are asked to stop and go back to the queue (any worker runs them next);
+//! then the pool closes. A process that dies instead leaves its jobs under
+//! leases that expire (see [`crate::store`]).
 
 use std::future::Future;
 use std::net::SocketAddr;
@@ -15,8 +17,8 @@ use tokio::task::JoinHandle;
 use tracing_subscriber::EnvFilter;
 
 use crate::api::{self, AppState, Cors, HttpSettings};
-use crate::config::ServeConfig;
-use crate::jobs::{Jobs, WorkerPool, WorkerSettings};
+use crate::config::{ServeConfig, WorkerConfig};
+use crate::jobs::{Jobs, WorkerPool};
 use crate::store::Store;
 
 /// Logs to stderr, filtered by `RUST_LOG` (default: info, sqlx quieter).
@@ -38,6 +40,49 @@ pub async fn run(config: ServeConfig) -> anyhow::Result<()> {
     server.run_until(shutdown_signal()).await
 }
 
+/// Runs `tbis worker` until SIGTERM or Ctrl-C: claims and runs jobs, no HTTP.
+pub async fn run_worker(config: WorkerConfig) -> anyhow::Result<()> {
+    let store = Store::connect(&config.database_url)
+        .await
+        .with_context(|| format!("opening the database {}", redact(&config.database_url)))?;
+    let jobs = Jobs::new(store.clone());
+    let (shutdown, stop) = watch::channel(false);
+    let retention = config
+        .retention_days
+        .map(|days| jobs.start_retention(days, stop.clone()));
+    let workers = WorkerPool::start(&jobs, config.worker_settings(), stop);
+    tracing::info!(
+        workers = config.workers,
+        lease_seconds = config.lease_seconds,
+        database = store.backend(),
+        "worker started"
+    );
+    shutdown_signal().await;
+    tracing::info!("shutting down");
+    let _ = shutdown.send(true);
+    workers.join().await;
+    if let Some(retention) = retention {
+        let _ = retention.await;
+    }
+    store.close().await;
+    tracing::info!("stopped");
+    Ok(())
+}
+
+/// A database URL fit for a log line: without its password.
+fn redact(url: &str) -> String {
+    match (url.find("://"), url.rfind('@')) {
+        (Some(scheme), Some(at)) if at > scheme => {
+            let credentials = &url[scheme + 3..at];
+            match credentials.split_once(':') {
+                Some((user, _)) => format!("{}{user}:***{}", &url[..scheme + 3], &url[at..]),
+                None => url.to_owned(),
+            }
+        }
+        _ => url.to_owned(),
+    }
+}
+
 /// A started server: listening, workers running.
 #[derive(Debug)]
 pub struct Server {
@@ -45,19 +90,18 @@ pub struct Server {
     shutdown: watch::Sender<bool>,
     http: JoinHandle<std::io::Result<()>>,
     workers: WorkerPool,
+    retention: Option<JoinHandle<()>>,
     store: Store,
 }
 
 impl Server {
-    /// Opens the store, recovers interrupted jobs, binds, starts the
-    /// workers and the HTTP server.
+    /// Opens the store, binds, starts the workers and the HTTP server.
     pub async fn start(config: &ServeConfig) -> anyhow::Result<Server> {
         let cors = Cors::parse(&config.cors_origin).map_err(anyhow::Error::msg)?;
         let store = Store::connect(&config.database_url)
             .await
-            .with_context(|| format!("opening the database {}", config.database_url))?;
+            .with_context(|| format!("opening the database {}", redact(&config.database_url)))?;
         let jobs = Jobs::new(store.clone());
-        jobs.recover(config.max_attempts).await?;
 
         let listener = TcpListener::bind(config.addr)
             .await
@@ -65,14 +109,10 @@ impl Server {
         let addr = listener.local_addr()?;
 
         let (shutdown, stop) = watch::channel(false);
-        let workers = WorkerPool::start(
-            &jobs,
-            WorkerSettings {
-                workers: usize::from(config.workers),
-                poll_interval: config.poll_interval(),
-            },
-            stop.clone(),
-        );
+        let workers = WorkerPool::start(&jobs, config.worker_settings(), stop.clone());
+        let retention = config
+            .retention_days
+            .map(|days| jobs.start_retention(days, stop.clone()));
         let settings = HttpSettings {
             body_limit: config.body_limit,
             cors,
@@ -86,12 +126,13 @@ impl Server {
                 })
                 .await
         });
-        tracing::info!(%addr, workers = config.workers, database = %config.database_url, "listening");
+        tracing::info!(%addr, workers = config.workers, database = store.backend(), "listening");
         Ok(Server {
             addr,
             shutdown,
             http,
             workers,
+            retention,
             store,
         })
     }
@@ -113,6 +154,9 @@ impl Server {
             Some(result) => {
                 let _ = self.shutdown.send(true);
                 self.workers.join().await;
+                if let Some(retention) = self.retention {
+                    let _ = retention.await;
+                }
                 self.store.close().await;
                 result??;
                 anyhow::bail!("the HTTP server stopped unexpectedly")
@@ -126,6 +170,9 @@ impl Server {
         tracing::info!("shutting down");
         let _ = self.shutdown.send(true);
         self.workers.join().await;
+        if let Some(retention) = self.retention {
+            let _ = retention.await;
+        }
         let http = self.http.await;
         self.store.close().await;
         http??;
@@ -159,5 +206,20 @@ async fn shutdown_signal() {
     tokio::select! {
         _ = ctrl_c => {}
         _ = terminate => {}
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::redact;
+
+    #[test]
+    fn a_logged_url_has_no_password() {
+        assert_eq!(
+            redact("postgres://tbis:s3cret@db:5432/tbis"),
+            "postgres://tbis:***@db:5432/tbis"
+        );
+        assert_eq!(redact("postgres://tbis@db/tbis"), "postgres://tbis@db/tbis");
+        assert_eq!(redact("sqlite://tbis.db"), "sqlite://tbis.db");
     }
 }

@@ -7,6 +7,8 @@ use std::time::Duration;
 
 use clap::{Args, Parser, Subcommand};
 
+use crate::jobs::{LeaseTerms, WorkerSettings};
+
 /// `tbis`: train–bridge interaction simulation.
 #[derive(Debug, Parser)]
 #[command(name = "tbis", version, about)]
@@ -19,6 +21,8 @@ pub struct Cli {
 pub enum Command {
     /// Run the HTTP service and its worker pool.
     Serve(ServeConfig),
+    /// Claim and run jobs from the database, without HTTP (scale-out).
+    Worker(WorkerConfig),
     /// Run one job spec in-process, without a server, and print the summary.
     Run(RunArgs),
 }
@@ -30,11 +34,11 @@ pub struct ServeConfig {
     #[arg(long, env = "TBIS_ADDR", default_value = "127.0.0.1:8080")]
     pub addr: SocketAddr,
 
-    /// SQLite database; the file is created if missing.
+    /// `sqlite://FILE` (created if missing) or `postgres://USER@HOST/DB`.
     #[arg(long, env = "TBIS_DATABASE_URL", default_value = "sqlite://tbis.db")]
     pub database_url: String,
 
-    /// Jobs run at once (0: accept and store jobs but run none).
+    /// Jobs run at once (0: serve the API only; `tbis worker` runs them).
     #[arg(long, env = "TBIS_WORKERS", default_value_t = 2,
           value_parser = clap::value_parser!(u16).range(0..=64))]
     pub workers: u16,
@@ -52,10 +56,69 @@ pub struct ServeConfig {
           value_parser = clap::value_parser!(u64).range(10..))]
     pub poll_interval_ms: u64,
 
-    /// Claims of one job (server stopped while it ran) before it is failed.
+    /// Claims of one job (its worker died while running it) before it is failed.
     #[arg(long, env = "TBIS_MAX_ATTEMPTS", default_value_t = 3,
           value_parser = clap::value_parser!(u32).range(1..))]
     pub max_attempts: u32,
+
+    /// How long a claim holds a job without a heartbeat, s: a dead worker's
+    /// job runs again this long after it died.
+    #[arg(long, env = "TBIS_LEASE_SECONDS", default_value_t = 30,
+          value_parser = clap::value_parser!(u64).range(1..=86_400))]
+    pub lease_seconds: u64,
+
+    /// Delete finished jobs (and their results) this many days after they
+    /// finished; off when not given.
+    #[arg(long, env = "TBIS_RETENTION_DAYS",
+          value_parser = clap::value_parser!(u32).range(1..))]
+    pub retention_days: Option<u32>,
+}
+
+/// Settings of `tbis worker`.
+#[derive(Debug, Clone, Args)]
+pub struct WorkerConfig {
+    /// `sqlite://FILE` (created if missing) or `postgres://USER@HOST/DB`.
+    #[arg(long, env = "TBIS_DATABASE_URL", default_value = "sqlite://tbis.db")]
+    pub database_url: String,
+
+    /// Jobs run at once (one per core is the usual choice).
+    #[arg(long, env = "TBIS_WORKERS", default_value_t = 2,
+          value_parser = clap::value_parser!(u16).range(1..=64))]
+    pub workers: u16,
+
+    /// How often idle workers look for queued jobs besides being woken, ms.
+    #[arg(long, env = "TBIS_POLL_INTERVAL_MS", default_value_t = 1000,
+          value_parser = clap::value_parser!(u64).range(10..))]
+    pub poll_interval_ms: u64,
+
+    /// Claims of one job (its worker died while running it) before it is failed.
+    #[arg(long, env = "TBIS_MAX_ATTEMPTS", default_value_t = 3,
+          value_parser = clap::value_parser!(u32).range(1..))]
+    pub max_attempts: u32,
+
+    /// How long a claim holds a job without a heartbeat, s.
+    #[arg(long, env = "TBIS_LEASE_SECONDS", default_value_t = 30,
+          value_parser = clap::value_parser!(u64).range(1..=86_400))]
+    pub lease_seconds: u64,
+
+    /// Delete finished jobs this many days after they finished; off when not given.
+    #[arg(long, env = "TBIS_RETENTION_DAYS",
+          value_parser = clap::value_parser!(u32).range(1..))]
+    pub retention_days: Option<u32>,
+}
+
+impl WorkerConfig {
+    /// The pool's settings.
+    pub fn worker_settings(&self) -> WorkerSettings {
+        WorkerSettings {
+            workers: usize::from(self.workers),
+            poll_interval: Duration::from_millis(self.poll_interval_ms),
+            lease: LeaseTerms {
+                lease: Duration::from_secs(self.lease_seconds),
+                max_attempts: self.max_attempts,
+            },
+        }
+    }
 }
 
 impl ServeConfig {
@@ -70,12 +133,21 @@ impl ServeConfig {
             body_limit: 8 * 1024 * 1024,
             poll_interval_ms: 1000,
             max_attempts: 3,
+            lease_seconds: 30,
+            retention_days: None,
         }
     }
 
-    /// The poll interval as a [`Duration`].
-    pub fn poll_interval(&self) -> Duration {
-        Duration::from_millis(self.poll_interval_ms)
+    /// The pool's settings.
+    pub fn worker_settings(&self) -> WorkerSettings {
+        WorkerSettings {
+            workers: usize::from(self.workers),
+            poll_interval: Duration::from_millis(self.poll_interval_ms),
+            lease: LeaseTerms {
+                lease: Duration::from_secs(self.lease_seconds),
+                max_attempts: self.max_attempts,
+            },
+        }
     }
 }
 
@@ -103,6 +175,31 @@ mod tests {
         assert_eq!(cfg.database_url, "sqlite://tbis.db");
         assert_eq!(cfg.workers, 2);
         assert!(cfg.cors_origin.is_empty());
+        assert_eq!(cfg.lease_seconds, 30);
+        assert_eq!(cfg.retention_days, None);
+    }
+
+    #[test]
+    fn a_worker_takes_the_database_slots_and_lease() {
+        let cli = Cli::try_parse_from([
+            "tbis",
+            "worker",
+            "--database-url",
+            "postgres://db/tbis",
+            "--workers",
+            "4",
+            "--lease-seconds",
+            "5",
+        ])
+        .unwrap();
+        let Command::Worker(cfg) = cli.command else {
+            panic!("not worker")
+        };
+        let settings = cfg.worker_settings();
+        assert_eq!(settings.workers, 4);
+        assert_eq!(settings.lease.lease, Duration::from_secs(5));
+        assert_eq!(cfg.database_url, "postgres://db/tbis");
+        assert!(Cli::try_parse_from(["tbis", "worker", "--workers", "0"]).is_err());
     }
 
     #[test]

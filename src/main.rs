@@ -1,4 +1,5 @@
-//! `tbis serve` and `tbis run SPEC [--out DIR]`: config -> telemetry -> run.
+//! `tbis serve`, `tbis worker` and `tbis run SPEC [--out DIR]`: config ->
+//! telemetry -> run.
 
 use std::process::ExitCode;
 use std::time::Duration;
@@ -26,6 +27,12 @@ fn run() -> anyhow::Result<()> {
             let runtime = tokio::runtime::Runtime::new()?;
             let result = runtime.block_on(tbis::app::run(config));
             // A solver that ignores Stop must not hold the process open.
+            runtime.shutdown_timeout(Duration::from_secs(2));
+            result
+        }
+        Command::Worker(config) => {
+            let runtime = tokio::runtime::Runtime::new()?;
+            let result = runtime.block_on(tbis::app::run_worker(config));
             runtime.shutdown_timeout(Duration::from_secs(2));
             result
         }

@@ -1,6 +1,7 @@
 //! Nothing accepted is lost: the `tbis` binary as a child process, killed
 //! with SIGKILL mid-job or stopped with SIGTERM, then restarted on the same
-//! database.
+//! database. A killed process's job runs again once its lease (2 s here)
+//! has expired.
 
 mod common;
 
@@ -23,6 +24,8 @@ fn start(db: &Path, workers: u32) -> (Child, SocketAddr) {
             "127.0.0.1:0",
             "--workers",
             &workers.to_string(),
+            "--lease-seconds",
+            "2",
         ])
         .arg("--database-url")
         .arg(format!("sqlite://{}", db.display()))

@@ -18,14 +18,19 @@ pub(super) fn routes() -> Vec<Route> {
     ]
 }
 
-/// `GET /healthz`: 200 when the store answers, 503 otherwise.
+/// `GET /healthz`: 200 with the database's size and the queue's depth when
+/// the store answers, 503 otherwise.
 async fn healthz(State(state): State<AppState>) -> Result<Json<Value>, ApiError> {
-    state
+    let stats = state
         .jobs
         .health()
         .await
         .map_err(|e| ApiError::Unavailable(e.to_string()))?;
-    Ok(Json(json!({ "status": "ok" })))
+    Ok(Json(json!({
+        "status": "ok",
+        "database": { "backend": stats.backend, "size_bytes": stats.size_bytes },
+        "queue": { "queued": stats.queued, "running": stats.running },
+    })))
 }
 
 /// `GET /openapi.yaml`

@@ -6,6 +6,7 @@
 //! that list and the OpenAPI contract test reads it through [`route_table`].
 
 mod error;
+mod events;
 mod extract;
 mod jobs;
 mod meta;
@@ -118,6 +119,7 @@ where
 fn routes() -> Vec<Route> {
     [
         jobs::routes(),
+        events::routes(),
         results::routes(),
         plots::routes(),
         meta::routes(),

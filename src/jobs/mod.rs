@@ -1,5 +1,5 @@
-//! The life of a job: submit, read, cancel, delete, recover, and the worker
-//! pool that claims and runs queued jobs. No numerics (that is
+//! The life of a job: submit, read, cancel, delete, retention, and the
+//! worker pool that claims and runs queued jobs under leases. No numerics (that is
 //! [`crate::solver`]) and no SQL (that is [`crate::store`]).
 
 mod blocking;
@@ -19,10 +19,13 @@ use crate::spec::Spec;
 use crate::store::{CancelOutcome, DeleteOutcome, Store};
 
 pub use crate::store::{
-    JobFailure, JobRecord, JobStatus, Page, Recovery, StoredColumn, StoredSeries,
+    JobFailure, JobRecord, JobStatus, LeaseTerms, Page, StoreStats, StoredColumn, StoredSeries,
 };
 pub use error::JobError;
 pub use worker::{WorkerPool, WorkerSettings};
+
+/// How often retention looks for old finished jobs.
+const RETENTION_PERIOD: std::time::Duration = std::time::Duration::from_secs(3600);
 
 /// The job service: what the HTTP layer and the workers share.
 #[derive(Debug, Clone)]
@@ -218,23 +221,50 @@ impl Jobs {
         })
     }
 
-    /// Whether the store answers.
-    pub async fn health(&self) -> Result<(), JobError> {
-        Ok(self.store().ping().await?)
+    /// Whether the store answers, how big it is and how deep the queue.
+    pub async fn health(&self) -> Result<StoreStats, JobError> {
+        Ok(self.store().stats().await?)
     }
 
-    /// Deals with jobs an earlier process left running (see [`Store::recover`]).
-    pub async fn recover(&self, max_attempts: u32) -> Result<Recovery, JobError> {
-        let recovery = self.store().recover(max_attempts, Utc::now()).await?;
-        if recovery != Recovery::default() {
-            tracing::warn!(
-                requeued = recovery.requeued,
-                failed = recovery.failed,
-                cancelled = recovery.cancelled,
-                "recovered jobs left running by an earlier process"
-            );
+    /// Deletes jobs that finished more than `age` ago, with their results.
+    pub async fn purge_finished(&self, age: chrono::Duration) -> Result<u64, JobError> {
+        let deleted = self
+            .store()
+            .delete_finished_before(Utc::now() - age)
+            .await?;
+        if deleted > 0 {
+            tracing::info!(deleted, "retention: deleted old finished jobs");
         }
-        Ok(recovery)
+        Ok(deleted)
+    }
+
+    /// Purges finished jobs older than `days` now and every hour, until
+    /// `shutdown` becomes true. Every process may run this: deleting is
+    /// idempotent.
+    pub fn start_retention(
+        &self,
+        days: u32,
+        mut shutdown: tokio::sync::watch::Receiver<bool>,
+    ) -> tokio::task::JoinHandle<()> {
+        let jobs = self.clone();
+        let age = chrono::Duration::days(i64::from(days));
+        tokio::spawn(async move {
+            let mut every = tokio::time::interval(RETENTION_PERIOD);
+            loop {
+                tokio::select! {
+                    _ = every.tick() => {
+                        if let Err(e) = jobs.purge_finished(age).await {
+                            tracing::warn!(error = %e, "retention: could not delete old jobs");
+                        }
+                    }
+                    changed = shutdown.changed() => {
+                        if changed.is_err() || *shutdown.borrow() {
+                            break;
+                        }
+                    }
+                }
+            }
+        })
     }
 
     /// The job, if it has succeeded; a conflict otherwise.

@@ -1,9 +1,19 @@
-//! The worker pool: N workers claim queued jobs atomically and run them.
+//! The worker pool: N workers claim jobs atomically and run them under a
+//! lease.
 //!
 //! Each worker registers for the wake-up before it looks for work, then
-//! waits on the wake-up, the poll interval and shutdown. While a job runs,
-//! the worker writes its progress (at most every [`PROGRESS_PERIOD`]) and
-//! forwards cancel requests to the solver's progress callback.
+//! waits on the wake-up (a submit in this process, or PostgreSQL `NOTIFY`
+//! from another), the poll interval and shutdown. While a job runs, the
+//! solver is on the blocking pool and the worker's async loop (which the
+//! solver cannot starve, also during assembly and eigenvalues) sends a
+//! heartbeat: progress when it changed (at most every [`PROGRESS_PERIOD`])
+//! and at least every lease/4, extending the lease. A heartbeat that
+//! updates no row means another worker holds the job now: the run stops
+//! and records nothing.
+//!
+//! A claim is a [`ClaimedJob`]; another kind of claimable task (a sweep
+//! run) needs its own claim statement and an arm in [`Worker::run`], while
+//! the lease loop ([`Worker::execute`]) is the same for every kind.
 
 use std::sync::Arc;
 use std::time::Duration;
@@ -18,7 +28,7 @@ use super::blocking::spawn_blocking_in_span;
 use super::{JobFailure, Jobs, RunControl};
 use crate::solver::{self, Control, SimulationOutput, SolveError};
 use crate::spec::Spec;
-use crate::store::{ClaimedJob, StoreError, StoredColumn, StoredSeries};
+use crate::store::{ClaimedJob, LeaseTerms, StoreError, StoredColumn, StoredSeries};
 
 /// How often a running job's progress is written (at most).
 pub const PROGRESS_PERIOD: Duration = Duration::from_millis(250);
@@ -34,22 +44,35 @@ pub struct WorkerSettings {
     pub workers: usize,
     /// How often idle workers look for work besides being woken.
     pub poll_interval: Duration,
+    /// How long a claim holds a job without a heartbeat, and how many
+    /// claims a job gets.
+    pub lease: LeaseTerms,
 }
 
 /// The running workers.
 #[derive(Debug)]
 pub struct WorkerPool {
     handles: Vec<JoinHandle<()>>,
+    /// The PostgreSQL `LISTEN` task, if any.
+    listener: Option<JoinHandle<()>>,
 }
 
 impl WorkerPool {
     /// Starts `settings.workers` workers; they stop when `shutdown` becomes true.
     pub fn start(jobs: &Jobs, settings: WorkerSettings, shutdown: watch::Receiver<bool>) -> Self {
+        let listener = if settings.workers > 0 {
+            let waker = jobs.clone();
+            jobs.store()
+                .watch_queue(move || waker.inner.wake.notify_one())
+        } else {
+            None
+        };
         let handles = (0..settings.workers)
             .map(|n| {
                 let worker = Worker {
                     jobs: jobs.clone(),
                     poll_interval: settings.poll_interval,
+                    terms: settings.lease,
                     shutdown: shutdown.clone(),
                 };
                 tokio::spawn(
@@ -59,7 +82,7 @@ impl WorkerPool {
                 )
             })
             .collect();
-        WorkerPool { handles }
+        WorkerPool { handles, listener }
     }
 
     /// Waits until every worker has stopped (after shutdown was signalled).
@@ -69,12 +92,16 @@ impl WorkerPool {
                 tracing::error!(error = %e, "a worker ended abnormally");
             }
         }
+        if let Some(listener) = self.listener {
+            listener.abort();
+        }
     }
 }
 
 struct Worker {
     jobs: Jobs,
     poll_interval: Duration,
+    terms: LeaseTerms,
     shutdown: watch::Receiver<bool>,
 }
 
@@ -92,6 +119,8 @@ enum Ending {
     /// The server is stopping: back to the queue.
     Interrupted,
     Failed(JobFailure),
+    /// Another worker holds the job now: nothing to record.
+    LeaseLost,
 }
 
 impl Worker {
@@ -105,7 +134,7 @@ impl Worker {
             if self.stopping() {
                 break;
             }
-            match self.jobs.store().claim_next(Utc::now()).await {
+            match self.jobs.store().claim_next(self.terms, Utc::now()).await {
                 Ok(Some(job)) => {
                     self.run_job(job).await;
                     continue;
@@ -176,9 +205,12 @@ impl Worker {
         });
         tokio::pin!(solve);
 
-        let mut ticker = tokio::time::interval(PROGRESS_PERIOD);
+        let lease = self.terms.lease;
+        let beat_every = lease / 4;
+        let mut ticker = tokio::time::interval(PROGRESS_PERIOD.min(beat_every));
         ticker.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
         let mut written = 0.0;
+        let mut last_beat = tokio::time::Instant::now();
         let mut interrupted = false;
         let mut deadline = None;
         let outcome = loop {
@@ -186,13 +218,32 @@ impl Worker {
                 outcome = &mut solve => break Some(outcome),
                 _ = ticker.tick() => {
                     let fraction = control.progress();
-                    if fraction != written {
-                        written = fraction;
-                        self.write_progress(job, fraction, &control).await;
+                    if fraction == written && last_beat.elapsed() < beat_every {
+                        continue;
+                    }
+                    match self.heartbeat(job, fraction).await {
+                        Beat::Held { cancel } => {
+                            written = fraction;
+                            last_beat = tokio::time::Instant::now();
+                            if cancel {
+                                control.request_stop();
+                            }
+                        }
+                        Beat::Lost => {
+                            tracing::warn!("the lease was lost (another worker may hold the job); stopping the run");
+                            control.request_stop();
+                            return Ending::LeaseLost;
+                        }
+                        Beat::Failed if last_beat.elapsed() >= lease => {
+                            tracing::warn!("no heartbeat for a whole lease; giving the run up");
+                            control.request_stop();
+                            return Ending::LeaseLost;
+                        }
+                        Beat::Failed => {}
                     }
                 }
                 _ = self.shutdown.changed(), if !interrupted => {
-                    tracing::info!("server stopping: asking the solver to stop");
+                    tracing::info!("stopping: asking the solver to stop");
                     interrupted = true;
                     control.request_stop();
                     deadline = Some(Box::pin(tokio::time::sleep(SHUTDOWN_GRACE)));
@@ -225,27 +276,31 @@ impl Worker {
         }
     }
 
-    async fn write_progress(&self, job: &ClaimedJob, fraction: f64, control: &RunControl) {
+    /// Extends the lease and writes the progress.
+    async fn heartbeat(&self, job: &ClaimedJob, fraction: f64) -> Beat {
         match self
             .jobs
             .store()
-            .write_progress(job.id, job.attempt, fraction, Utc::now())
+            .heartbeat(job.id, job.attempt, fraction, self.terms.lease)
             .await
         {
-            Ok(Some(true)) => control.request_stop(),
-            Ok(Some(false)) => {}
-            Ok(None) => {
-                tracing::warn!("the job is no longer this attempt's; stopping the solver");
-                control.request_stop();
+            Ok(Some(cancel)) => Beat::Held { cancel },
+            Ok(None) => Beat::Lost,
+            // A busy database must not stop the run while the lease lasts.
+            Err(e) => {
+                tracing::warn!(error = %e, "heartbeat failed");
+                Beat::Failed
             }
-            // Progress is advisory: a busy database must not stop the run.
-            Err(e) => tracing::warn!(error = %e, "could not write progress"),
         }
     }
 
     /// Writes how the run ended, retrying a busy database a few times. If
-    /// it still fails the job stays `running` and the next start re-queues it.
+    /// it still fails the job stays `running` until its lease expires, and
+    /// then another worker runs it again.
     async fn record(&self, job: &ClaimedJob, ending: Ending) {
+        if matches!(ending, Ending::LeaseLost) {
+            return;
+        }
         let store = self.jobs.store();
         let mut delay = Duration::from_millis(100);
         for attempt in 1..=4 {
@@ -268,6 +323,7 @@ impl Worker {
                 Ending::Failed(failure) => {
                     store.finish_failed(job.id, job.attempt, failure, now).await
                 }
+                Ending::LeaseLost => return,
             };
             match written {
                 Ok(true) => {
@@ -278,6 +334,7 @@ impl Worker {
                         Ending::Failed(f) => {
                             tracing::warn!(title = %f.title, detail = %f.detail, "job failed")
                         }
+                        Ending::LeaseLost => {}
                     }
                     return;
                 }
@@ -291,11 +348,21 @@ impl Worker {
                     delay *= 4;
                 }
                 Err(e) => {
-                    tracing::error!(error = %e, "could not record the job's ending; it stays running until the next start");
+                    tracing::error!(error = %e, "could not record the job's ending; it runs again once its lease expires");
                 }
             }
         }
     }
+}
+
+/// What a heartbeat found.
+enum Beat {
+    /// The lease was extended; whether a cancel was requested.
+    Held { cancel: bool },
+    /// No row matched: the attempt no longer owns the job.
+    Lost,
+    /// The database did not answer.
+    Failed,
 }
 
 /// Removes a run from the registry when it ends, however it ends.

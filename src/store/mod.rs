@@ -1,31 +1,38 @@
-//! SQLite persistence (sqlx only): jobs, their results and series.
+//! Persistence (sqlx only): jobs, their results and series, in SQLite (the
+//! default, no setup) or PostgreSQL (many processes on many machines).
 //!
-//! Row types stay private to this module; callers see [`JobRecord`],
-//! [`ClaimedJob`] and [`StoredSeries`]. Every state change of a job is a
-//! single statement or one transaction, so a `kill -9` at any moment leaves
-//! the database in a state [`Store::recover`] understands.
+//! [`Store`] is one interface over the two implementations, chosen by the
+//! database URL; each has its own migrations (`migrations/sqlite`,
+//! `migrations/postgres`) and the same column layout. Row types stay
+//! private to each; callers see [`JobRecord`], [`ClaimedJob`] and
+//! [`StoredSeries`]. Every state change of a job is a single statement or
+//! one transaction, so a `kill -9` at any moment leaves a queued, running or
+//! finished job. A running job is held by a lease (`lease_until`, on the
+//! database's clock) that its worker's heartbeat extends; once it has
+//! expired any worker may claim the job again.
 
 mod blob;
-mod jobs;
-mod results;
+mod postgres;
+mod sqlite;
 
 use std::str::FromStr;
 use std::time::Duration;
 
-use chrono::{DateTime, SecondsFormat, Utc};
+use chrono::{DateTime, Utc};
 use serde::{Deserialize, Serialize};
-use sqlx::SqlitePool;
-use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePoolOptions, SqliteSynchronous};
+use tokio::task::JoinHandle;
 use uuid::Uuid;
 
-pub use jobs::{CancelOutcome, DeleteOutcome, Page, Recovery};
-pub use results::{StoredColumn, StoredSeries};
+pub use postgres::PgStore;
+pub use sqlite::SqliteStore;
 
 /// Why the store could not answer.
 #[derive(Debug, thiserror::Error)]
 pub enum StoreError {
     #[error("database error: {0}")]
     Database(#[from] sqlx::Error),
+    #[error("unsupported database URL {0:?}: use sqlite://FILE or postgres://...")]
+    Url(String),
     #[error("migration failed: {0}")]
     Migrate(#[from] sqlx::migrate::MigrateError),
     /// A stored value that this code did not write (a corrupt or foreign row).
@@ -116,6 +123,8 @@ pub struct JobRecord {
     pub attempts: u32,
     pub cancel_requested: bool,
     pub error: Option<JobFailure>,
+    /// Goes up with every change of status or progress (event stream ids).
+    pub revision: i64,
 }
 
 /// A job a worker has just claimed: what it needs to run it.
@@ -128,51 +137,317 @@ pub struct ClaimedJob {
     pub attempt: u32,
 }
 
-/// The SQLite database of the service: a connection pool.
+/// One series as stored: `t` and one column per probe, car or contact point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StoredSeries {
+    pub name: String,
+    pub unit: String,
+    /// s
+    pub t: Vec<f64>,
+    pub columns: Vec<StoredColumn>,
+}
+
+/// One column of a [`StoredSeries`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct StoredColumn {
+    pub label: String,
+    /// The probe a bridge column belongs to, as JSON (`{span, x, y}`).
+    pub probe: Option<serde_json::Value>,
+    pub values: Vec<f64>,
+}
+
+/// One page of a newest-first listing.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Page {
+    pub jobs: Vec<JobRecord>,
+    /// `seq` to continue below, when there are more.
+    pub next_before: Option<i64>,
+}
+
+impl Page {
+    /// A page from up to `limit + 1` rows: the extra row says there is more.
+    fn from_rows(mut jobs: Vec<JobRecord>, limit: u32) -> Page {
+        let next_before = if jobs.len() > limit as usize {
+            jobs.truncate(limit as usize);
+            jobs.last().map(|j| j.seq)
+        } else {
+            None
+        };
+        Page { jobs, next_before }
+    }
+}
+
+/// What a cancel request did.
+#[derive(Debug, Clone, PartialEq)]
+pub enum CancelOutcome {
+    /// It was queued and is now cancelled.
+    Cancelled(JobRecord),
+    /// It is running; the worker has been asked to stop.
+    Requested(JobRecord),
+    /// It had already finished with this status.
+    AlreadyFinished(JobStatus),
+    NotFound,
+}
+
+/// What a delete did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DeleteOutcome {
+    Deleted,
+    /// Queued or running: not deleted.
+    NotFinished(JobStatus),
+    NotFound,
+}
+
+/// How a claim holds a job: the lease length and how many claims a job
+/// gets before a lost lease fails it instead of re-queueing it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LeaseTerms {
+    pub lease: Duration,
+    pub max_attempts: u32,
+}
+
+/// What `GET /healthz` tells about the store.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct StoreStats {
+    /// `sqlite` or `postgres`.
+    pub backend: &'static str,
+    /// Bytes on disk: SQLite `page_count * page_size`, PostgreSQL
+    /// `pg_database_size`.
+    pub size_bytes: i64,
+    pub queued: i64,
+    pub running: i64,
+}
+
+/// The failure written when a lease expires on a job's last attempt.
+fn abandoned(attempts: u32, max_attempts: u32) -> JobFailure {
+    JobFailure {
+        title: "abandoned after repeated interruptions".to_owned(),
+        detail: format!(
+            "the worker running this job stopped without finishing it {attempts} times \
+             (the limit is {max_attempts}); it will not be retried"
+        ),
+    }
+}
+
+/// The database of the service: SQLite or PostgreSQL, by URL.
 #[derive(Debug, Clone)]
-pub struct Store {
-    pool: SqlitePool,
+pub enum Store {
+    Sqlite(SqliteStore),
+    Postgres(PgStore),
+}
+
+/// Calls the same method on whichever implementation this is.
+macro_rules! dispatch {
+    ($self:ident, $s:ident => $call:expr) => {
+        match $self {
+            Store::Sqlite($s) => $call,
+            Store::Postgres($s) => $call,
+        }
+    };
 }
 
 impl Store {
-    /// Opens (creating if missing) the database at `url`, in WAL mode, and
-    /// applies the migrations.
+    /// Opens the database at `url` (`sqlite://FILE`, created if missing, or
+    /// `postgres://...`) and applies its migrations.
     pub async fn connect(url: &str) -> Result<Store, StoreError> {
-        let options = SqliteConnectOptions::from_str(url)?
-            .create_if_missing(true)
-            .journal_mode(SqliteJournalMode::Wal)
-            .synchronous(SqliteSynchronous::Normal)
-            .foreign_keys(true)
-            .busy_timeout(Duration::from_secs(5));
-        let pool = SqlitePoolOptions::new()
-            .max_connections(8)
-            .connect_with(options)
-            .await?;
-        sqlx::migrate!("./migrations").run(&pool).await?;
-        Ok(Store { pool })
+        if url.starts_with("postgres://") || url.starts_with("postgresql://") {
+            Ok(Store::Postgres(PgStore::connect(url).await?))
+        } else if url.starts_with("sqlite:") {
+            Ok(Store::Sqlite(SqliteStore::connect(url).await?))
+        } else {
+            Err(StoreError::Url(url.to_owned()))
+        }
+    }
+
+    /// `sqlite` or `postgres`.
+    pub fn backend(&self) -> &'static str {
+        match self {
+            Store::Sqlite(_) => "sqlite",
+            Store::Postgres(_) => "postgres",
+        }
     }
 
     /// Answers when the database does (`GET /healthz`).
     pub async fn ping(&self) -> Result<(), StoreError> {
-        sqlx::query("SELECT 1").execute(&self.pool).await?;
-        Ok(())
+        dispatch!(self, s => s.ping().await)
+    }
+
+    /// Size and queue depth (`GET /healthz`).
+    pub async fn stats(&self) -> Result<StoreStats, StoreError> {
+        dispatch!(self, s => s.stats().await)
     }
 
     /// Closes every connection (after the workers stopped).
     pub async fn close(&self) {
-        self.pool.close().await;
+        dispatch!(self, s => s.close().await)
     }
-}
 
-/// Fixed-width RFC 3339 (microseconds, `Z`), so that text order is time order.
-fn timestamp(t: DateTime<Utc>) -> String {
-    t.to_rfc3339_opts(SecondsFormat::Micros, true)
-}
+    /// Calls `wake` whenever a job becomes claimable in another process
+    /// (PostgreSQL `LISTEN`); `None` on SQLite, where workers poll.
+    pub fn watch_queue(&self, wake: impl Fn() + Send + 'static) -> Option<JoinHandle<()>> {
+        match self {
+            Store::Sqlite(_) => None,
+            Store::Postgres(s) => Some(s.watch_queue(wake)),
+        }
+    }
 
-fn parse_timestamp(s: &str) -> Result<DateTime<Utc>, StoreError> {
-    DateTime::parse_from_rfc3339(s)
-        .map(|t| t.with_timezone(&Utc))
-        .map_err(|e| StoreError::Corrupt(format!("timestamp {s:?}: {e}")))
+    /// Stores a new queued job.
+    pub async fn insert_job(
+        &self,
+        id: Uuid,
+        name: Option<&str>,
+        spec_json: &str,
+        now: DateTime<Utc>,
+    ) -> Result<JobRecord, StoreError> {
+        dispatch!(self, s => s.insert_job(id, name, spec_json, now).await)
+    }
+
+    /// One job, if it exists.
+    pub async fn get_job(&self, id: Uuid) -> Result<Option<JobRecord>, StoreError> {
+        dispatch!(self, s => s.get_job(id).await)
+    }
+
+    /// Up to `limit` jobs, newest first, optionally of one status, below
+    /// `before` (a `seq` from an earlier page).
+    pub async fn list_jobs(
+        &self,
+        status: Option<JobStatus>,
+        before: Option<i64>,
+        limit: u32,
+    ) -> Result<Page, StoreError> {
+        dispatch!(self, s => s.list_jobs(status, before, limit).await)
+    }
+
+    /// Claims the oldest claimable job: queued, or running under an expired
+    /// lease with attempts left (one statement). It becomes `running` under
+    /// a new lease and its attempt count goes up. Expired jobs with no
+    /// attempts left are failed first (cancelled, if a cancel was asked).
+    pub async fn claim_next(
+        &self,
+        terms: LeaseTerms,
+        now: DateTime<Utc>,
+    ) -> Result<Option<ClaimedJob>, StoreError> {
+        dispatch!(self, s => {
+            s.expire_exhausted(terms.max_attempts, now).await?;
+            s.claim_next(terms.lease, terms.max_attempts, now).await
+        })
+    }
+
+    /// Extends the lease of a running attempt and records its progress.
+    /// Returns whether a cancel was requested, or `None` when the attempt no
+    /// longer owns the job (the lease was lost).
+    pub async fn heartbeat(
+        &self,
+        id: Uuid,
+        attempt: u32,
+        progress: f64,
+        lease: Duration,
+    ) -> Result<Option<bool>, StoreError> {
+        let progress = if progress.is_finite() {
+            progress.clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        dispatch!(self, s => s.heartbeat(id, attempt, progress, lease).await)
+    }
+
+    /// Marks a running attempt succeeded and stores its results, in one
+    /// transaction. `false` when the attempt no longer owns the job.
+    pub async fn finish_succeeded(
+        &self,
+        id: Uuid,
+        attempt: u32,
+        results_json: &str,
+        envelopes_json: &str,
+        series: &[StoredSeries],
+        now: DateTime<Utc>,
+    ) -> Result<bool, StoreError> {
+        dispatch!(self, s => s.finish_succeeded(id, attempt, results_json, envelopes_json, series, now).await)
+    }
+
+    /// Marks a running attempt failed. `false` when it no longer owns the job.
+    pub async fn finish_failed(
+        &self,
+        id: Uuid,
+        attempt: u32,
+        failure: &JobFailure,
+        now: DateTime<Utc>,
+    ) -> Result<bool, StoreError> {
+        dispatch!(self, s => s.finish_failed(id, attempt, failure, now).await)
+    }
+
+    /// Marks a running attempt cancelled (its solver stopped on request).
+    pub async fn finish_cancelled(
+        &self,
+        id: Uuid,
+        attempt: u32,
+        now: DateTime<Utc>,
+    ) -> Result<bool, StoreError> {
+        dispatch!(self, s => s.finish_cancelled(id, attempt, now).await)
+    }
+
+    /// Gives a running attempt back to the queue because its worker is
+    /// stopping (not the job's fault: the attempt is not counted), or
+    /// cancels it if a cancel was requested meanwhile.
+    pub async fn requeue(
+        &self,
+        id: Uuid,
+        attempt: u32,
+        now: DateTime<Utc>,
+    ) -> Result<bool, StoreError> {
+        dispatch!(self, s => s.requeue(id, attempt, now).await)
+    }
+
+    /// Cancels a queued job at once, or asks the worker of a running one to
+    /// stop (one statement).
+    pub async fn request_cancel(
+        &self,
+        id: Uuid,
+        now: DateTime<Utc>,
+    ) -> Result<CancelOutcome, StoreError> {
+        let job = dispatch!(self, s => s.request_cancel(id, now).await)?;
+        match job {
+            Some(job) if job.status == JobStatus::Cancelled => Ok(CancelOutcome::Cancelled(job)),
+            Some(job) => Ok(CancelOutcome::Requested(job)),
+            None => Ok(match self.get_job(id).await? {
+                Some(job) => CancelOutcome::AlreadyFinished(job.status),
+                None => CancelOutcome::NotFound,
+            }),
+        }
+    }
+
+    /// Deletes a finished job with its results (one statement; the results
+    /// and series go by `ON DELETE CASCADE`).
+    pub async fn delete_job(&self, id: Uuid) -> Result<DeleteOutcome, StoreError> {
+        if dispatch!(self, s => s.delete_finished(id).await)? {
+            return Ok(DeleteOutcome::Deleted);
+        }
+        Ok(match self.get_job(id).await? {
+            Some(job) => DeleteOutcome::NotFinished(job.status),
+            None => DeleteOutcome::NotFound,
+        })
+    }
+
+    /// Deletes every job that finished before `cutoff`, with its results
+    /// (retention). Returns how many.
+    pub async fn delete_finished_before(&self, cutoff: DateTime<Utc>) -> Result<u64, StoreError> {
+        dispatch!(self, s => s.delete_finished_before(cutoff).await)
+    }
+
+    /// The body of `GET /v1/jobs/{id}/results` (JSON text), once stored.
+    pub async fn results_index(&self, id: Uuid) -> Result<Option<String>, StoreError> {
+        dispatch!(self, s => s.results_index(id).await)
+    }
+
+    /// The body of `GET /v1/jobs/{id}/envelopes` (JSON text), once stored.
+    pub async fn envelopes(&self, id: Uuid) -> Result<Option<String>, StoreError> {
+        dispatch!(self, s => s.envelopes(id).await)
+    }
+
+    /// One stored series with all its columns, if the job has it.
+    pub async fn series(&self, id: Uuid, name: &str) -> Result<Option<StoredSeries>, StoreError> {
+        dispatch!(self, s => s.series(id, name).await)
+    }
 }
 
 #[cfg(test)]

@@ -1,14 +1,101 @@
-//! The store against a real SQLite file.
+//! The store contract: every test runs against SQLite (a fresh file) and
+//! PostgreSQL (a fresh database in the cluster `TBIS_TEST_POSTGRES_URL`
+//! names; `.ci/postgres.sh` starts one). Without that variable the
+//! PostgreSQL half is skipped with a message, except under CI, where it fails.
+
+use std::time::Duration;
 
 use chrono::Utc;
 use uuid::Uuid;
 
 use super::*;
 
-async fn store() -> (Store, tempfile::TempDir) {
+/// A store and what keeps its database alive.
+struct Db {
+    store: Store,
+    _dir: Option<tempfile::TempDir>,
+}
+
+async fn sqlite() -> Db {
     let dir = tempfile::tempdir().unwrap();
     let url = format!("sqlite://{}", dir.path().join("t.db").display());
-    (Store::connect(&url).await.unwrap(), dir)
+    Db {
+        store: Store::connect(&url).await.unwrap(),
+        _dir: Some(dir),
+    }
+}
+
+/// A fresh database on the test cluster, or `None` (skipped) outside CI.
+async fn postgres(test: &str) -> Option<Db> {
+    let Ok(admin) = std::env::var("TBIS_TEST_POSTGRES_URL") else {
+        assert!(
+            std::env::var("CI").as_deref() != Ok("true"),
+            "CI must run the PostgreSQL store tests: set TBIS_TEST_POSTGRES_URL (.ci/postgres.sh)"
+        );
+        eprintln!(
+            "SKIPPED: PostgreSQL half of store::{test}: TBIS_TEST_POSTGRES_URL is not set \
+             (start a cluster with .ci/postgres.sh)"
+        );
+        return None;
+    };
+    let name = format!("tbis_test_{}", Uuid::new_v4().simple());
+    let mut conn = <sqlx::PgConnection as sqlx::Connection>::connect(&admin)
+        .await
+        .expect("the test cluster answers");
+    sqlx::query(sqlx::AssertSqlSafe(format!("CREATE DATABASE {name}")))
+        .execute(&mut conn)
+        .await
+        .unwrap();
+    let (base, _) = admin.rsplit_once('/').expect("a URL with a database");
+    Some(Db {
+        store: Store::connect(&format!("{base}/{name}")).await.unwrap(),
+        _dir: None,
+    })
+}
+
+/// Each test once per backend.
+macro_rules! contract {
+    ($($name:ident),* $(,)?) => {
+        mod on_sqlite {
+            $( #[tokio::test] async fn $name() { super::$name(super::sqlite().await).await } )*
+        }
+        mod on_postgres {
+            $(
+                #[tokio::test]
+                async fn $name() {
+                    if let Some(db) = super::postgres(stringify!($name)).await {
+                        super::$name(db).await
+                    }
+                }
+            )*
+        }
+    };
+}
+
+contract!(
+    claims_are_oldest_first_and_never_shared,
+    the_oldest_job_is_claimed_first,
+    a_live_lease_is_not_claimed_and_an_expired_one_is,
+    a_job_whose_leases_keep_expiring_fails_after_max_attempts,
+    an_expired_lease_with_a_cancel_request_is_cancelled,
+    a_stale_attempt_cannot_finish_the_job,
+    cancel_and_requeue,
+    a_claim_timed_before_a_late_submission_never_starts_it_before_its_creation,
+    revisions_rise_with_every_visible_change,
+    retention_deletes_only_old_finished_jobs,
+    stats_count_the_queue,
+);
+
+const LONG: LeaseTerms = LeaseTerms {
+    lease: Duration::from_secs(30),
+    max_attempts: 3,
+};
+
+fn short(max_attempts: u32) -> LeaseTerms {
+    LeaseTerms {
+        lease: Duration::from_millis(300),
+        max_attempts,
+    }
 }
 
 async fn queued(store: &Store) -> Uuid {
@@ -17,79 +104,110 @@ async fn queued(store: &Store) -> Uuid {
     id
 }
 
-#[tokio::test]
-async fn claims_are_oldest_first_and_never_shared() {
-    let (store, _dir) = store().await;
-    let mut ids = Vec::new();
+async fn claim(store: &Store, terms: LeaseTerms) -> Option<ClaimedJob> {
+    store.claim_next(terms, Utc::now()).await.unwrap()
+}
+
+async fn claims_are_oldest_first_and_never_shared(db: Db) {
+    let store = db.store;
     for _ in 0..6 {
-        ids.push(queued(&store).await);
+        queued(&store).await;
     }
     // Eight claimers race for six jobs: each job goes to exactly one.
-    let claims = futures_join(&store, 8).await;
+    let tasks: Vec<_> = (0..8)
+        .map(|_| {
+            let s = store.clone();
+            tokio::spawn(async move { claim(&s, LONG).await })
+        })
+        .collect();
+    let mut claims = Vec::new();
+    for t in tasks {
+        claims.push(t.await.unwrap());
+    }
     let mut claimed: Vec<Uuid> = claims.iter().flatten().map(|c| c.id).collect();
     assert_eq!(claimed.len(), 6);
     claimed.sort();
     claimed.dedup();
     assert_eq!(claimed.len(), 6);
     assert!(claims.iter().flatten().all(|c| c.attempt == 1));
-    assert!(store.claim_next(Utc::now()).await.unwrap().is_none());
+    assert!(claim(&store, LONG).await.is_none());
 }
 
-async fn futures_join(store: &Store, n: usize) -> Vec<Option<ClaimedJob>> {
-    let tasks: Vec<_> = (0..n)
-        .map(|_| {
-            let s = store.clone();
-            tokio::spawn(async move { s.claim_next(Utc::now()).await.unwrap() })
-        })
-        .collect();
-    let mut out = Vec::new();
-    for t in tasks {
-        out.push(t.await.unwrap());
+async fn the_oldest_job_is_claimed_first(db: Db) {
+    let first = queued(&db.store).await;
+    let _second = queued(&db.store).await;
+    assert_eq!(claim(&db.store, LONG).await.unwrap().id, first);
+}
+
+async fn a_live_lease_is_not_claimed_and_an_expired_one_is(db: Db) {
+    let store = db.store;
+    let id = queued(&store).await;
+    let first = claim(&store, short(3)).await.unwrap();
+    // The heartbeat keeps it: past the first lease, nobody can claim it.
+    for _ in 0..3 {
+        tokio::time::sleep(Duration::from_millis(150)).await;
+        assert_eq!(
+            store
+                .heartbeat(id, first.attempt, 0.2, short(3).lease)
+                .await
+                .unwrap(),
+            Some(false)
+        );
+        assert!(claim(&store, short(3)).await.is_none());
     }
-    out
-}
-
-#[tokio::test]
-async fn the_oldest_job_is_claimed_first() {
-    let (store, _dir) = store().await;
-    let first = queued(&store).await;
-    let _second = queued(&store).await;
+    // Its worker dies: once the lease has expired, another worker takes it.
+    tokio::time::sleep(Duration::from_millis(400)).await;
+    let second = claim(&store, LONG).await.unwrap();
+    assert_eq!((second.id, second.attempt), (id, 2));
+    let job = store.get_job(id).await.unwrap().unwrap();
+    assert_eq!((job.status, job.progress), (JobStatus::Running, 0.0));
+    // The first worker wakes up: its heartbeat says the lease is lost.
     assert_eq!(
-        store.claim_next(Utc::now()).await.unwrap().unwrap().id,
-        first
+        store
+            .heartbeat(id, first.attempt, 0.9, LONG.lease)
+            .await
+            .unwrap(),
+        None
     );
 }
 
-#[tokio::test]
-async fn recovery_requeues_then_fails_after_max_attempts() {
-    let (store, _dir) = store().await;
+async fn a_job_whose_leases_keep_expiring_fails_after_max_attempts(db: Db) {
+    let store = db.store;
     let id = queued(&store).await;
-    for attempt in 1..=3 {
-        let c = store.claim_next(Utc::now()).await.unwrap().unwrap();
+    for attempt in 1..=2 {
+        let c = claim(&store, short(2)).await.unwrap();
         assert_eq!((c.id, c.attempt), (id, attempt));
-        // The process dies here; the next start recovers.
-        let r = store.recover(3, Utc::now()).await.unwrap();
-        let job = store.get_job(id).await.unwrap().unwrap();
-        if attempt < 3 {
-            assert_eq!(r.requeued, 1);
-            assert_eq!(job.status, JobStatus::Queued);
-            assert_eq!(job.progress, 0.0);
-        } else {
-            assert_eq!(r.failed, 1);
-            assert_eq!(job.status, JobStatus::Failed);
-            let e = job.error.unwrap();
-            assert!(e.detail.contains("3 times"), "{}", e.detail);
-        }
+        tokio::time::sleep(Duration::from_millis(400)).await;
     }
+    assert!(claim(&store, short(2)).await.is_none());
+    let job = store.get_job(id).await.unwrap().unwrap();
+    assert_eq!(job.status, JobStatus::Failed);
+    assert!(job.finished_at.is_some());
+    let e = job.error.unwrap();
+    assert_eq!(e.title, "abandoned after repeated interruptions");
+    assert!(e.detail.contains("2 times"), "{}", e.detail);
 }
 
-#[tokio::test]
-async fn a_stale_attempt_cannot_finish_the_job() {
-    let (store, _dir) = store().await;
+async fn an_expired_lease_with_a_cancel_request_is_cancelled(db: Db) {
+    let store = db.store;
     let id = queued(&store).await;
-    let first = store.claim_next(Utc::now()).await.unwrap().unwrap();
-    store.recover(3, Utc::now()).await.unwrap();
-    let second = store.claim_next(Utc::now()).await.unwrap().unwrap();
+    claim(&store, short(3)).await.unwrap();
+    assert!(matches!(
+        store.request_cancel(id, Utc::now()).await.unwrap(),
+        CancelOutcome::Requested(_)
+    ));
+    tokio::time::sleep(Duration::from_millis(400)).await;
+    assert!(claim(&store, short(3)).await.is_none());
+    let job = store.get_job(id).await.unwrap().unwrap();
+    assert_eq!(job.status, JobStatus::Cancelled);
+}
+
+async fn a_stale_attempt_cannot_finish_the_job(db: Db) {
+    let store = db.store;
+    let id = queued(&store).await;
+    let first = claim(&store, short(3)).await.unwrap();
+    tokio::time::sleep(Duration::from_millis(400)).await;
+    let second = claim(&store, LONG).await.unwrap();
     assert_eq!(second.attempt, 2);
     assert!(
         !store
@@ -97,66 +215,83 @@ async fn a_stale_attempt_cannot_finish_the_job() {
             .await
             .unwrap()
     );
-    assert_eq!(
-        store
-            .write_progress(id, first.attempt, 0.5, Utc::now())
+    let failure = JobFailure {
+        title: "t".into(),
+        detail: "d".into(),
+    };
+    assert!(
+        !store
+            .finish_failed(id, first.attempt, &failure, Utc::now())
             .await
-            .unwrap(),
-        None
-    );
-    assert_eq!(
-        store
-            .write_progress(id, second.attempt, 0.5, Utc::now())
-            .await
-            .unwrap(),
-        Some(false)
+            .unwrap()
     );
     let series = [StoredSeries {
         name: "s".into(),
         unit: "m".into(),
-        t: vec![0.0, 1.0],
+        t: vec![0.0, 1.0, -0.0],
         columns: vec![StoredColumn {
             label: "a".into(),
-            probe: None,
-            values: vec![1.0, 2.0],
+            probe: Some(serde_json::json!({"span": 0, "x": 12.5, "y": 0.0})),
+            values: vec![1.0, 2.0, f64::MIN_POSITIVE],
         }],
     }];
     assert!(
+        !store
+            .finish_succeeded(id, first.attempt, "{}", "{}", &series, Utc::now())
+            .await
+            .unwrap()
+    );
+    assert!(
         store
+            .finish_succeeded(id, second.attempt, "{\"a\":1}", "{}", &series, Utc::now())
+            .await
+            .unwrap()
+    );
+    // Written once: a second finish of the same attempt changes nothing.
+    assert!(
+        !store
             .finish_succeeded(id, second.attempt, "{}", "{}", &series, Utc::now())
             .await
             .unwrap()
     );
     assert_eq!(store.series(id, "s").await.unwrap().unwrap(), series[0]);
+    assert_eq!(
+        store.results_index(id).await.unwrap().as_deref(),
+        Some("{\"a\":1}")
+    );
     // Deleting takes the results with it.
     assert_eq!(store.delete_job(id).await.unwrap(), DeleteOutcome::Deleted);
     assert!(store.series(id, "s").await.unwrap().is_none());
     assert!(store.results_index(id).await.unwrap().is_none());
+    assert_eq!(store.delete_job(id).await.unwrap(), DeleteOutcome::NotFound);
 }
 
-#[tokio::test]
-async fn cancel_and_requeue() {
-    let (store, _dir) = store().await;
+async fn cancel_and_requeue(db: Db) {
+    let store = db.store;
     let id = queued(&store).await;
-    let c = store.claim_next(Utc::now()).await.unwrap().unwrap();
+    let c = claim(&store, LONG).await.unwrap();
+    assert_eq!(
+        store.delete_job(id).await.unwrap(),
+        DeleteOutcome::NotFinished(JobStatus::Running)
+    );
     // Shutdown: back to the queue, the attempt not counted.
     assert!(store.requeue(id, c.attempt, Utc::now()).await.unwrap());
     let job = store.get_job(id).await.unwrap().unwrap();
     assert_eq!((job.status, job.attempts), (JobStatus::Queued, 0));
-    // Running, cancel requested, then the process stops: cancelled.
-    let c = store.claim_next(Utc::now()).await.unwrap().unwrap();
+    // Running, cancel requested: the heartbeat says so; a requeue cancels.
+    let c = claim(&store, LONG).await.unwrap();
     assert!(matches!(
         store.request_cancel(id, Utc::now()).await.unwrap(),
         CancelOutcome::Requested(_)
     ));
     assert_eq!(
         store
-            .write_progress(id, c.attempt, 0.1, Utc::now())
+            .heartbeat(id, c.attempt, 0.1, LONG.lease)
             .await
             .unwrap(),
         Some(true)
     );
-    assert_eq!(store.recover(3, Utc::now()).await.unwrap().cancelled, 1);
+    assert!(store.requeue(id, c.attempt, Utc::now()).await.unwrap());
     assert!(matches!(
         store.request_cancel(id, Utc::now()).await.unwrap(),
         CancelOutcome::AlreadyFinished(JobStatus::Cancelled)
@@ -168,18 +303,86 @@ async fn cancel_and_requeue() {
             .unwrap(),
         CancelOutcome::NotFound
     );
+    // A queued job is cancelled at once.
+    let other = queued(&store).await;
+    assert!(matches!(
+        store.request_cancel(other, Utc::now()).await.unwrap(),
+        CancelOutcome::Cancelled(_)
+    ));
 }
 
-#[tokio::test]
-async fn a_claim_timed_before_a_late_submission_never_starts_it_before_its_creation() {
+async fn a_claim_timed_before_a_late_submission_never_starts_it_before_its_creation(db: Db) {
     // A worker reads the clock, then waits for the write lock while a job is
     // submitted: the job must not appear to start before it was created.
-    let (store, _dir) = store().await;
+    let store = db.store;
     let worker_clock = Utc::now();
     let created = worker_clock + chrono::Duration::milliseconds(5);
     let id = Uuid::new_v4();
     store.insert_job(id, None, "{}", created).await.unwrap();
-    store.claim_next(worker_clock).await.unwrap().unwrap();
+    store.claim_next(LONG, worker_clock).await.unwrap().unwrap();
     let job = store.get_job(id).await.unwrap().unwrap();
     assert_eq!(job.started_at, Some(job.created_at));
+}
+
+async fn revisions_rise_with_every_visible_change(db: Db) {
+    let store = db.store;
+    let id = queued(&store).await;
+    let revision = |store: Store| async move { store.get_job(id).await.unwrap().unwrap().revision };
+    let r0 = revision(store.clone()).await;
+    let c = claim(&store, LONG).await.unwrap();
+    let r1 = revision(store.clone()).await;
+    store
+        .heartbeat(id, c.attempt, 0.5, LONG.lease)
+        .await
+        .unwrap();
+    let r2 = revision(store.clone()).await;
+    // A heartbeat without new progress is not a change a watcher sees.
+    store
+        .heartbeat(id, c.attempt, 0.5, LONG.lease)
+        .await
+        .unwrap();
+    let r3 = revision(store.clone()).await;
+    store
+        .finish_cancelled(id, c.attempt, Utc::now())
+        .await
+        .unwrap();
+    let r4 = revision(store.clone()).await;
+    assert!(
+        r0 < r1 && r1 < r2 && r2 == r3 && r3 < r4,
+        "{r0} {r1} {r2} {r3} {r4}"
+    );
+}
+
+async fn retention_deletes_only_old_finished_jobs(db: Db) {
+    let store = db.store;
+    let old = queued(&store).await;
+    let c = claim(&store, LONG).await.unwrap();
+    let long_ago = Utc::now() - chrono::Duration::days(10);
+    store
+        .finish_cancelled(old, c.attempt, long_ago)
+        .await
+        .unwrap();
+    let recent = queued(&store).await;
+    let c = claim(&store, LONG).await.unwrap();
+    store
+        .finish_cancelled(recent, c.attempt, Utc::now())
+        .await
+        .unwrap();
+    let waiting = queued(&store).await;
+    let cutoff = Utc::now() - chrono::Duration::days(7);
+    assert_eq!(store.delete_finished_before(cutoff).await.unwrap(), 1);
+    assert!(store.get_job(old).await.unwrap().is_none());
+    assert!(store.get_job(recent).await.unwrap().is_some());
+    assert!(store.get_job(waiting).await.unwrap().is_some());
+}
+
+async fn stats_count_the_queue(db: Db) {
+    let store = db.store;
+    for _ in 0..3 {
+        queued(&store).await;
+    }
+    claim(&store, LONG).await.unwrap();
+    let stats = store.stats().await.unwrap();
+    assert_eq!((stats.queued, stats.running), (2, 1));
+    assert!(stats.size_bytes > 0);
 }

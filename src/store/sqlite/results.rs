@@ -1,28 +1,10 @@
-//! The results of succeeded jobs: index and envelopes (JSON, once) and the
+//! The results of succeeded jobs on SQLite: index and envelopes (JSON, once) and the
 //! series (one BLOB per column).
 
 use uuid::Uuid;
 
-use super::{Store, StoreError, blob};
-
-/// One series as stored: `t` and one column per probe, car or contact point.
-#[derive(Debug, Clone, PartialEq)]
-pub struct StoredSeries {
-    pub name: String,
-    pub unit: String,
-    /// s
-    pub t: Vec<f64>,
-    pub columns: Vec<StoredColumn>,
-}
-
-/// One column of a [`StoredSeries`].
-#[derive(Debug, Clone, PartialEq)]
-pub struct StoredColumn {
-    pub label: String,
-    /// The probe a bridge column belongs to, as JSON (`{span, x, y}`).
-    pub probe: Option<serde_json::Value>,
-    pub values: Vec<f64>,
-}
+use super::SqliteStore;
+use crate::store::{StoreError, StoredColumn, StoredSeries, blob};
 
 #[derive(sqlx::FromRow)]
 struct SeriesRow {
@@ -37,9 +19,9 @@ struct ColumnRow {
     samples: Vec<u8>,
 }
 
-impl Store {
+impl SqliteStore {
     /// The body of `GET /v1/jobs/{id}/results` (JSON text), once stored.
-    pub async fn results_index(&self, id: Uuid) -> Result<Option<String>, StoreError> {
+    pub(crate) async fn results_index(&self, id: Uuid) -> Result<Option<String>, StoreError> {
         Ok(
             sqlx::query_scalar("SELECT results FROM results WHERE job_id = ?1")
                 .bind(id.to_string())
@@ -49,7 +31,7 @@ impl Store {
     }
 
     /// The body of `GET /v1/jobs/{id}/envelopes` (JSON text), once stored.
-    pub async fn envelopes(&self, id: Uuid) -> Result<Option<String>, StoreError> {
+    pub(crate) async fn envelopes(&self, id: Uuid) -> Result<Option<String>, StoreError> {
         Ok(
             sqlx::query_scalar("SELECT envelopes FROM results WHERE job_id = ?1")
                 .bind(id.to_string())
@@ -59,7 +41,11 @@ impl Store {
     }
 
     /// One stored series with all its columns, if the job has it.
-    pub async fn series(&self, id: Uuid, name: &str) -> Result<Option<StoredSeries>, StoreError> {
+    pub(crate) async fn series(
+        &self,
+        id: Uuid,
+        name: &str,
+    ) -> Result<Option<StoredSeries>, StoreError> {
         let id = id.to_string();
         // One read transaction: the head and its columns are one snapshot.
         let mut conn = self.pool.begin().await?;

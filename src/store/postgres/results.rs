@@ -1,0 +1,86 @@
+//! The results of succeeded jobs on PostgreSQL: index and envelopes (JSON
+//! text, once) and the series (one BYTEA per column, as the SQLite BLOBs).
+
+use uuid::Uuid;
+
+use super::PgStore;
+use crate::store::{StoreError, StoredColumn, StoredSeries, blob};
+
+#[derive(sqlx::FromRow)]
+struct SeriesRow {
+    unit: String,
+    t: Vec<u8>,
+}
+
+#[derive(sqlx::FromRow)]
+struct ColumnRow {
+    label: String,
+    probe: Option<String>,
+    samples: Vec<u8>,
+}
+
+impl PgStore {
+    pub(crate) async fn results_index(&self, id: Uuid) -> Result<Option<String>, StoreError> {
+        Ok(
+            sqlx::query_scalar("SELECT results FROM results WHERE job_id = $1")
+                .bind(id)
+                .fetch_optional(&self.pool)
+                .await?,
+        )
+    }
+
+    pub(crate) async fn envelopes(&self, id: Uuid) -> Result<Option<String>, StoreError> {
+        Ok(
+            sqlx::query_scalar("SELECT envelopes FROM results WHERE job_id = $1")
+                .bind(id)
+                .fetch_optional(&self.pool)
+                .await?,
+        )
+    }
+
+    pub(crate) async fn series(
+        &self,
+        id: Uuid,
+        name: &str,
+    ) -> Result<Option<StoredSeries>, StoreError> {
+        // One read transaction: the head and its columns are one snapshot.
+        let mut tx = self.pool.begin().await?;
+        sqlx::query("SET TRANSACTION ISOLATION LEVEL REPEATABLE READ, READ ONLY")
+            .execute(&mut *tx)
+            .await?;
+        let Some(head): Option<SeriesRow> =
+            sqlx::query_as("SELECT unit, t FROM series WHERE job_id = $1 AND name = $2")
+                .bind(id)
+                .bind(name.to_owned())
+                .fetch_optional(&mut *tx)
+                .await?
+        else {
+            return Ok(None);
+        };
+        let rows: Vec<ColumnRow> = sqlx::query_as(
+            "SELECT label, probe, samples FROM series_columns \
+             WHERE job_id = $1 AND name = $2 ORDER BY position",
+        )
+        .bind(id)
+        .bind(name.to_owned())
+        .fetch_all(&mut *tx)
+        .await?;
+        tx.commit().await?;
+        let columns = rows
+            .into_iter()
+            .map(|r| {
+                Ok(StoredColumn {
+                    label: r.label,
+                    probe: r.probe.as_deref().map(serde_json::from_str).transpose()?,
+                    values: blob::decode(&r.samples)?,
+                })
+            })
+            .collect::<Result<Vec<_>, StoreError>>()?;
+        Ok(Some(StoredSeries {
+            name: name.to_owned(),
+            unit: head.unit,
+            t: blob::decode(&head.t)?,
+            columns,
+        }))
+    }
+}
