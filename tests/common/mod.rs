@@ -225,3 +225,79 @@ pub async fn expect_problem(resp: Response, status: u16) -> Value {
     }
     body
 }
+
+/// A fresh database on the test cluster `TBIS_TEST_POSTGRES_URL` names
+/// (`.ci/postgres.sh` starts one), as a URL. `None`, said loudly, when the
+/// variable is unset outside CI; under CI (`CI=true`) that is a failure.
+pub async fn postgres_database(test: &str) -> Option<String> {
+    let Ok(admin) = std::env::var("TBIS_TEST_POSTGRES_URL") else {
+        assert!(
+            std::env::var("CI").as_deref() != Ok("true"),
+            "CI must run the PostgreSQL tests: set TBIS_TEST_POSTGRES_URL (.ci/postgres.sh)"
+        );
+        eprintln!(
+            "SKIPPED: {test} needs PostgreSQL: TBIS_TEST_POSTGRES_URL is not set \
+             (start a cluster with .ci/postgres.sh)"
+        );
+        return None;
+    };
+    let name = format!("tbis_test_{}", uuid::Uuid::new_v4().simple());
+    let mut conn = <sqlx::PgConnection as sqlx::Connection>::connect(&admin)
+        .await
+        .expect("the test cluster answers");
+    sqlx::query(sqlx::AssertSqlSafe(format!("CREATE DATABASE {name}")))
+        .execute(&mut conn)
+        .await
+        .expect("create a test database");
+    let (base, _) = admin.rsplit_once('/').expect("a URL with a database");
+    Some(format!("{base}/{name}"))
+}
+
+/// One server-sent event.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SseEvent {
+    pub event: String,
+    pub id: Option<String>,
+    pub data: Value,
+}
+
+/// Reads an event stream to its end (within [`PATIENCE`]); `on_event` sees
+/// each event as it arrives.
+pub async fn read_events(mut resp: Response, mut on_event: impl FnMut(&SseEvent)) -> Vec<SseEvent> {
+    assert_eq!(resp.status(), StatusCode::OK);
+    let content_type = resp.headers()["content-type"].to_str().unwrap().to_owned();
+    assert!(
+        content_type.starts_with("text/event-stream"),
+        "{content_type}"
+    );
+    let deadline = Instant::now() + PATIENCE;
+    let mut buffer = String::new();
+    let mut events = Vec::new();
+    while let Some(chunk) = tokio::time::timeout_at(deadline.into(), resp.chunk())
+        .await
+        .expect("the stream ends in time")
+        .expect("the stream reads")
+    {
+        buffer.push_str(std::str::from_utf8(&chunk).expect("UTF-8 events"));
+        while let Some(end) = buffer.find("\n\n") {
+            let block: String = buffer.drain(..end + 2).collect();
+            let (mut event, mut id, mut data) = (String::from("message"), None, None);
+            for line in block.lines() {
+                if let Some(v) = line.strip_prefix("event:") {
+                    event = v.trim().to_owned();
+                } else if let Some(v) = line.strip_prefix("id:") {
+                    id = Some(v.trim().to_owned());
+                } else if let Some(v) = line.strip_prefix("data:") {
+                    data = Some(serde_json::from_str(v.trim()).expect("JSON data"));
+                }
+            }
+            // A block of comments only is a keep-alive.
+            if let Some(data) = data {
+                let e = SseEvent { event, id, data };
+                on_event(&e);
+                events.push(e);
+            }
+        }
+    }
+    events
+}
