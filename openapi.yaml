@@ -264,6 +264,8 @@ paths:
         One curve (`<path class="series">`) per chosen column against time,
         the vertical axis titled with the series' quantity and unit, a
         legend of the column labels, titled with the job's name (or id).
+        A series without columns (`carbody_acceleration` of a moving-force
+        train) has nothing to draw: a 422 `unplottable` problem.
       parameters:
         - name: columns
           in: query
@@ -658,15 +660,61 @@ components:
           items: { type: string }
         summary:
           type: object
+          description: |
+            Peak values over every step (not only the kept ones). The contact
+            values describe the crossing: a contact point counts while it is
+            on a span; the `_whole_run` values include the lead-in and
+            lead-out.
           additionalProperties: true
           properties:
             min_bridge_displacement: { type: number }
             max_bridge_displacement: { type: number }
             max_abs_bridge_acceleration: { type: number }
             max_abs_carbody_acceleration: { type: number, nullable: true }
-            min_contact_force: { type: number }
-            max_contact_force: { type: number }
-            max_unloading_ratio: { type: number }
+            min_contact_force:
+              type: number
+              description: Smallest contact force (static plus dynamic) of a wheel on the bridge, N.
+            max_contact_force:
+              type: number
+              description: Largest contact force of a wheel on the bridge, N.
+            max_unloading_ratio:
+              type: number
+              description: Largest wheel load reduction (P - Q) / P of a wheel on the bridge.
+            min_contact_force_whole_run:
+              type: number
+              description: Smallest contact force over the whole run, on the bridge or off, N.
+            max_contact_force_whole_run:
+              type: number
+              description: Largest contact force over the whole run, N.
+            max_unloading_ratio_whole_run:
+              type: number
+              description: Largest (P - Q) / P over the whole run.
+            contact_loss:
+              type: object
+              nullable: true
+              description: |
+                Wheel lift-off: some contact force was <= 0 (the linear contact
+                spring then holds the wheel to the rail, so the results past
+                `first_t` overstate the contact). `null` when every wheel
+                stayed on the rail.
+              required: [steps, contacts, first_t, first_contact, first_on_bridge]
+              properties:
+                steps:
+                  type: integer
+                  description: Steps at which at least one contact force was <= 0.
+                contacts:
+                  type: integer
+                  description: Contact points whose force was <= 0 at least once.
+                first_t:
+                  type: number
+                  description: First time a contact force was <= 0, s.
+                first_contact:
+                  type: string
+                  description: That contact point, as labelled in the `contact_force` series.
+                  example: car0 axle3 left
+                first_on_bridge:
+                  type: boolean
+                  description: Whether that contact point was on the bridge then.
         timing:
           type: object
           additionalProperties: true
@@ -725,6 +773,7 @@ components:
               max_abs_acceleration: { type: number }
         contact:
           type: object
+          description: The contact forces of the wheels on the bridge, as in the summary.
           required: [min_force, max_unloading_ratio]
           properties:
             min_force: { type: number }

@@ -125,12 +125,37 @@ fn contact_space_solver_matches_a_dense_reassembled_solver() {
         }
         (m, c, k, f)
     };
-    let (mut u, mut v) = (DVector::<f64>::zeros(n), DVector::<f64>::zeros(n));
-    let (m, _, _, f) = assemble(0.0);
-    let mut a = DVector::<f64>::zeros(n);
-    for i in 0..nv {
-        a[i] = f[i] / m[(i, i)];
+    // Initial state (MODEL.md, Time integration): the bridge at rest and
+    // undeformed, the train at rest in static equilibrium on the rail under its
+    // wheels, K_vv u_v = sum of k r e (the spring part of the forcing), and the
+    // acceleration from the equation of motion, M a = f - K u. The train starts
+    // off the bridge, so the bridge rows carry no load.
+    let (m, _, k, f) = assemble(0.0);
+    let mut f_spring = DVector::<f64>::zeros(nv);
+    for p in &points {
+        let b = p.bogie.unwrap();
+        let [r, _, _] = rough(p.rail, start - p.offset);
+        f_spring[b.z_dof] += p.stiffness * r;
+        f_spring[b.phi_dof] += p.stiffness * r * b.lever;
     }
+    let k_vv = k.view((0, 0), (nv, nv)).clone_owned();
+    let u_v = k_vv.clone().lu().solve(&f_spring).unwrap();
+    let mut u = DVector::<f64>::zeros(n);
+    u.rows_mut(0, nv).copy_from(&u_v);
+    let mut v = DVector::<f64>::zeros(n);
+    let residual = f.rows(0, nv) - &k_vv * &u_v;
+    let a_v = m
+        .view((0, 0), (nv, nv))
+        .clone_owned()
+        .lu()
+        .solve(&residual)
+        .unwrap();
+    let mut a = DVector::<f64>::zeros(n);
+    a.rows_mut(0, nv).copy_from(&a_v);
+    assert!(
+        u_v.amax() > 1e-4,
+        "the rough rail must lift the train at t = 0"
+    );
     let mut worst: f64 = 0.0;
     let mut peak: f64 = 0.0;
     for step in 1..=steps {

@@ -311,27 +311,53 @@ impl<'a> CoupledSystem<'a> {
         Ok(())
     }
 
-    /// Bridge at rest, train in static equilibrium on a rigid track; the train's
-    /// initial acceleration balances the irregularity forcing at `t = 0`.
-    fn initial_state(&self, set: &ContactSet) -> State {
+    /// Bridge at rest and undeformed; train in static equilibrium on the rail
+    /// as it lies under its wheels at `t = 0` (MODEL.md, Time integration):
+    /// `K_v u = E^T diag(k) r` (`K_v` holds the primary springs to the contact
+    /// points), no body or bogie velocity, and the acceleration from the
+    /// equation of motion, `M_v a = E^T diag(c) r_dot` (the spring forces
+    /// balance). Contact points on the undeformed bridge see the same rail.
+    fn initial_state(&self, set: &ContactSet) -> Result<State, SolveError> {
         let nb = self.ns * self.problem.spans;
         let nv = self.m_v.nrows();
-        let mut a_v = DVector::<f64>::zeros(nv);
+        let mut spring = DVector::<f64>::zeros(nv);
+        let mut damper = DVector::<f64>::zeros(nv);
         for (contact, k) in self.contacts.iter().zip(&set.kinematics) {
             if let Some(b) = contact.point.bogie {
-                let force = contact.point.stiffness * k.r + contact.point.damping * k.r_dot;
-                a_v[b.z_dof] += force / self.m_v[(b.z_dof, b.z_dof)];
-                a_v[b.phi_dof] += b.lever * force / self.m_v[(b.phi_dof, b.phi_dof)];
+                let (f_k, f_c) = (
+                    contact.point.stiffness * k.r,
+                    contact.point.damping * k.r_dot,
+                );
+                spring[b.z_dof] += f_k;
+                spring[b.phi_dof] += b.lever * f_k;
+                damper[b.z_dof] += f_c;
+                damper[b.phi_dof] += b.lever * f_c;
             }
         }
-        State {
+        let (u_v, a_v) = if nv > 0 {
+            let (_, _, k_v) = self.problem.train.matrices();
+            let u = k_v
+                .cholesky()
+                .ok_or_else(|| SolveError::Factorization("train stiffness matrix".into()))?
+                .solve(&spring);
+            let a = self
+                .m_v
+                .clone()
+                .cholesky()
+                .ok_or_else(|| SolveError::Factorization("train mass matrix".into()))?
+                .solve(&damper);
+            (u, a)
+        } else {
+            (spring, damper)
+        };
+        Ok(State {
             u_b: vec![0.0; nb],
             v_b: vec![0.0; nb],
             a_b: vec![0.0; nb],
-            u_v: DVector::zeros(nv),
+            u_v,
             v_v: DVector::zeros(nv),
             a_v,
-        }
+        })
     }
 
     /// `x_b0 = A_b^-1 (M (P + a Q) + b K Q)` of one moving span: the new
@@ -519,6 +545,7 @@ impl<'a> CoupledSystem<'a> {
                 }
                 None => (0.0, 0.0, 0.0),
             };
+            out.on_bridge[c] = k.span.is_some();
             out.forces[c] = p.static_force
                 + p.wheel_mass * (w_ddot + k.r_ddot)
                 + p.stiffness * (w + k.r - bogie_dot(p, state.u_v.as_slice()))
@@ -532,6 +559,7 @@ impl<'a> CoupledSystem<'a> {
                 probe_acceleration: &out.probe_a,
                 carbody_acceleration: &out.carbody,
                 contact_force: &out.forces,
+                contact_on_bridge: &out.on_bridge,
             },
         );
     }
@@ -543,9 +571,11 @@ struct Outputs {
     probe_a: Vec<f64>,
     carbody: Vec<f64>,
     forces: Vec<f64>,
+    on_bridge: Vec<bool>,
 }
 
-/// Integrates the coupled system over `problem.steps` steps from rest.
+/// Integrates the coupled system over `problem.steps` steps from the initial
+/// state of MODEL.md, Time integration (see `CoupledSystem::initial_state`).
 pub fn integrate(
     problem: &Problem<'_>,
     progress: &mut dyn FnMut(f64) -> Control,
@@ -582,12 +612,13 @@ pub fn integrate(
         probe_a: vec![0.0; problem.probes.len()],
         carbody: vec![0.0; problem.train.car_count()],
         forces: vec![0.0; n_contacts],
+        on_bridge: vec![false; n_contacts],
     };
     // A span no wheel has reached yet stays exactly at rest: skip its solves.
     let mut at_rest = vec![true; problem.spans];
 
     system.place(0.0, &mut set)?;
-    let mut state = system.initial_state(&set);
+    let mut state = system.initial_state(&set)?;
     system.record(0, &state, &set, &mut out, &mut recorder);
     let nm = problem.newmark;
     for step in 1..=problem.steps {

@@ -38,7 +38,10 @@ pub struct RayleighCoefficients {
     pub b: f64,
 }
 
-/// Peak values of the whole run (over every step, not only the kept ones).
+/// Peak values of a run (over every step, not only the kept ones). The contact
+/// values describe the crossing: a contact point counts while it is on a span
+/// (MODEL.md, Time integration); the `_whole_run` ones include the lead-in and
+/// lead-out.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
     /// Most negative probe displacement, m (a deflection is negative).
@@ -49,12 +52,38 @@ pub struct Summary {
     pub max_abs_bridge_acceleration: f64,
     /// m/s²; `None` for a moving-force train.
     pub max_abs_carbody_acceleration: Option<f64>,
-    /// Smallest wheel–rail contact force (static plus dynamic), N.
+    /// Smallest wheel–rail contact force (static plus dynamic) of a wheel on
+    /// the bridge, N.
     pub min_contact_force: f64,
-    /// N
+    /// Largest contact force of a wheel on the bridge, N.
     pub max_contact_force: f64,
-    /// Largest `(P - Q) / P` over contact points and time.
+    /// Largest wheel load reduction `(P - Q) / P` of a wheel on the bridge.
     pub max_unloading_ratio: f64,
+    /// Smallest contact force over the whole run, on the bridge or off, N.
+    pub min_contact_force_whole_run: f64,
+    /// N
+    pub max_contact_force_whole_run: f64,
+    pub max_unloading_ratio_whole_run: f64,
+    /// Wheel lift-off (a contact force `<= 0`) anywhere in the run; `None`
+    /// when every wheel stayed on the rail.
+    pub contact_loss: Option<ContactLoss>,
+}
+
+/// Where and when wheels left the rail: the linear contact spring of the
+/// model then pulls the wheel down, so the results past this point overstate
+/// the contact (MODEL.md, Wheel–rail contact).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ContactLoss {
+    /// Steps at which at least one contact force was `<= 0`.
+    pub steps: usize,
+    /// Contact points whose force was `<= 0` at least once.
+    pub contacts: usize,
+    /// First time a contact force was `<= 0`, s.
+    pub first_t: f64,
+    /// That contact point, as labelled in the `contact_force` series.
+    pub first_contact: String,
+    /// Whether that contact point was on the bridge then.
+    pub first_on_bridge: bool,
 }
 
 /// Wall time of the phases of a run, s.
@@ -122,6 +151,7 @@ pub struct CarEnvelope {
     pub max_abs_acceleration: f64,
 }
 
+/// The contact forces of the wheels on the bridge (as in [`Summary`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ContactEnvelope {
     /// N

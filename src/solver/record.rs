@@ -2,8 +2,8 @@
 //! (MODEL.md, "Results a user expects").
 
 use super::output::{
-    CarEnvelope, Column, ContactEnvelope, Envelopes, Extremes, Probe, ProbeEnvelope, SERIES,
-    Series, Summary,
+    CarEnvelope, Column, ContactEnvelope, ContactLoss, Envelopes, Extremes, Probe, ProbeEnvelope,
+    SERIES, Series, Summary,
 };
 
 /// Running minimum and maximum of one signal.
@@ -57,6 +57,44 @@ pub struct Sample<'a> {
     pub probe_acceleration: &'a [f64],
     pub carbody_acceleration: &'a [f64],
     pub contact_force: &'a [f64],
+    /// Whether each contact point is on a span at `t`.
+    pub contact_on_bridge: &'a [bool],
+}
+
+/// Extremes of the contact forces and the largest unloading ratio `(P - Q) / P`
+/// (MODEL.md, Results a user expects) over some of the samples.
+#[derive(Debug, Clone, Copy)]
+struct ContactTracker {
+    force: Tracker,
+    max_unloading: f64,
+}
+
+impl ContactTracker {
+    fn new() -> Self {
+        Self {
+            force: Tracker::new(),
+            max_unloading: f64::NEG_INFINITY,
+        }
+    }
+
+    fn push(&mut self, t: f64, q: f64, p: f64) {
+        self.force.push(t, q);
+        if p > 0.0 {
+            self.max_unloading = self.max_unloading.max((p - q) / p);
+        }
+    }
+
+    fn is_empty(&self) -> bool {
+        self.force.min > self.force.max
+    }
+}
+
+/// Wheel lift-off seen so far: which points had a force `<= 0` and when first.
+#[derive(Debug, Clone)]
+struct LossTracker {
+    lost: Vec<bool>,
+    steps: usize,
+    first: Option<(f64, usize, bool)>,
 }
 
 /// Keeps every `every`-th sample and the extremes of all of them.
@@ -72,8 +110,11 @@ pub struct Recorder {
     displacement: Vec<Tracker>,
     acceleration: Vec<Tracker>,
     carbody: Vec<Tracker>,
-    contact: Tracker,
-    max_unloading: f64,
+    /// Contact points while on a span: the crossing.
+    on_bridge: ContactTracker,
+    /// Every contact point over the whole run, lead-in and lead-out included.
+    whole_run: ContactTracker,
+    loss: LossTracker,
     samples: usize,
 }
 
@@ -95,8 +136,13 @@ impl Recorder {
             displacement: vec![Tracker::new(); probes.len()],
             acceleration: vec![Tracker::new(); probes.len()],
             carbody: vec![Tracker::new(); cars],
-            contact: Tracker::new(),
-            max_unloading: f64::NEG_INFINITY,
+            on_bridge: ContactTracker::new(),
+            whole_run: ContactTracker::new(),
+            loss: LossTracker {
+                lost: vec![false; contact_labels.len()],
+                steps: 0,
+                first: None,
+            },
             probes,
             probe_labels,
             contact_labels,
@@ -118,12 +164,20 @@ impl Recorder {
         for (tracker, &v) in self.carbody.iter_mut().zip(s.carbody_acceleration) {
             tracker.push(s.t, v);
         }
-        for (&q, &p) in s.contact_force.iter().zip(&self.static_forces) {
-            self.contact.push(s.t, q);
-            if p > 0.0 {
-                self.max_unloading = self.max_unloading.max((p - q) / p);
+        let mut lift_off = false;
+        for (c, (&q, &p)) in s.contact_force.iter().zip(&self.static_forces).enumerate() {
+            let on_bridge = s.contact_on_bridge[c];
+            self.whole_run.push(s.t, q, p);
+            if on_bridge {
+                self.on_bridge.push(s.t, q, p);
+            }
+            if q <= 0.0 {
+                lift_off = true;
+                self.loss.lost[c] = true;
+                self.loss.first.get_or_insert((s.t, c, on_bridge));
             }
         }
+        self.loss.steps += usize::from(lift_off);
         self.samples += 1;
         if !step.is_multiple_of(self.every) {
             return;
@@ -153,10 +207,19 @@ impl Recorder {
             displacement,
             acceleration,
             carbody,
-            contact,
-            max_unloading,
+            on_bridge,
+            whole_run,
+            loss,
             ..
         } = self;
+        // No wheel on a span happens only for a run that never reaches the
+        // bridge (a valid spec always carries the train across): then the
+        // crossing is the whole run.
+        let crossing = if on_bridge.is_empty() {
+            whole_run
+        } else {
+            on_bridge
+        };
         let car_labels: Vec<String> = (0..carbody.len()).map(|c| format!("car{c}")).collect();
         let labels = [&probe_labels, &probe_labels, &car_labels, &contact_labels];
         let series = SERIES
@@ -190,9 +253,19 @@ impl Recorder {
             max_abs_bridge_acceleration: fold(&acceleration, Tracker::max_abs, f64::max, 0.0),
             max_abs_carbody_acceleration: (!carbody.is_empty())
                 .then(|| fold(&carbody, Tracker::max_abs, f64::max, 0.0)),
-            min_contact_force: contact.min,
-            max_contact_force: contact.max,
-            max_unloading_ratio: max_unloading,
+            min_contact_force: crossing.force.min,
+            max_contact_force: crossing.force.max,
+            max_unloading_ratio: crossing.max_unloading,
+            min_contact_force_whole_run: whole_run.force.min,
+            max_contact_force_whole_run: whole_run.force.max,
+            max_unloading_ratio_whole_run: whole_run.max_unloading,
+            contact_loss: loss.first.map(|(t, c, on_bridge)| ContactLoss {
+                steps: loss.steps,
+                contacts: loss.lost.iter().filter(|&&l| l).count(),
+                first_t: t,
+                first_contact: contact_labels[c].clone(),
+                first_on_bridge: on_bridge,
+            }),
         };
         let envelopes = Envelopes {
             probes: probes
@@ -213,8 +286,8 @@ impl Recorder {
                 })
                 .collect(),
             contact: ContactEnvelope {
-                min_force: contact.min,
-                max_unloading_ratio: max_unloading,
+                min_force: crossing.force.min,
+                max_unloading_ratio: crossing.max_unloading,
             },
         };
         (series, envelopes, summary)
