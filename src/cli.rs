@@ -6,7 +6,7 @@ use std::path::Path;
 
 use anyhow::Context;
 
-use crate::plots;
+use crate::plots::{self, PlotError};
 use crate::solver::{self, Control, SimulationOutput};
 use crate::spec::{Spec, SpecError};
 
@@ -59,7 +59,9 @@ fn describe(path: &Path, error: SpecError) -> anyhow::Error {
 
 /// `DIR/results.json`, `DIR/envelopes.json`, `DIR/<series>.csv`, and the
 /// plots the service serves: `DIR/<series>.svg`, `DIR/envelope.svg` and, for a
-/// deck with probes across its width, `DIR/acceleration_map.svg`.
+/// deck with probes across its width, `DIR/acceleration_map.svg`. A plot with
+/// nothing to draw (the carbody series of a moving-force train, the map of a
+/// beam) is skipped with one line on stderr; every CSV is written.
 pub fn write_outputs(output: &SimulationOutput, job: &str, dir: &Path) -> anyhow::Result<()> {
     fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     write_json(&dir.join("results.json"), &output.results)?;
@@ -71,22 +73,56 @@ pub fn write_outputs(output: &SimulationOutput, job: &str, dir: &Path) -> anyhow
         let mut w = BufWriter::new(file);
         series.write_csv(&mut w)?;
         w.flush()?;
-        let svg = plots::time_history(series, &plots::HistoryRequest::new(job))?;
-        write_text(&dir.join(format!("{}.svg", series.name)), &svg)?;
+        let file = format!("{}.svg", series.name);
+        if series.columns.is_empty() {
+            eprintln!(
+                "skipped {file}: series `{}` has no columns{}",
+                series.name,
+                if series.name == "carbody_acceleration" {
+                    " (a moving-force train has no carbodies)"
+                } else {
+                    ""
+                }
+            );
+            continue;
+        }
+        plot(dir, &file, || {
+            plots::time_history(series, &plots::HistoryRequest::new(job))
+        })?;
     }
-    let envelope = plots::envelope(&output.envelopes, &plots::EnvelopeRequest::new(job))?;
-    write_text(&dir.join("envelope.svg"), &envelope)?;
+    plot(dir, "envelope.svg", || {
+        plots::envelope(&output.envelopes, &plots::EnvelopeRequest::new(job))
+    })?;
     let acceleration = output
         .series
         .iter()
         .find(|s| s.name == "bridge_acceleration")
         .expect("every run records bridge_acceleration");
-    // A beam, or a single probe, has no width to map: skip the map, say why.
-    match plots::acceleration_map(acceleration, &plots::MapRequest::new(job)) {
-        Ok(svg) => write_text(&dir.join("acceleration_map.svg"), &svg)?,
-        Err(e) => eprintln!("no acceleration map: {e}"),
+    // A beam, or a single probe, has no width to map.
+    plot(dir, "acceleration_map.svg", || {
+        plots::acceleration_map(acceleration, &plots::MapRequest::new(job))
+    })
+}
+
+/// Writes `DIR/file` from `draw`, or, when the results hold nothing to draw
+/// that way, says so on stderr and goes on.
+fn plot(
+    dir: &Path,
+    file: &str,
+    draw: impl FnOnce() -> Result<String, PlotError>,
+) -> anyhow::Result<()> {
+    match draw() {
+        Ok(svg) => write_text(&dir.join(file), &svg),
+        Err(
+            e @ (PlotError::NoColumns
+            | PlotError::NoProbes { .. }
+            | PlotError::NotAcrossTheWidth { .. }),
+        ) => {
+            eprintln!("skipped {file}: {e}");
+            Ok(())
+        }
+        Err(e) => Err(e).with_context(|| format!("drawing {file}")),
     }
-    Ok(())
 }
 
 fn write_text(path: &Path, text: &str) -> anyhow::Result<()> {

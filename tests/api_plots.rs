@@ -238,6 +238,50 @@ async fn bad_plot_requests_are_problems() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_empty_carbody_series_of_a_moving_force_job_is_unplottable() {
+    let app = TestApp::spawn().await;
+    let mut spec = fast_spec();
+    spec["train"] = json!({
+        "kind": "moving_forces",
+        "speed_kmh": 300,
+        "axles": [{"offset": 0, "force": 170000}, {"offset": 3, "force": 170000}]
+    });
+    let id = id_of(&app.submit(&spec).await);
+    app.wait_status(&id, "succeeded").await;
+    let series: Value = app
+        .get(&format!("/v1/jobs/{id}/results/carbody_acceleration"))
+        .await
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(series["columns"], json!([]), "{series}");
+    for query in ["", "?from=0.1&to=0.2"] {
+        let problem = expect_problem(
+            app.get(&format!(
+                "/v1/jobs/{id}/plots/carbody_acceleration.svg{query}"
+            ))
+            .await,
+            422,
+        )
+        .await;
+        assert_eq!(problem["type"], "urn:tbis:problem:unplottable", "{problem}");
+        assert!(
+            problem["detail"]
+                .as_str()
+                .unwrap()
+                .contains("moving-force train has no carbodies"),
+            "{problem}"
+        );
+    }
+    // The series that have data still plot.
+    for name in ["bridge_displacement", "contact_force"] {
+        let text = svg(&app, &format!("/v1/jobs/{id}/plots/{name}.svg")).await;
+        assert!(!series_paths(&parse(&text)).is_empty(), "{name}");
+    }
+    app.shutdown().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn plots_of_a_job_that_has_not_succeeded_are_conflicts() {
     let app = TestApp::spawn_with(0).await;
     let id = id_of(&app.submit(&fast_spec()).await);

@@ -50,7 +50,8 @@ struct HistoryQuery {
 }
 
 /// `GET /v1/jobs/{id}/plots/{series}.svg?columns=0,2&from=t0&to=t1`: a time
-/// history of one series; a file name without `.svg` is a 404.
+/// history of one series; a file name without `.svg` is a 404, a series
+/// without columns a 422.
 async fn time_history(
     State(state): State<AppState>,
     ApiPath((id, file)): ApiPath<(Uuid, String)>,
@@ -65,6 +66,18 @@ async fn time_history(
         .map(plots::parse_columns)
         .transpose()?;
     let input = state.jobs.plot_series(id, name).await?;
+    // The carbody series of a moving-force train: nothing to draw (422, as
+    // for a map of a beam job), not a failure.
+    if input.data.columns.is_empty() {
+        return Err(ApiError::Unplottable(format!(
+            "series `{name}` of this job has no columns to plot{}",
+            if name == "carbody_acceleration" {
+                " (a moving-force train has no carbodies)"
+            } else {
+                ""
+            }
+        )));
+    }
     let request = HistoryRequest {
         columns: columns.as_deref(),
         window: Window {
