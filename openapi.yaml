@@ -7,7 +7,7 @@ info:
     progress, read its results. All quantities are SI except `speed_kmh`.
     Errors are `application/problem+json` (RFC 9457); a spec that fails
     validation carries an `errors` list of JSON Pointers into the submitted
-    document. Human-readable contract: API.md.
+    document. The model behind the numbers: docs/MODEL.md.
 servers:
   - url: http://127.0.0.1:8080
 tags:
@@ -483,7 +483,7 @@ components:
         next_cursor: { type: string, nullable: true }
     JobSpec:
       type: object
-      description: The job document (API.md, "Job spec"). Everything but `bridge.model` has a default.
+      description: The job document (the model behind it is docs/MODEL.md). Everything but `bridge.model` has a default.
       required: [bridge]
       additionalProperties: false
       properties:

@@ -14,7 +14,7 @@ const ACTIVE = new Set(['queued', 'running']);
 const FAST_POLL_MS = 1000;
 const IDLE_POLL_MS = 15000;
 
-/** Units and readable names of the summary's peak values (API.md, Results). */
+/** Units and readable names of the summary's peak values (openapi.yaml, ResultsIndex). */
 const SUMMARY = {
   min_bridge_displacement: ['Min bridge displacement', 'm'],
   max_bridge_displacement: ['Max bridge displacement', 'm'],

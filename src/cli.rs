@@ -1,4 +1,4 @@
-//! `tbis run spec.json [--out DIR]`: one job in-process, no server (API.md, "Running it").
+//! `tbis run spec.json [--out DIR]`: one job in-process, no server (README, "Using the service").
 
 use std::fs;
 use std::io::{BufWriter, Write};

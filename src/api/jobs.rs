@@ -23,7 +23,7 @@ pub(super) fn routes() -> Vec<Route> {
     ]
 }
 
-/// The job resource (`API.md`, "Job resource").
+/// The job resource (openapi.yaml, `Job`).
 #[derive(Debug, Serialize)]
 struct JobResource {
     id: Uuid,

@@ -1,4 +1,4 @@
-//! HTTP only (`API.md`): one router per resource, wire types, and one
+//! HTTP only (`openapi.yaml`): one router per resource, wire types, and one
 //! [`ApiError`] mapped to `application/problem+json`. Handlers are thin:
 //! extract, call [`crate::jobs`], shape the response.
 //!

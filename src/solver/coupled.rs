@@ -638,7 +638,7 @@ pub fn integrate(
     })
 }
 
-/// `car0 axle0 left`, … (API.md, Results); `axle0 left` for moving forces.
+/// `car0 axle0 left`, … (openapi.yaml, `ResultsIndex`); `axle0 left` for moving forces.
 fn contact_labels(train: &Train, contacts: &[Contact]) -> Vec<String> {
     let mut first_axle_of_car: Vec<Option<usize>> = vec![None; train.car_count()];
     contacts

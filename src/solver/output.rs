@@ -1,4 +1,4 @@
-//! What a run produces (`API.md`, "Results"): the bodies of
+//! What a run produces (openapi.yaml, `ResultsIndex`): the bodies of
 //! `GET /v1/jobs/{id}/results`, `.../envelopes` and one `.../results/{series}` each.
 
 use serde::{Deserialize, Serialize};
@@ -138,7 +138,7 @@ pub const SERIES: [(&str, &str); 4] = [
 ];
 
 impl Series {
-    /// The CSV body of API.md: a header `t,<label>,...` and one row per kept
+    /// The CSV body (openapi.yaml): a header `t,<label>,...` and one row per kept
     /// step; numbers in Rust's shortest round-trip form.
     pub fn write_csv(&self, out: &mut impl std::io::Write) -> std::io::Result<()> {
         write!(out, "t")?;

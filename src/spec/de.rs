@@ -1,5 +1,5 @@
 //! Hand-written `Deserialize` for the tagged `train` and `irregularity`
-//! objects and for `train.cars` (API.md, "Job spec").
+//! objects and for `train.cars` (openapi.yaml, `JobSpec`).
 //!
 //! serde's derived internally tagged and untagged enums buffer the input
 //! before choosing a variant, which loses the path of any error inside it (a

@@ -1,4 +1,4 @@
-//! The paper's numerical example as defaults (API.md, "Job spec").
+//! The paper's numerical example as defaults (openapi.yaml, `JobSpec`).
 //!
 //! Two defaults depend on what else was given and are filled in by
 //! normalisation instead: `bridge.thickness` ([`DEFAULT_THICKNESS`] unless
@@ -93,7 +93,7 @@ impl Default for GermanSpec {
 }
 
 impl Default for HarmonicSpec {
-    /// API.md's example: 1 mm at 20 m wavelength, unmodulated.
+    /// The documented example: 1 mm at 20 m wavelength, unmodulated.
     fn default() -> Self {
         Self {
             amplitude: 0.001,

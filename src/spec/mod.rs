@@ -1,4 +1,4 @@
-//! The job document (`API.md`, "Job spec"): serde types with the paper's
+//! The job document (openapi.yaml, `JobSpec`): serde types with the paper's
 //! defaults, parsed and validated once at the edge (`Spec::parse`).
 //!
 //! A `Spec` that `parse` returned is *normalised*: every default is filled in
@@ -32,7 +32,7 @@ pub use validate::{Problem, SpecError};
 
 use serde::{Deserialize, Serialize};
 
-/// A whole simulation job (API.md, "Job spec").
+/// A whole simulation job (openapi.yaml, `JobSpec`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Spec {

@@ -1,5 +1,5 @@
 //! Unit tests of parsing, validation, normalisation and the derived helpers
-//! (API.md, "Job spec"; MODEL.md, Time integration).
+//! (openapi.yaml, `JobSpec`; docs/MODEL.md, Time integration).
 
 use super::*;
 use crate::model::train::{CarParameters, Train};

@@ -1,4 +1,4 @@
-//! Parsing and validation of the job document (API.md, "Job spec" and the
+//! Parsing and validation of the job document (openapi.yaml, `JobSpec`, and the
 //! problem+json errors).
 //!
 //! Three stages, each reporting with JSON Pointers (RFC 6901) into the
@@ -202,7 +202,7 @@ impl Checker {
     }
 }
 
-/// Every rule on one field or a few neighbouring ones (API.md, "Job spec").
+/// Every rule on one field or a few neighbouring ones (openapi.yaml, `JobSpec`).
 fn check_fields(spec: &Spec, c: &mut Checker) {
     if let Some(name) = &spec.name {
         let chars = name.chars().count();
