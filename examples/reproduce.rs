@@ -901,10 +901,10 @@ mod prose {
         every one of its 36 cells (to 0.5 %), which points at a difference of load or scale in the paper rather than of \
         discretisation. The evidence for our numbers is in the test suite: natural frequencies of this deck within \
         0.04 % (bending) and 0.11 % (torsion) of the exact Levy-type Mindlin solution at 27 x 65 nodes \
-        (`tests/plate.rs`); a moving force within 1.4e-5 of Fryba's series and a crawling train within 1.1e-3 of the \
+        (`tests/it/plate.rs`); a moving force within 1.4e-5 of Fryba's series and a crawling train within 1.1e-3 of the \
         static influence line (`tests/solver_*.rs`); the contact-space solver equal to a solver that re-assembles the \
-        full coupled matrices every step (`tests/solver_naive.rs`); plate/beam under a line load 1.010, inside the \
-        bracket shear and Poisson effects predict (`tests/plate_coupled.rs`). Where we follow MODEL.md rather than \
+        full coupled matrices every step (`tests/it/solver_naive.rs`); plate/beam under a line load 1.010, inside the \
+        bracket shear and Poisson effects predict (`tests/it/plate_coupled.rs`). Where we follow MODEL.md rather than \
         the printed paper (half a wheelset per contact point, the Omega_c^2 factor of the spectrum, which makes our \
         irregularity 0.82 of the printed formula's in amplitude), the responses differ from the paper's model by \
         construction.";

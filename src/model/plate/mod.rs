@@ -65,7 +65,7 @@ pub struct PlateParameters {
     /// background cell (bending keeps `n_g x n_g`), against shear locking of
     /// thin decks (MODEL.md; the paper needs none for `W_t <= 7`). `n_g - 1`
     /// points do not relieve locking with RPIM shape functions at `n_g = 4`
-    /// (`tests/plate.rs`, `thin_deck_locks_and_reduced_shear_integration_relieves_it`).
+    /// (`tests/it/plate.rs`, `thin_deck_locks_and_reduced_shear_integration_relieves_it`).
     pub reduced_shear: bool,
 }
 

@@ -1,11 +1,9 @@
 //! The OpenAPI document and the router agree: every route served is
 //! described, every described route is served, and the document is OpenAPI 3.
 
-mod common;
-
 use std::collections::BTreeSet;
 
-use common::TestApp;
+use crate::common::TestApp;
 use serde_json::Value;
 
 const METHODS: [&str; 8] = [

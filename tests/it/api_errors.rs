@@ -1,8 +1,6 @@
 //! Every client mistake gets its status and a problem+json body; never a 500.
 
-mod common;
-
-use common::{TestApp, expect_problem, fast_spec};
+use crate::common::{TestApp, expect_problem, fast_spec};
 use serde_json::{Value, json};
 
 const NOBODY: &str = "00000000-0000-4000-8000-000000000000";

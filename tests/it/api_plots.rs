@@ -2,9 +2,7 @@
 //! SVG with the expected axes and one data path per requested column, its
 //! errors are problems, and the page's files are served with their types.
 
-mod common;
-
-use common::{TestApp, expect_problem, fast_spec};
+use crate::common::{TestApp, expect_problem, fast_spec};
 use reqwest::Response;
 use serde_json::{Value, json};
 

@@ -2,15 +2,13 @@
 //! with SIGKILL mid-job or stopped with SIGTERM, then restarted on the same
 //! database.
 
-mod common;
-
 use std::io::{BufRead, BufReader};
 use std::net::SocketAddr;
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
-use common::{eventually, fast_spec, long_spec, submit, wait_for};
+use crate::common::{eventually, fast_spec, long_spec, submit, wait_for};
 use reqwest::Client;
 use serde_json::Value;
 

@@ -1,12 +1,10 @@
 //! The life of a job over real HTTP: submit, run, results; the pool bound;
 //! cancellation; listing.
 
-mod common;
-
 use std::collections::HashSet;
 
+use crate::common::{TestApp, expect_problem, fast_spec, long_spec};
 use chrono::{DateTime, Utc};
-use common::{TestApp, expect_problem, fast_spec, long_spec};
 use serde_json::Value;
 
 /// Equal up to a few ulps (JSON floats parsed by serde_json).
@@ -191,7 +189,7 @@ async fn never_more_jobs_run_than_workers() {
     }
     // Sample the running set through the API while the queue drains...
     let mut max_seen = 0;
-    let deadline = std::time::Instant::now() + common::PATIENCE;
+    let deadline = std::time::Instant::now() + crate::common::PATIENCE;
     loop {
         let list: Value = app
             .get("/v1/jobs?status=running&limit=100")
@@ -289,7 +287,7 @@ async fn a_running_job_stops_within_a_second_of_cancel() {
     assert_eq!(cancelled["cancel_requested"], false);
 
     // The worker lives on: the next job runs.
-    let next = id_of(&app.submit(&common::fast_spec()).await);
+    let next = id_of(&app.submit(&crate::common::fast_spec()).await);
     app.wait_status(&next, "succeeded").await;
     // A cancelled job can be deleted.
     assert_eq!(app.delete(&format!("/v1/jobs/{id}")).await.status(), 204);

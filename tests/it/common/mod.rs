@@ -2,8 +2,6 @@
 //! per test, real HTTP through reqwest, the real solver. Waiting is polling
 //! with a deadline, never a fixed sleep.
 
-#![allow(dead_code)] // each test binary uses a different part of this
-
 use std::future::Future;
 use std::net::SocketAddr;
 use std::time::{Duration, Instant};

@@ -1,0 +1,19 @@
+//! The integration tests, one binary (one link instead of one per file):
+//! `cargo test --release --test it <module>::` runs one file's tests.
+//! `common` is the harness: a real server on a loopback port with a fresh
+//! SQLite file, real HTTP, the real solver.
+
+mod api_errors;
+mod api_jobs;
+mod api_openapi;
+mod api_plots;
+mod api_recovery;
+mod cli;
+mod common;
+mod plate;
+mod plate_coupled;
+mod solver_beam;
+mod solver_naive;
+mod solver_references;
+mod solver_robustness;
+mod solver_start;
