@@ -4,4 +4,5 @@ pub mod beam;
 pub mod bridge;
 pub mod irregularity;
 pub mod plate;
+pub mod presets;
 pub mod train;
