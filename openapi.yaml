@@ -14,6 +14,7 @@ tags:
   - name: jobs
   - name: results
   - name: plots
+  - name: trains
   - name: page
   - name: service
 paths:
@@ -279,6 +280,40 @@ paths:
         '409': { $ref: '#/components/responses/Conflict' }
         '422': { $ref: '#/components/responses/Unprocessable' }
         '500': { $ref: '#/components/responses/Internal' }
+  /v1/trains:
+    get:
+      tags: [trains]
+      operationId: listTrains
+      summary: The train presets
+      responses:
+        '200':
+          description: Every preset, in order.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [trains]
+                properties:
+                  trains:
+                    type: array
+                    items: { $ref: '#/components/schemas/TrainPresetSummary' }
+  /v1/trains/{name}:
+    parameters:
+      - name: name
+        in: path
+        required: true
+        schema: { type: string }
+    get:
+      tags: [trains]
+      operationId: getTrain
+      summary: One train preset in full
+      responses:
+        '200':
+          description: The preset.
+          content:
+            application/json:
+              schema: { $ref: '#/components/schemas/TrainPreset' }
+        '404': { $ref: '#/components/responses/NotFound' }
   /healthz:
     get:
       tags: [service]
@@ -534,9 +569,16 @@ components:
               items: { type: number }
         train:
           type: object
-          description: '`kind: sprung` (default; `cars`, `car_length`, `speed_kmh`) or `kind: moving_forces` (`speed_kmh`, `axles`).'
+          description: >-
+            `kind: sprung` (default; `cars`, `car_length`, `speed_kmh`), `kind: moving_forces`
+            (`speed_kmh`, `axles`) or `kind: preset` (`name`, `speed_kmh`; see `GET /v1/trains`),
+            which the spec as run holds expanded into its axles or cars. Not allowed with `sweep`.
           properties:
-            kind: { type: string, enum: [sprung, moving_forces] }
+            kind: { type: string, enum: [sprung, moving_forces, preset] }
+            name:
+              type: string
+              description: A preset (`kind: preset`).
+              enum: [HSLM-A1, HSLM-A2, HSLM-A3, HSLM-A4, HSLM-A5, HSLM-A6, HSLM-A7, HSLM-A8, HSLM-A9, HSLM-A10, ICE2, Talgo-350, ICE3, Shinkansen-300]
             cars:
               description: A paper formation by count, or a list of cars.
               oneOf:
@@ -630,6 +672,86 @@ components:
               type: array
               items: { $ref: '#/components/schemas/Probe' }
             every: { type: integer, minimum: 1 }
+        sweep:
+          type: object
+          description: >-
+            Every train of `trains` at every speed of `speeds_kmh` (docs/design-check-api.md).
+            Each run is a single-run spec validated as one; size limits count every run
+            (at most 30 trains, 400 speeds, 2,000 runs, 1e11 bridge DOFs x steps in all).
+            Normalised: `speeds_kmh` a list, every train expanded and labelled, `analysis.dx` kept.
+          required: [trains]
+          additionalProperties: false
+          properties:
+            trains:
+              type: array
+              minItems: 1
+              items:
+                type: object
+                description: A train of any kind without `speed_kmh`, and an optional `label` (default the preset name, else `train N`).
+                properties:
+                  kind: { type: string, enum: [sprung, moving_forces, preset] }
+                  label: { type: string }
+            speeds_kmh:
+              description: km/h; absent with `design`, 144 km/h to 1.2 x line speed in 5 km/h steps.
+              oneOf:
+                - type: array
+                  items: { type: number }
+                - type: object
+                  required: [from, to, step]
+                  additionalProperties: false
+                  properties:
+                    from: { type: number }
+                    to: { type: number }
+                    step: { type: number }
+        design:
+          type: object
+          description: >-
+            Inputs of the design check's verdicts (needs `sweep`). Rules and sources:
+            docs/DESIGN-CHECKS.md; a rule set names its edition.
+          required: [line_speed_kmh]
+          additionalProperties: false
+          properties:
+            track:
+              type: string
+              enum: [ballasted, direct_fastening]
+              description: 'Deck acceleration limit 3.5 m/s^2 (ballasted) or 5 m/s^2 (direct fastening, unverified).'
+            line_speed_kmh: { type: number }
+            bridge_type:
+              type: string
+              enum: [steel_composite, prestressed_concrete, reinforced_concrete]
+              description: EN 1991-2 Table 6.6 damping lower bound (reinforced_concrete includes filler beams).
+            edition: { type: string, enum: ['EN 1991-2:2003'] }
+    TrainPresetSummary:
+      type: object
+      required: [name, kind, axle_count, length, total_load, source]
+      properties:
+        name: { type: string }
+        kind: { type: string, enum: [moving_forces, sprung] }
+        axle_count: { type: integer }
+        length: { type: number, description: m, first to last axle }
+        total_load: { type: number, description: N, sum of the static axle loads }
+        source: { type: string }
+    TrainPreset:
+      allOf:
+        - $ref: '#/components/schemas/TrainPresetSummary'
+        - type: object
+          required: [axles]
+          properties:
+            axles:
+              type: array
+              description: Moving forces as a spec gives them; for sprung presets the derived axle positions and static axle loads.
+              items:
+                type: object
+                required: [offset, force]
+                properties:
+                  offset: { type: number, description: m behind the first axle }
+                  force: { type: number, description: N }
+            coach_length: { type: number, description: 'HSLM-A only: D, m (resonance speeds n0 D / i)' }
+            car_length: { type: number, description: 'sprung only, m' }
+            cars:
+              type: array
+              description: sprung only; every parameter of each car, as a spec takes them.
+              items: { type: object }
     Probe:
       type: object
       required: [span, x, y]

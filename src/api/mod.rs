@@ -12,6 +12,7 @@ mod meta;
 mod page;
 mod plots;
 mod results;
+mod trains;
 
 use std::time::Duration;
 
@@ -122,6 +123,7 @@ fn routes() -> Vec<Route> {
         plots::routes(),
         meta::routes(),
         page::routes(),
+        trains::routes(),
     ]
     .into_iter()
     .flatten()

@@ -1,5 +1,5 @@
-//! Hand-written `Deserialize` for the tagged `train` and `irregularity`
-//! objects and for `train.cars` (API.md, "Job spec").
+//! Hand-written `Deserialize` for the tagged `train` (and `sweep.trains`) and
+//! `irregularity` objects and for `train.cars` (API.md, "Job spec").
 //!
 //! serde's derived internally tagged and untagged enums buffer the input
 //! before choosing a variant, which loses the path of any error inside it (a
@@ -24,8 +24,10 @@ use serde::de::{self, DeserializeSeed, Deserializer, MapAccess, SeqAccess, Visit
 
 use super::{
     AxleSpec, CarSpec, CarsSpec, GermanSpec, HarmonicSpec, InterferenceLevel, IrregularitySpec,
-    ModulationSpec, MovingForcesSpec, ProfileSpec, RailsSpec, SprungTrainSpec, TrainSpec,
+    ModulationSpec, MovingForcesSpec, ProfileSpec, RailsSpec, SprungTrainSpec, SweepTrain,
+    TrainSpec,
 };
+use crate::model::presets;
 
 /// The kinds of one tagged object and the fields each takes (besides `kind`).
 struct Tagging {
@@ -41,6 +43,19 @@ const TRAIN: Tagging = Tagging {
     kinds: &[
         ("sprung", &["cars", "car_length", "speed_kmh"]),
         ("moving_forces", &["speed_kmh", "axles"]),
+        ("preset", &["name", "speed_kmh"]),
+    ],
+    default_kind: 0,
+};
+
+/// A train of `sweep.trains`: the kinds of [`TRAIN`] without `speed_kmh`
+/// (the sweep gives the speeds).
+const SWEEP_TRAIN: Tagging = Tagging {
+    what: "sweep train",
+    kinds: &[
+        ("sprung", &["cars", "car_length", "label"]),
+        ("moving_forces", &["axles", "label"]),
+        ("preset", &["name", "label"]),
     ],
     default_kind: 0,
 };
@@ -260,35 +275,52 @@ fn read_tagged<'de, A: MapAccess<'de>>(
     }
 }
 
-/// A `Visitor` of a map, for the two tagged objects.
+/// A `Visitor` of a map, for the irregularity object.
 struct MapVisitor<T>(&'static str, PhantomData<T>);
 
 impl<'de> Deserialize<'de> for TrainSpec {
     fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
-        deserializer.deserialize_map(MapVisitor::<TrainSpec>("a train object", PhantomData))
+        deserializer
+            .deserialize_map(TrainVisitor(&TRAIN))
+            .map(|(train, _)| train)
     }
 }
 
-impl<'de> Visitor<'de> for MapVisitor<TrainSpec> {
-    type Value = TrainSpec;
+impl<'de> Deserialize<'de> for SweepTrain {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        deserializer
+            .deserialize_map(TrainVisitor(&SWEEP_TRAIN))
+            .map(|(train, label)| SweepTrain { train, label })
+    }
+}
+
+/// A train object of [`TRAIN`] or [`SWEEP_TRAIN`] (whose speed stays the
+/// default), and its `label` (a sweep train's; a preset's name by default).
+struct TrainVisitor(&'static Tagging);
+
+impl<'de> Visitor<'de> for TrainVisitor {
+    type Value = (TrainSpec, Option<String>);
 
     fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-        f.write_str(self.0)
+        write!(f, "a {} object", self.0.what)
     }
 
-    fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<TrainSpec, A::Error> {
+    fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<Self::Value, A::Error> {
         let (mut cars, mut car_length, mut speed_kmh, mut axles) = (None, None, None, None);
-        let kind = read_tagged(&TRAIN, map, |field, map| {
+        let (mut preset, mut label) = (None, None);
+        let kind = read_tagged(self.0, map, |field, map| {
             match field {
                 "cars" => cars = Some(map.next_value::<CarsSpec>()?),
                 "car_length" => car_length = Some(map.next_value::<f64>()?),
                 "speed_kmh" => speed_kmh = Some(map.next_value::<f64>()?),
                 "axles" => axles = Some(map.next_value::<Vec<AxleSpec>>()?),
+                "name" => preset = Some(map.next_value_seed(PresetSeed)?),
+                "label" => label = Some(map.next_value::<String>()?),
                 _ => unreachable!("`TRAIN` lists `{field}` but no slot reads it"),
             }
             Ok(())
         })?;
-        Ok(match TRAIN.name(kind) {
+        let train = match self.0.name(kind) {
             "sprung" => {
                 let d = SprungTrainSpec::default();
                 TrainSpec::Sprung(SprungTrainSpec {
@@ -297,13 +329,44 @@ impl<'de> Visitor<'de> for MapVisitor<TrainSpec> {
                     speed_kmh: speed_kmh.unwrap_or(d.speed_kmh),
                 })
             }
-            _ => {
+            "moving_forces" => {
                 let d = MovingForcesSpec::default();
                 TrainSpec::MovingForces(MovingForcesSpec {
                     speed_kmh: speed_kmh.unwrap_or(d.speed_kmh),
                     axles: axles.unwrap_or(d.axles),
                 })
             }
+            _ => {
+                let Some(preset) = preset else {
+                    return Err(de::Error::custom(format!(
+                        "a {} of kind `preset` needs `name`, one of: {}",
+                        self.0.what,
+                        presets::NAMES.join(", ")
+                    )));
+                };
+                let speed = speed_kmh.unwrap_or(SprungTrainSpec::default().speed_kmh);
+                label.get_or_insert_with(|| preset.name.to_owned());
+                TrainSpec::from_preset(&preset, speed)
+            }
+        };
+        Ok((train, label))
+    }
+}
+
+/// A preset's `name`, looked up as it is read (so an unknown one is
+/// reported at `/train/name`).
+struct PresetSeed;
+
+impl<'de> DeserializeSeed<'de> for PresetSeed {
+    type Value = presets::Preset;
+
+    fn deserialize<D: Deserializer<'de>>(self, deserializer: D) -> Result<Self::Value, D::Error> {
+        let name = String::deserialize(deserializer)?;
+        presets::preset(&name).ok_or_else(|| {
+            de::Error::custom(format!(
+                "unknown train preset `{name}`, expected one of: {} (GET /v1/trains)",
+                presets::NAMES.join(", ")
+            ))
         })
     }
 }

@@ -204,6 +204,8 @@ impl Spec {
             irregularity: IrregularitySpec::default(),
             analysis: AnalysisSpec::default(),
             outputs: OutputsSpec::default(),
+            sweep: None,
+            design: None,
         }
     }
 }

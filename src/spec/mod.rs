@@ -20,6 +20,7 @@ mod defaults;
 mod derived;
 mod limits;
 mod normalise;
+mod sweep;
 mod validate;
 
 #[cfg(test)]
@@ -28,12 +29,16 @@ mod tests;
 pub use defaults::{DEFAULT_DX, DEFAULT_THICKNESS};
 pub use derived::JobSize;
 pub use limits::{MAX_BRIDGE_WORK, MAX_PLATE_NODES_PER_SPAN, MAX_STEPS, MAX_STORED_VALUES};
+pub use sweep::{
+    DesignSpec, MAX_SWEEP_RUNS, MAX_SWEEP_WORK, SpeedsSpec, SweepRun, SweepSpec, SweepTrain,
+};
 pub use validate::{Problem, SpecError};
 
 use serde::{Deserialize, Serialize};
 
-/// A whole simulation job (API.md, "Job spec").
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// A whole simulation job (API.md, "Job spec"). `Serialize` is written by
+/// hand (`sweep.rs`): a sweep job has no top-level `train`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Spec {
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -49,6 +54,12 @@ pub struct Spec {
     pub analysis: AnalysisSpec,
     #[serde(default)]
     pub outputs: OutputsSpec,
+    /// Every train of a list at every speed of a list (`sweep.rs`).
+    #[serde(default)]
+    pub sweep: Option<SweepSpec>,
+    /// The inputs of a design check's verdicts (`sweep.rs`, `design`).
+    #[serde(default)]
+    pub design: Option<DesignSpec>,
 }
 
 /// `bridge.model`, the one field without a default.

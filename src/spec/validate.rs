@@ -50,7 +50,7 @@ const MAX_AXLES: usize = 200;
 /// Most probes (each is two series).
 const MAX_PROBES: usize = 200;
 /// Fastest accepted train, km/h.
-const MAX_SPEED_KMH: f64 = 1000.0;
+pub(super) const MAX_SPEED_KMH: f64 = 1000.0;
 /// Largest harmonic irregularity amplitude, m (10 cm is far beyond any track).
 const MAX_HARMONIC_AMPLITUDE: f64 = 0.1;
 /// Most bands of the German series.
@@ -68,6 +68,14 @@ impl Spec {
         let mut deserializer = serde_json::Deserializer::from_slice(bytes);
         let spec: Spec = serde_path_to_error::deserialize(&mut deserializer)
             .map_err(|e| SpecError::Invalid(vec![shape_problem(&e)]))?;
+        if spec.sweep.is_some() && given_train(bytes) {
+            return Err(SpecError::Invalid(vec![Problem {
+                pointer: "/train".to_owned(),
+                detail: "a sweep takes its trains from /sweep/trains and its speeds from \
+                         /sweep/speeds_kmh: remove `train`"
+                    .to_owned(),
+            }]));
+        }
         spec.validated()
     }
 
@@ -75,6 +83,9 @@ impl Spec {
     /// [`Spec::paper`]. Pointers name the fields as serialised. A normalised
     /// spec is returned unchanged.
     pub fn validated(self) -> Result<Spec, SpecError> {
+        if self.sweep.is_some() || self.design.is_some() {
+            return self.validated_sweep();
+        }
         let mut check = Checker::default();
         check_fields(&self, &mut check);
         if !check.problems.is_empty() {
@@ -96,6 +107,16 @@ impl Spec {
             Err(SpecError::Invalid(check.problems))
         }
     }
+}
+
+/// Whether the document has a top-level `train` (the parsed spec cannot
+/// tell: an absent train is the default).
+fn given_train(bytes: &[u8]) -> bool {
+    #[derive(serde::Deserialize)]
+    struct TopLevel {
+        train: Option<IgnoredAny>,
+    }
+    serde_json::from_slice::<TopLevel>(bytes).is_ok_and(|t| t.train.is_some())
 }
 
 /// A serde error as a problem: its path as a pointer, its message without
@@ -191,7 +212,7 @@ impl Checker {
         })
     }
 
-    fn count(&mut self, pointer: &str, n: usize, lo: usize, hi: usize) -> bool {
+    pub(super) fn count(&mut self, pointer: &str, n: usize, lo: usize, hi: usize) -> bool {
         self.require((lo..=hi).contains(&n), pointer, || {
             format!("must be between {lo} and {hi}, got {n}")
         })
@@ -530,6 +551,10 @@ fn check_outputs(spec: &Spec, c: &mut Checker) {
 /// irregularity): the German profile is generated over `length` centred on
 /// the bridge, a measured one covers `[start, start + spacing (n - 1)]`.
 fn check_coverage(spec: &Spec, c: &mut Checker) {
+    // Constant moving forces never read the rails (MODEL.md, Moving forces).
+    if matches!(spec.train, TrainSpec::MovingForces(_)) {
+        return;
+    }
     let (from, to) = spec.contact_range();
     match &spec.irregularity {
         IrregularitySpec::German(g) => {
