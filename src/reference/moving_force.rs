@@ -121,6 +121,45 @@ impl SimplySupportedBeam {
         })
     }
 
+    /// Peak magnitudes of deflection and acceleration at `x` over the times
+    /// `times` (s), and the time of the acceleration peak: the exact modal
+    /// solution under forced and free vibration alike (nothing is cut off
+    /// when the last force leaves). Arguments as [`Self::deflection`].
+    #[allow(clippy::too_many_arguments)]
+    pub fn peaks(
+        &self,
+        forces: &[(f64, f64)],
+        speed: f64,
+        first_position: f64,
+        x: f64,
+        times: impl IntoIterator<Item = f64>,
+        modes: usize,
+        damping: impl Fn(f64) -> f64,
+    ) -> ResponsePeaks {
+        let zetas: Vec<f64> = (1..=modes)
+            .map(|n| damping(self.circular_frequency(n)))
+            .collect();
+        let mut peaks = ResponsePeaks::default();
+        for t in times {
+            let (mut w, mut a) = (0.0, 0.0);
+            for n in 1..=modes {
+                let shape = (n as f64 * PI * x / self.length).sin();
+                for &(offset, force) in forces {
+                    let entry = (offset - first_position) / speed;
+                    let s = self.modal_state(n, force, speed, entry, t, zetas[n - 1]);
+                    w += s.q * shape;
+                    a += s.acceleration * shape;
+                }
+            }
+            peaks.displacement = peaks.displacement.max(w.abs());
+            if a.abs() > peaks.acceleration {
+                peaks.acceleration = a.abs();
+                peaks.acceleration_time = t;
+            }
+        }
+        peaks
+    }
+
     #[allow(clippy::too_many_arguments)]
     fn superpose(
         &self,
@@ -149,6 +188,17 @@ impl SimplySupportedBeam {
             })
             .sum()
     }
+}
+
+/// Peaks of a response history (see [`SimplySupportedBeam::peaks`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ResponsePeaks {
+    /// Largest `|w|`, m.
+    pub displacement: f64,
+    /// Largest `|∂²w/∂t²|`, m/s².
+    pub acceleration: f64,
+    /// When the acceleration peak happens, s.
+    pub acceleration_time: f64,
 }
 
 /// Exact response of `q̈ + 2ζω q̇ + ω² q = p sin(Ω t)` for `0 <= t <= duration`,
