@@ -1,0 +1,483 @@
+//! A sweep (docs/design-check-api.md): one run of a train at a speed reduced
+//! to its peaks ([`run_row`]), and the rows of all runs aggregated into
+//! envelopes, resonance speeds, governing runs and the design verdicts
+//! ([`aggregate`]). Pure domain: the service decides where runs execute and
+//! how rows are stored.
+
+mod filter;
+
+use serde::{Deserialize, Serialize};
+
+use crate::design::{self, Edition};
+use crate::model::presets;
+use crate::solver::output::{Probe, SimulationOutput};
+use crate::solver::{Control, SolveError, simulate};
+use crate::spec::{
+    AnalysisSpec, BridgeModelKind, IrregularitySpec, ProbeSpec, Spec, SweepRun, TrainSpec,
+};
+
+pub use filter::low_pass_zero_phase;
+
+/// Crawl speed of the static response of [`static_peak`], km/h: the speed
+/// parameter `v / (2 n0 L)` of the paper's beam is then 0.005, so the
+/// dynamic part is below 1 % of the static.
+pub const STATIC_SPEED_KMH: f64 = 5.0;
+
+/// Probe spacing along the rails of a plate deck for the twist, m (half the
+/// 3 m base, so both ends of every base are probes).
+const TWIST_PROBE_SPACING: f64 = design::TWIST_BASE / 2.0;
+
+/// Probes along a beam span: at `i L / 8`, i = 1..7.
+const BEAM_PROBES: usize = 7;
+
+/// The peaks of one run (docs/design-check-api.md, `rows`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepRow {
+    pub train: String,
+    pub speed_kmh: f64,
+    /// Largest `|w|` over the probes, m.
+    pub max_deck_displacement: f64,
+    /// Largest `|a|` over the probes, the history low-passed at the EN band, m/s².
+    pub max_deck_acceleration: f64,
+    /// Largest twist over 3 m between the two rails, m; plate decks only.
+    pub max_deck_twist: Option<f64>,
+    /// m/s²; sprung trains only.
+    pub max_carbody_acceleration: Option<f64>,
+    /// N; sprung trains only.
+    pub min_contact_force: Option<f64>,
+    /// `φ'_dyn` of the displacement against the same train's static response.
+    pub dynamic_factor: Option<f64>,
+}
+
+/// Row quantities by name (the `quantity` of the sweep plot and CSV columns).
+pub const QUANTITIES: [&str; 6] = [
+    "max_deck_displacement",
+    "max_deck_acceleration",
+    "max_deck_twist",
+    "max_carbody_acceleration",
+    "min_contact_force",
+    "dynamic_factor",
+];
+
+impl SweepRow {
+    /// The value of a quantity of [`QUANTITIES`].
+    pub fn quantity(&self, name: &str) -> Option<f64> {
+        match name {
+            "max_deck_displacement" => Some(self.max_deck_displacement),
+            "max_deck_acceleration" => Some(self.max_deck_acceleration),
+            "max_deck_twist" => self.max_deck_twist,
+            "max_carbody_acceleration" => self.max_carbody_acceleration,
+            "min_contact_force" => self.min_contact_force,
+            "dynamic_factor" => self.dynamic_factor,
+            _ => None,
+        }
+    }
+}
+
+/// Whether the governing value of a quantity is its smallest.
+fn governed_by_minimum(quantity: &str) -> bool {
+    quantity == "min_contact_force"
+}
+
+/// The single-run spec of a sweep run with the probes the peaks need: a
+/// beam at `i L / 8`; a plate along both rails every 1.5 m (the twist) and
+/// across the mid-span (the default probes); every span.
+pub fn run_spec(sweep: &Spec, run: &SweepRun) -> Spec {
+    let mut spec = sweep.sweep_run(run.train, run.speed_kmh);
+    let b = &spec.bridge;
+    let mut probes = Vec::new();
+    for span in 0..b.spans {
+        match b.model {
+            BridgeModelKind::Beam => {
+                for i in 1..=BEAM_PROBES {
+                    let x = b.span_length * i as f64 / (BEAM_PROBES + 1) as f64;
+                    probes.push(ProbeSpec {
+                        span,
+                        x,
+                        y: b.width / 2.0,
+                    });
+                }
+            }
+            BridgeModelKind::Plate => {
+                let n = (b.span_length / TWIST_PROBE_SPACING).floor() as usize;
+                for &y in &spec.track.rail_y {
+                    for i in 0..=n {
+                        let x = (i as f64 * TWIST_PROBE_SPACING).min(b.span_length);
+                        probes.push(ProbeSpec { span, x, y });
+                    }
+                }
+                let ny = b.plate.nodes_y;
+                for j in 0..ny {
+                    let y = b.width * j as f64 / (ny - 1) as f64;
+                    probes.push(ProbeSpec {
+                        span,
+                        x: b.span_length / 2.0,
+                        y,
+                    });
+                }
+            }
+        }
+    }
+    spec.outputs.probes = Some(probes);
+    spec.outputs.every = 1;
+    spec
+}
+
+/// Largest `|w|` over the probes of the same train crossing at
+/// [`STATIC_SPEED_KMH`] without irregularity, m (the `y_stat` of `φ'_dyn`).
+pub fn static_peak(
+    sweep: &Spec,
+    run: &SweepRun,
+    control: &mut dyn FnMut(f64) -> Control,
+) -> Result<f64, SolveError> {
+    let mut spec = run_spec(sweep, run);
+    match &mut spec.train {
+        TrainSpec::Sprung(t) => t.speed_kmh = STATIC_SPEED_KMH,
+        TrainSpec::MovingForces(t) => t.speed_kmh = STATIC_SPEED_KMH,
+    }
+    spec.irregularity = IrregularitySpec::None;
+    spec.analysis = AnalysisSpec {
+        dt: Some(0.1 / (STATIC_SPEED_KMH / 3.6)),
+        dx: None,
+        tail: 0.0,
+        ..spec.analysis
+    };
+    let out = simulate(&spec, control)?;
+    Ok(peak_abs(&out, "bridge_displacement"))
+}
+
+/// One sweep run reduced to its row; `static_peak` is the train's
+/// [`static_peak`] (computed once per train).
+pub fn run_row(
+    sweep: &Spec,
+    run: &SweepRun,
+    static_peak: Option<f64>,
+    control: &mut dyn FnMut(f64) -> Control,
+) -> Result<(SweepRow, SimulationOutput), SolveError> {
+    let spec = run_spec(sweep, run);
+    let out = simulate(&spec, control)?;
+    let edition = sweep.design.map_or(Edition::default(), |d| d.edition);
+    let row = row_of(&spec, &out, run, static_peak, edition);
+    Ok((row, out))
+}
+
+/// The peaks of a finished run.
+pub fn row_of(
+    spec: &Spec,
+    out: &SimulationOutput,
+    run: &SweepRun,
+    static_peak: Option<f64>,
+    edition: Edition,
+) -> SweepRow {
+    let f = &out.results.frequencies_hz;
+    let f1 = f.first().copied().unwrap_or(0.0);
+    // The third lowest frequency of the span stands in for f3.
+    let f3 = f.get(2).copied().unwrap_or(f1);
+    let band = design::acceleration_band(edition, f1, f3).value;
+    let acceleration = series(out, "bridge_acceleration").map_or(0.0, |s| {
+        s.columns
+            .iter()
+            .map(|c| {
+                low_pass_zero_phase(&c.values, out.results.dt * out.results.every as f64, band)
+                    .iter()
+                    .fold(0f64, |m, v| m.max(v.abs()))
+            })
+            .fold(0.0, f64::max)
+    });
+    let displacement = peak_abs(out, "bridge_displacement");
+    let sprung = matches!(spec.train, TrainSpec::Sprung(_));
+    let s = &out.results.summary;
+    SweepRow {
+        train: run.label.clone(),
+        speed_kmh: run.speed_kmh,
+        max_deck_displacement: displacement,
+        max_deck_acceleration: acceleration,
+        max_deck_twist: (spec.bridge.model == BridgeModelKind::Plate).then(|| max_twist(spec, out)),
+        max_carbody_acceleration: if sprung {
+            s.max_abs_carbody_acceleration
+        } else {
+            None
+        },
+        min_contact_force: sprung.then_some(s.min_contact_force),
+        dynamic_factor: static_peak
+            .and_then(|st| design::dynamic_factor(edition, displacement, st))
+            .map(|r| r.value),
+    }
+}
+
+fn series<'a>(out: &'a SimulationOutput, name: &str) -> Option<&'a crate::solver::output::Series> {
+    out.series.iter().find(|s| s.name == name)
+}
+
+fn peak_abs(out: &SimulationOutput, name: &str) -> f64 {
+    series(out, name).map_or(0.0, |s| {
+        s.columns
+            .iter()
+            .flat_map(|c| c.values.iter())
+            .fold(0f64, |m, v| m.max(v.abs()))
+    })
+}
+
+/// Largest `|(w_L - w_R)(x + 3) - (w_L - w_R)(x)|` over time and the rail
+/// probes of every span (EN 1990 A2.4.4.2.2: twist over a 3 m length).
+fn max_twist(spec: &Spec, out: &SimulationOutput) -> f64 {
+    let Some(s) = series(out, "bridge_displacement") else {
+        return 0.0;
+    };
+    let [left, right] = spec.track.rail_y;
+    let at = |probe: &Probe, span: usize, x: f64, y: f64| {
+        probe.span == span && (probe.x - x).abs() < 1e-9 && (probe.y - y).abs() < 1e-9
+    };
+    let column = |span: usize, x: f64, y: f64| {
+        s.columns
+            .iter()
+            .find(|c| c.probe.is_some_and(|p| at(&p, span, x, y)))
+    };
+    let mut worst: f64 = 0.0;
+    for span in 0..spec.bridge.spans {
+        let n = (spec.bridge.span_length / TWIST_PROBE_SPACING).floor() as usize;
+        for i in 0..n.saturating_sub(1) {
+            let (x0, x1) = (
+                i as f64 * TWIST_PROBE_SPACING,
+                (i + 2) as f64 * TWIST_PROBE_SPACING,
+            );
+            let cols = [
+                column(span, x0, left),
+                column(span, x0, right),
+                column(span, x1, left),
+                column(span, x1, right),
+            ];
+            let [Some(a), Some(b), Some(c), Some(d)] = cols else {
+                continue;
+            };
+            for k in 0..s.t.len() {
+                let twist = (c.values[k] - d.values[k]) - (a.values[k] - b.values[k]);
+                worst = worst.max(twist.abs());
+            }
+        }
+    }
+    worst
+}
+
+/// The envelope over trains at one speed.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct EnvelopeRow {
+    pub speed_kmh: f64,
+    pub max_deck_displacement: Option<f64>,
+    pub max_deck_acceleration: Option<f64>,
+    pub max_deck_twist: Option<f64>,
+    pub max_carbody_acceleration: Option<f64>,
+    pub min_contact_force: Option<f64>,
+    pub dynamic_factor: Option<f64>,
+}
+
+/// A resonance speed `v_i = n0 D / i` of an HSLM train inside the range.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Resonance {
+    pub train: String,
+    pub i: usize,
+    pub speed_kmh: f64,
+}
+
+/// The run that governs a quantity.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Governing {
+    pub train: String,
+    pub speed_kmh: f64,
+    pub value: f64,
+}
+
+/// One verdict (docs/design-check-api.md, `checks`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Check {
+    pub check: &'static str,
+    pub value: f64,
+    pub limit: f64,
+    pub passed: bool,
+    pub train: Option<String>,
+    pub speed_kmh: Option<f64>,
+    pub clause: &'static str,
+    pub confirmed: bool,
+}
+
+/// Everything `GET /v1/jobs/{id}/sweep` shows but the progress.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SweepReport {
+    pub rows: Vec<SweepRow>,
+    pub envelope: Vec<EnvelopeRow>,
+    pub resonances: Vec<Resonance>,
+    pub governing: std::collections::BTreeMap<&'static str, Governing>,
+    pub checks: Vec<Check>,
+}
+
+/// Aggregates the rows of a sweep (any order; those not yet finished are
+/// simply absent); `n0` the first frequency of the span, Hz.
+pub fn aggregate(sweep: &Spec, mut rows: Vec<SweepRow>, n0: f64) -> SweepReport {
+    let runs = sweep.sweep_runs();
+    let order = |r: &SweepRow| {
+        runs.iter()
+            .position(|x| x.label == r.train && x.speed_kmh == r.speed_kmh)
+            .unwrap_or(usize::MAX)
+    };
+    rows.sort_by_key(order);
+
+    let mut speeds: Vec<f64> = rows.iter().map(|r| r.speed_kmh).collect();
+    speeds.sort_by(f64::total_cmp);
+    speeds.dedup();
+    let envelope = speeds
+        .iter()
+        .map(|&v| {
+            let at: Vec<&SweepRow> = rows.iter().filter(|r| r.speed_kmh == v).collect();
+            let pick = |q: &str| {
+                let values = at.iter().filter_map(|r| r.quantity(q));
+                if governed_by_minimum(q) {
+                    values.reduce(f64::min)
+                } else {
+                    values.reduce(f64::max)
+                }
+            };
+            EnvelopeRow {
+                speed_kmh: v,
+                max_deck_displacement: pick("max_deck_displacement"),
+                max_deck_acceleration: pick("max_deck_acceleration"),
+                max_deck_twist: pick("max_deck_twist"),
+                max_carbody_acceleration: pick("max_carbody_acceleration"),
+                min_contact_force: pick("min_contact_force"),
+                dynamic_factor: pick("dynamic_factor"),
+            }
+        })
+        .collect();
+
+    let all_speeds = sweep.sweep_speeds();
+    let (lo, hi) = all_speeds
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
+            (l.min(v), h.max(v))
+        });
+    let mut labels: Vec<String> = runs.iter().map(|r| r.label.clone()).collect();
+    labels.dedup();
+    let resonances = labels
+        .iter()
+        .filter_map(|label| presets::hslm_coach_length(label).map(|d| (label, d)))
+        .flat_map(|(label, d)| {
+            (1..=4).filter_map(move |i| {
+                let v = n0 * d / i as f64 * 3.6;
+                (v >= lo && v <= hi).then(|| Resonance {
+                    train: label.clone(),
+                    i,
+                    speed_kmh: v,
+                })
+            })
+        })
+        .collect();
+
+    let mut governing = std::collections::BTreeMap::new();
+    for q in QUANTITIES {
+        let best = rows
+            .iter()
+            .filter_map(|r| r.quantity(q).map(|v| (r, v)))
+            .reduce(|a, b| {
+                let better = if governed_by_minimum(q) {
+                    b.1 < a.1
+                } else {
+                    b.1 > a.1
+                };
+                if better { b } else { a }
+            });
+        if let Some((r, value)) = best {
+            governing.insert(
+                q,
+                Governing {
+                    train: r.train.clone(),
+                    speed_kmh: r.speed_kmh,
+                    value,
+                },
+            );
+        }
+    }
+
+    let checks = checks(sweep, &governing);
+    SweepReport {
+        rows,
+        envelope,
+        resonances,
+        governing,
+        checks,
+    }
+}
+
+/// The verdicts of a design check (none without `design`).
+fn checks(
+    sweep: &Spec,
+    governing: &std::collections::BTreeMap<&'static str, Governing>,
+) -> Vec<Check> {
+    let Some(d) = sweep.design else {
+        return Vec::new();
+    };
+    let e = d.edition;
+    let mut out = Vec::new();
+    let mut against = |check: &'static str, quantity: &str, rule: design::Ruled<f64>| {
+        if let Some(g) = governing.get(quantity) {
+            out.push(Check {
+                check,
+                value: g.value,
+                limit: rule.value,
+                passed: g.value <= rule.value,
+                train: Some(g.train.clone()),
+                speed_kmh: Some(g.speed_kmh),
+                clause: rule.clause,
+                confirmed: rule.confirmed,
+            });
+        }
+    };
+    against(
+        "deck_acceleration",
+        "max_deck_acceleration",
+        design::deck_acceleration_limit(e, d.track),
+    );
+    against(
+        "deck_twist",
+        "max_deck_twist",
+        design::twist_limit(e, d.line_speed_kmh),
+    );
+    let comfort = design::comfort_levels(e);
+    against(
+        "carbody_acceleration",
+        "max_carbody_acceleration",
+        design::Ruled {
+            value: comfort.value[2].1,
+            clause: comfort.clause,
+            confirmed: comfort.confirmed,
+        },
+    );
+    // The damping the runs used may not exceed the standard's lower bound
+    // (plus the additional damping of short spans under moving forces).
+    let span = sweep.bridge.span_length;
+    let table = design::damping_lower_bound(e, d.bridge_type, span);
+    let moving = sweep.sweep.as_ref().is_some_and(|s| {
+        s.trains
+            .iter()
+            .all(|t| matches!(t.train, TrainSpec::MovingForces(_)))
+    });
+    let extra = design::additional_damping(e, span);
+    let limit = table.value + if moving { extra.value } else { 0.0 };
+    let value = sweep.bridge.damping_ratio;
+    out.push(Check {
+        check: "damping",
+        value,
+        limit,
+        passed: value <= limit + 1e-12,
+        train: None,
+        speed_kmh: None,
+        clause: if moving && extra.value > 0.0 {
+            "EN 1991-2:2003 6.4.6.3.1, Table 6.6 and Eq. (6.13)"
+        } else {
+            table.clause
+        },
+        confirmed: table.confirmed && !(moving && extra.value > 0.0),
+    });
+    out
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,112 @@
+use super::*;
+
+fn sweep() -> Spec {
+    Spec::parse(
+        br#"{"bridge": {"model": "beam", "damping_ratio": 0.01},
+             "irregularity": {"kind": "none"},
+             "sweep": {"trains": [{"kind": "preset", "name": "HSLM-A1"},
+                                  {"kind": "preset", "name": "ICE3"}],
+                       "speeds_kmh": [200, 250, 300]},
+             "design": {"line_speed_kmh": 250, "track": "ballasted"}}"#,
+    )
+    .unwrap()
+}
+
+fn row(train: &str, v: f64, w: f64, a: f64, carbody: Option<f64>) -> SweepRow {
+    SweepRow {
+        train: train.to_owned(),
+        speed_kmh: v,
+        max_deck_displacement: w,
+        max_deck_acceleration: a,
+        max_deck_twist: None,
+        max_carbody_acceleration: carbody,
+        min_contact_force: carbody.map(|c| 1e5 - 1e4 * c),
+        dynamic_factor: Some(w * 10.0),
+    }
+}
+
+#[test]
+fn aggregation_takes_envelopes_governing_runs_resonances_and_verdicts() {
+    let rows = vec![
+        row("ICE3", 300.0, 0.002, 1.0, Some(0.5)),
+        row("HSLM-A1", 200.0, 0.003, 0.8, None),
+        row("HSLM-A1", 250.0, 0.004, 4.2, None),
+        row("HSLM-A1", 300.0, 0.0035, 2.0, None),
+        row("ICE3", 200.0, 0.001, 0.3, Some(0.2)),
+        row("ICE3", 250.0, 0.0015, 0.6, Some(2.4)),
+    ];
+    let report = aggregate(&sweep(), rows, 4.0);
+    // Rows in run order: train-major, then speed.
+    let order: Vec<(&str, f64)> = report
+        .rows
+        .iter()
+        .map(|r| (r.train.as_str(), r.speed_kmh))
+        .collect();
+    assert_eq!(order[0], ("HSLM-A1", 200.0));
+    assert_eq!(order[5], ("ICE3", 300.0));
+    assert_eq!(report.envelope.len(), 3);
+    assert_eq!(report.envelope[1].max_deck_acceleration, Some(4.2));
+    assert_eq!(report.envelope[2].max_deck_displacement, Some(0.0035));
+    assert_eq!(report.envelope[1].min_contact_force, Some(1e5 - 2.4e4));
+    assert_eq!(report.envelope[0].max_carbody_acceleration, Some(0.2));
+    // n0 D / i = 4 x 18 x 3.6 = 259.2 km/h for i = 1 only inside [200, 300].
+    assert_eq!(report.resonances.len(), 1);
+    assert!((report.resonances[0].speed_kmh - 259.2).abs() < 1e-9);
+    let g = &report.governing["max_deck_acceleration"];
+    assert_eq!(
+        (g.train.as_str(), g.speed_kmh, g.value),
+        ("HSLM-A1", 250.0, 4.2)
+    );
+    assert_eq!(report.governing["min_contact_force"].speed_kmh, 250.0);
+    let check = |name: &str| report.checks.iter().find(|c| c.check == name).unwrap();
+    let acc = check("deck_acceleration");
+    assert_eq!(
+        (acc.value, acc.limit, acc.passed, acc.confirmed),
+        (4.2, 3.5, false, true)
+    );
+    let carbody = check("carbody_acceleration");
+    assert_eq!(
+        (carbody.value, carbody.limit, carbody.passed),
+        (2.4, 2.0, false)
+    );
+    assert!(!carbody.confirmed);
+    // Prestressed concrete (the default), L = 32 m: 1.0 %; a sprung train in
+    // the set, so no additional damping.
+    let damping = check("damping");
+    assert_eq!((damping.limit, damping.passed), (0.01, true));
+    // No twist on a beam.
+    assert!(report.checks.iter().all(|c| c.check != "deck_twist"));
+}
+
+#[test]
+fn a_partial_sweep_aggregates_what_is_there() {
+    let report = aggregate(&sweep(), vec![row("ICE3", 250.0, 0.001, 0.2, None)], 4.0);
+    assert_eq!(report.envelope.len(), 1);
+    assert_eq!(report.governing["max_deck_acceleration"].train, "ICE3");
+    assert!(
+        report
+            .checks
+            .iter()
+            .find(|c| c.check == "deck_acceleration")
+            .unwrap()
+            .passed
+    );
+}
+
+#[test]
+fn run_specs_carry_the_probes_the_peaks_need() {
+    let spec = sweep();
+    let runs = spec.sweep_runs();
+    let run = run_spec(&spec, &runs[1]);
+    assert_eq!(run.outputs.probes.as_ref().unwrap().len(), BEAM_PROBES);
+    assert_eq!(run.train.speed_kmh(), 250.0);
+    let plate = Spec::parse(
+        br#"{"bridge": {"model": "plate", "plate": {"nodes_x": 13, "nodes_y": 5}},
+             "sweep": {"trains": [{"kind": "preset", "name": "HSLM-A1"}], "speeds_kmh": [300]}}"#,
+    )
+    .unwrap();
+    let run = run_spec(&plate, &plate.sweep_runs()[0]);
+    // 32 m / 1.5 m: x = 0, 1.5, ..., 31.5 on both rails, then 5 across mid-span.
+    assert_eq!(run.outputs.probes.as_ref().unwrap().len(), 2 * 22 + 5);
+    assert_eq!(run.clone().validated().unwrap(), run);
+}
