@@ -9,6 +9,7 @@ mod api_openapi;
 mod api_plots;
 mod api_recovery;
 mod cli;
+mod design_references;
 mod common;
 mod plate;
 mod plate_coupled;
