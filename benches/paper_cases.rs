@@ -5,11 +5,20 @@
 //!
 //! Prints the median over repeated runs (a benchmark, not a test: nothing here
 //! fails on a time) and the process's peak resident memory after each case.
+//!
+//! Then the design-check sweeps (issue 10): HSLM-A1..A10 at 145..420 km/h in
+//! 5 km/h steps (560 runs, plus one static crawl per train), on one thread,
+//! as a ratio to the direct beam paper case `B` (measured first whenever a
+//! sweep is selected):
+//!
+//!     cargo bench --bench paper_cases -- sweep          # both sweeps
+//!     cargo bench --bench paper_cases -- "sweep beam"
 
 use std::time::Instant;
 
 use tbis::solver::{Control, simulate};
 use tbis::spec::Spec;
+use tbis::sweep::{run_row, static_peak};
 
 struct Case {
     name: &'static str,
@@ -64,6 +73,105 @@ const CASES: &[Case] = &[
     },
 ];
 
+// ---- design-check sweeps (issue 10) ----
+
+/// A sweep case: its spec, and the target as a multiple of `B`.
+struct SweepCase {
+    name: &'static str,
+    spec: &'static str,
+    target_b: f64,
+}
+
+const HSLM_SWEEP: &str = r#""sweep": {"trains": [
+    {"kind": "preset", "name": "HSLM-A1"}, {"kind": "preset", "name": "HSLM-A2"},
+    {"kind": "preset", "name": "HSLM-A3"}, {"kind": "preset", "name": "HSLM-A4"},
+    {"kind": "preset", "name": "HSLM-A5"}, {"kind": "preset", "name": "HSLM-A6"},
+    {"kind": "preset", "name": "HSLM-A7"}, {"kind": "preset", "name": "HSLM-A8"},
+    {"kind": "preset", "name": "HSLM-A9"}, {"kind": "preset", "name": "HSLM-A10"}],
+    "speeds_kmh": {"from": 145, "to": 420, "step": 5}}"#;
+
+fn sweep_cases() -> Vec<(SweepCase, String)> {
+    [
+        SweepCase {
+            name: "sweep beam HSLM-A (560 runs)",
+            spec: r#""bridge": {"model": "beam"}"#,
+            target_b: 3.0,
+        },
+        SweepCase {
+            name: "sweep plate 27 x 65 HSLM-A (560 runs)",
+            spec: r#""bridge": {"model": "plate"}"#,
+            target_b: 50.0,
+        },
+    ]
+    .into_iter()
+    .map(|c| {
+        let json = format!(
+            r#"{{{}, "irregularity": {{"kind": "none"}}, {HSLM_SWEEP},
+                "design": {{"line_speed_kmh": 350}}}}"#,
+            c.spec
+        );
+        (c, json)
+    })
+    .collect()
+}
+
+/// Median wall time of the direct beam paper case, s.
+fn paper_beam_b() -> f64 {
+    let spec = Spec::parse(br#"{"bridge":{"model":"beam"}}"#).expect("valid");
+    let mut times: Vec<f64> = (0..11)
+        .map(|_| {
+            let started = Instant::now();
+            simulate(&spec, &mut |_| Control::Continue).expect("runs");
+            started.elapsed().as_secs_f64()
+        })
+        .collect();
+    times.sort_by(f64::total_cmp);
+    times[5]
+}
+
+fn run_sweeps(filter: &[String]) {
+    let selected: Vec<(SweepCase, String)> = sweep_cases()
+        .into_iter()
+        .filter(|(c, _)| filter.iter().any(|f| c.name.contains(f.as_str())))
+        .collect();
+    if selected.is_empty() {
+        return;
+    }
+    let b = paper_beam_b();
+    println!();
+    println!("B (direct beam paper case) = {b:.3} s");
+    println!("| sweep | runs | wall (s) | / B | target | peak RSS (MiB) |");
+    println!("|---|---|---|---|---|---|");
+    for (case, json) in selected {
+        let spec = Spec::parse(json.as_bytes()).expect("benchmark sweeps are valid");
+        let runs = spec.sweep_runs();
+        let started = Instant::now();
+        let mut statics = std::collections::HashMap::new();
+        for run in &runs {
+            let st = match statics.get(&run.train) {
+                Some(&s) => s,
+                None => {
+                    let s = static_peak(&spec, run, &mut |_| Control::Continue).expect("runs");
+                    statics.insert(run.train, s);
+                    s
+                }
+            };
+            run_row(&spec, run, Some(st), &mut |_| Control::Continue).expect("runs");
+        }
+        let wall = started.elapsed().as_secs_f64();
+        println!(
+            "| {} | {} | {wall:.2} | {:.1} | <= {} B | {} |",
+            case.name,
+            runs.len(),
+            wall / b,
+            case.target_b,
+            peak_rss_mib().map_or("-".into(), |m| format!("{m:.0}")),
+        );
+    }
+}
+
+// ---- end of the design-check sweeps ----
+
 fn peak_rss_mib() -> Option<f64> {
     let status = std::fs::read_to_string("/proc/self/status").ok()?;
     let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
@@ -79,13 +187,27 @@ fn main() {
         for case in CASES {
             Spec::parse(case.spec.as_bytes()).expect("benchmark specs are valid");
         }
-        println!("{} benchmark specs parse; run them with `cargo bench`", CASES.len());
+        for (_, json) in sweep_cases() {
+            Spec::parse(json.as_bytes()).expect("benchmark sweeps are valid");
+        }
+        println!(
+            "{} benchmark specs parse; run them with `cargo bench`",
+            CASES.len()
+        );
         return;
     }
     let filter: Vec<String> = args.into_iter().filter(|a| !a.starts_with('-')).collect();
-    println!("| case | steps | median wall (s) | min | max | paper (s) | peak RSS (MiB) |");
-    println!("|---|---|---|---|---|---|---|");
-    for case in CASES {
+    // A sweep is run only when asked for by name (they take minutes), and then alone.
+    let cases = if filter.iter().any(|f| f.contains("sweep")) {
+        &[]
+    } else {
+        CASES
+    };
+    if !cases.is_empty() {
+        println!("| case | steps | median wall (s) | min | max | paper (s) | peak RSS (MiB) |");
+        println!("|---|---|---|---|---|---|---|");
+    }
+    for case in cases {
         if !filter.is_empty() && !filter.iter().any(|f| case.name.contains(f.as_str())) {
             continue;
         }
@@ -111,4 +233,5 @@ fn main() {
             peak_rss_mib().map_or("-".into(), |m| format!("{m:.0}")),
         );
     }
+    run_sweeps(&filter);
 }

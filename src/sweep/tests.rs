@@ -110,3 +110,21 @@ fn run_specs_carry_the_probes_the_peaks_need() {
     assert_eq!(run.outputs.probes.as_ref().unwrap().len(), 2 * 22 + 5);
     assert_eq!(run.clone().validated().unwrap(), run);
 }
+
+#[test]
+fn the_example_design_specs_are_valid_sweeps() {
+    for (name, json, runs) in [
+        ("design_hslm_beam", include_str!("../../examples/specs/design_hslm_beam.json"), 450),
+        ("design_hslm_plate", include_str!("../../examples/specs/design_hslm_plate.json"), 450),
+        ("design_real_trains", include_str!("../../examples/specs/design_real_trains.json"), 88),
+        (
+            "design_fails_acceleration",
+            include_str!("../../examples/specs/design_fails_acceleration.json"),
+            66,
+        ),
+    ] {
+        let spec = Spec::parse(json.as_bytes()).unwrap_or_else(|e| panic!("{name}: {e:?}"));
+        assert_eq!(spec.sweep_runs().len(), runs, "{name}");
+        assert!(spec.design.is_some(), "{name}");
+    }
+}
