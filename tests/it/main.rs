@@ -4,6 +4,7 @@
 //! SQLite file, real HTTP, the real solver.
 
 mod api_errors;
+mod api_events;
 mod api_jobs;
 mod api_openapi;
 mod api_plots;
