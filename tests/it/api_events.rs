@@ -2,9 +2,7 @@
 //! `Last-Event-ID` (SQLite, in-process server). The same stream across
 //! processes on PostgreSQL is in `scale_out.rs`.
 
-mod common;
-
-use common::{TestApp, expect_problem, fast_spec, long_spec, read_events};
+use crate::common::{TestApp, expect_problem, fast_spec, long_spec, read_events};
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_stream_shows_rising_progress_and_ends_with_succeeded() {

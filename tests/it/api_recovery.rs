@@ -3,15 +3,13 @@
 //! database. A killed process's job runs again once its lease (2 s here)
 //! has expired.
 
-mod common;
-
 use std::io::{BufRead, BufReader};
 use std::net::SocketAddr;
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
-use common::{eventually, fast_spec, long_spec, submit, wait_for};
+use crate::common::{eventually, fast_spec, long_spec, submit, wait_for};
 use reqwest::Client;
 use serde_json::Value;
 
