@@ -41,7 +41,6 @@ pub const PATIENCE: Duration = Duration::from_secs(120);
 pub struct TestApp {
     pub addr: SocketAddr,
     pub client: Client,
-    pub database_url: String,
     server: Option<Server>,
     _dir: TempDir,
 }
@@ -59,14 +58,13 @@ impl TestApp {
         }
         let dir = tempfile::tempdir().expect("temp dir");
         let database_url = format!("sqlite://{}", dir.path().join("tbis.db").display());
-        let mut config = ServeConfig::new("127.0.0.1:0".parse().unwrap(), database_url.clone());
+        let mut config = ServeConfig::new("127.0.0.1:0".parse().unwrap(), database_url);
         config.workers = workers;
         config.poll_interval_ms = 200;
         let server = Server::start(&config).await.expect("server starts");
         TestApp {
             addr: server.local_addr(),
             client: Client::new(),
-            database_url,
             server: Some(server),
             _dir: dir,
         }

@@ -6,8 +6,6 @@
 //! again soon after its 2 s lease expires, no job's results are written
 //! twice, and never more jobs run than there are slots.
 
-mod common;
-
 use std::collections::HashMap;
 use std::io::{BufRead, BufReader};
 use std::net::SocketAddr;
@@ -16,7 +14,9 @@ use std::sync::atomic::{AtomicI64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use common::{eventually, fast_spec, job, long_spec, postgres_database, read_events, submit};
+use crate::common::{
+    eventually, fast_spec, job, long_spec, postgres_database, read_events, submit,
+};
 use reqwest::Client;
 use serde_json::Value;
 
