@@ -208,12 +208,14 @@ paths:
     get:
       tags: [plots]
       operationId: plotEnvelope
-      summary: Envelopes across the width at mid-span, as SVG
+      summary: Envelopes of span 0 (across the width of a plate, along a beam), as SVG
       description: |
         Two panels, displacement above acceleration: the maximum and the
-        minimum over time of each probe on the fullest line across the
-        width of span 0 (the mid-span line for the default probes),
-        against the probe's `y`. Titled with the job's name (or id).
+        minimum over time of each probe of span 0. A plate: the probes on
+        the fullest line across the width (the mid-span line for the
+        default probes), against the probe's `y`. A beam, which has no
+        width: the probes along the span against `x`, through zero at both
+        supports. Titled with the job's name (or id).
       responses:
         '200': { $ref: '#/components/responses/Svg' }
         '400': { $ref: '#/components/responses/BadRequest' }

@@ -77,14 +77,28 @@ async fn time_history(
 }
 
 /// `GET /v1/jobs/{id}/plots/envelope.svg`: displacement and acceleration
-/// envelopes across the width at mid-span of the first span.
+/// envelopes of the first span, across the width at mid-span (a plate) or
+/// along the span (a beam).
 async fn envelope(
     State(state): State<AppState>,
     ApiPath(id): ApiPath<Uuid>,
 ) -> Result<Response, ApiError> {
     let input = state.jobs.plot_envelopes(id).await?;
-    let request = EnvelopeRequest::new(&input.label);
+    let request = EnvelopeRequest {
+        beam_span_length: beam_span_length(&state.jobs.get(id).await?.spec),
+        ..EnvelopeRequest::new(&input.label)
+    };
     Ok(svg(plots::envelope(&input.data, &request)?))
+}
+
+/// The span length of a beam job's spec as run (stored normalised, so every
+/// field is present); `None` for a plate.
+fn beam_span_length(spec: &str) -> Option<f64> {
+    let spec: serde_json::Value = serde_json::from_str(spec).ok()?;
+    let bridge = spec.get("bridge")?;
+    (bridge.get("model")?.as_str()? == "beam")
+        .then(|| bridge.get("span_length")?.as_f64())
+        .flatten()
 }
 
 /// `GET /v1/jobs/{id}/plots/acceleration_map.svg?from=t0&to=t1`: mid-span

@@ -59,6 +59,27 @@ pub struct Sample<'a> {
     pub contact_force: &'a [f64],
 }
 
+/// A probe's column label, `span0 x=16 y=1.857`: positions to the millimetre,
+/// so that a grid coordinate such as 13/7 m fits a legend.
+fn probe_label(p: &Probe) -> String {
+    format!(
+        "span{} x={} y={}",
+        p.span,
+        millimetres(p.x),
+        millimetres(p.y)
+    )
+}
+
+/// Metres rounded to 1 mm, without trailing zeros (`16`, `1.857`, `0.5`).
+fn millimetres(metres: f64) -> String {
+    let rounded = format!("{metres:.3}");
+    let trimmed = rounded.trim_end_matches('0').trim_end_matches('.');
+    match trimmed {
+        "-0" => "0".to_string(),
+        _ => trimmed.to_string(),
+    }
+}
+
 /// Keeps every `every`-th sample and the extremes of all of them.
 pub struct Recorder {
     every: usize,
@@ -85,10 +106,7 @@ impl Recorder {
         contact_labels: Vec<String>,
         static_forces: Vec<f64>,
     ) -> Self {
-        let probe_labels = probes
-            .iter()
-            .map(|p| format!("span{} x={} y={}", p.span, p.x, p.y))
-            .collect();
+        let probe_labels = probes.iter().map(probe_label).collect();
         let n = [probes.len(), probes.len(), cars, contact_labels.len()];
         Self {
             every: every.max(1),
@@ -218,5 +236,20 @@ impl Recorder {
             },
         };
         (series, envelopes, summary)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn probe_labels_are_rounded_to_the_millimetre() {
+        let label = |x, y| probe_label(&Probe { span: 1, x, y });
+        assert_eq!(label(16.0, 13.0 / 7.0), "span1 x=16 y=1.857");
+        assert_eq!(label(16.0, 0.0), "span1 x=16 y=0");
+        assert_eq!(label(8.25, 6.5), "span1 x=8.25 y=6.5");
+        assert_eq!(label(1.0006, -0.0001), "span1 x=1.001 y=0");
+        assert_eq!(label(32.0, 12.9999), "span1 x=32 y=13");
     }
 }
