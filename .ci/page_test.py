@@ -260,7 +260,8 @@ def run(base, shots):
         legend = urllib.request.urlopen(f"{base}/v1/jobs/{job_id}/plots/bridge_displacement.svg", timeout=30).read().decode()
         check(re.search(r"y=\d+(\.\d{1,3})?\b", legend) and not re.search(r"y=\d+\.\d{4,}", legend),
               "probe labels in the legend are rounded to the millimetre")
-        page.screenshot(path=os.path.join(shots, "2-beam-sprung.png"), full_page=True)
+        page.screenshot(path=os.path.join(shots, "2-beam-sprung.png"))
+        page.screenshot(path=os.path.join(shots, "2-beam-sprung-full.png"), full_page=True)
 
         # ---- Moving forces on a coarse plate, through the JSON. ----
         page.click("#example-plate")
@@ -287,7 +288,28 @@ def run(base, shots):
         check(any("acceleration_map.svg" in i["src"] for i in shown), "the plate's acceleration map rendered")
         cells = peak_cells(page)
         check(cells["max_abs_carbody_acceleration"][1] == "n/a", "carbody peak is n/a for moving forces")
-        page.screenshot(path=os.path.join(shots, "3-plate-moving-forces.png"), full_page=True)
+        page.screenshot(path=os.path.join(shots, "3-plate-moving-forces.png"))
+
+        # ---- Live progress on a job of a few seconds. ----
+        page.evaluate("""() => {
+            window.seenStatus = [];
+            new MutationObserver(() => window.seenStatus.push(document.querySelector('#detail-status').textContent))
+              .observe(document.querySelector('#detail-status'), { childList: true, characterData: true, subtree: true });
+        }""")
+        set_spec(page, {
+            "bridge": {"model": "plate", "plate": {"nodes_x": 21, "nodes_y": 9}},
+            "train": {"cars": 4}, "analysis": {"dx": 0.02, "lead_in": 5, "lead_out": 5},
+        })
+        page.click("#submit-button")
+        page.wait_for_function("() => document.querySelector('#detail').dataset.status !== 'succeeded'", timeout=TIMEOUT_MS)
+        live = wait_succeeded(page, "a plate of a few seconds")
+        seen = page.evaluate("() => window.seenStatus")
+        running = [int(m.group(1)) for m in (re.match(r"(?:queued|running), (\d+) %", s) for s in seen) if m]
+        check(running and running == sorted(running),
+              f"the detail showed the progress while it was active, never falling: {running} %")
+        expected = "events" if has_events else "polling"
+        check(live == expected, f"progress came by {expected} (the server {'has' if has_events else 'has no'} event stream)")
+        page.screenshot(path=os.path.join(shots, "4-plate-sprung.png"))
 
         # ---- The job list: deck, train, speed; delete a finished job. ----
         page.wait_for_selector(f'#job-table tr[data-id="{job_id}"]')
@@ -298,8 +320,8 @@ def run(base, shots):
         page.click(f'#job-table tr[data-id="{job_id}"] button.danger')
         page.wait_for_selector(f'#job-table tr[data-id="{job_id}"]', state="detached", timeout=TIMEOUT_MS)
         check(status_of(base, f"/v1/jobs/{job_id}") == 404, "Delete removed the job from the server")
-        page.evaluate("() => window.scrollTo(0, 0)")
-        page.screenshot(path=os.path.join(shots, "4-list.png"))
+        page.eval_on_selector("#jobs", "j => j.scrollIntoView()")
+        page.screenshot(path=os.path.join(shots, "5-list.png"))
 
         # ---- A design check (when the server has presets). ----
         if has_design:
@@ -328,7 +350,7 @@ def design_check(page, base, shots):
     check("train" not in spec and spec["sweep"]["trains"] == [{"kind": "preset", "name": first}]
           and spec["design"]["line_speed_kmh"] == 200,
           f"the design form writes a sweep and a design: {json.dumps(spec)}")
-    page.screenshot(path=os.path.join(shots, "5-design-form.png"), full_page=True)
+    page.screenshot(path=os.path.join(shots, "6-design-form.png"), full_page=True)
     page.click("#submit-button")
     page.wait_for_function("() => document.querySelector('#detail').dataset.status !== 'succeeded'", timeout=TIMEOUT_MS)
     wait_succeeded(page, f"design check of {first}")
@@ -341,7 +363,7 @@ def design_check(page, base, shots):
     check(verdicts == expected, f"the verdicts are the server's: {verdicts}")
     shown = no_broken_images(wait_plots(page), "design check")
     check(any("sweep.svg" in i["src"] for i in shown), "a sweep plot rendered")
-    page.screenshot(path=os.path.join(shots, "6-design-result.png"), full_page=True)
+    page.screenshot(path=os.path.join(shots, "7-design-result.png"), full_page=True)
 
 
 if __name__ == "__main__":

@@ -785,7 +785,7 @@ async function refreshDetail() {
   if (job.status === state.drawnStatus) return active;
   state.drawnStatus = job.status;
   const body = $('detail-body');
-  body.replaceChildren(specBlock(job), warningsBlock(job.warnings));
+  body.replaceChildren(...[specBlock(job), warningsBlock(job.warnings)].filter(Boolean));
   if (job.status === 'failed' && job.error) {
     body.append(el('p', { class: 'errors' }, `${job.error.title}: ${job.error.detail || ''}`));
   }
@@ -945,7 +945,8 @@ async function drawResults(job, body, checks) {
     return;
   }
   const results = result.body;
-  body.append(warningsBlock(results.warnings));
+  const warnings = warningsBlock(results.warnings);
+  if (warnings) body.append(warnings);
   body.append(peaksTable(results, envelopes.ok ? envelopes.body : null, checks || results.checks));
   if (Array.isArray(results.frequencies_hz) && results.frequencies_hz.length) {
     body.append(el('p', {}, 'Natural frequencies of one span: ',
