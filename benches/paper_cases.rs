@@ -79,7 +79,10 @@ fn main() {
         for case in CASES {
             Spec::parse(case.spec.as_bytes()).expect("benchmark specs are valid");
         }
-        println!("{} benchmark specs parse; run them with `cargo bench`", CASES.len());
+        println!(
+            "{} benchmark specs parse; run them with `cargo bench`",
+            CASES.len()
+        );
         return;
     }
     let filter: Vec<String> = args.into_iter().filter(|a| !a.starts_with('-')).collect();

@@ -140,16 +140,20 @@ async fn every_plot_of_finished_jobs_is_well_formed_svg() {
         );
     }
 
-    // Envelopes: two panels, y against displacement and acceleration.
-    for id in [&beam, &plate] {
+    // Envelopes: two panels, displacement and acceleration against y
+    // across the plate, and against x along the beam (which has no width).
+    for (id, position) in [
+        (&beam, "Position along the span x (m)"),
+        (&plate, "Width coordinate y (m)"),
+    ] {
         let text = svg(&app, &format!("/v1/jobs/{id}/plots/envelope.svg")).await;
         let doc = parse(&text);
         assert_eq!(
             texts(&doc, "axis-label"),
             [
-                "Width coordinate y (m)",
+                position,
                 "Vertical displacement (m)",
-                "Width coordinate y (m)",
+                position,
                 "Vertical acceleration (m/s²)"
             ]
         );

@@ -460,12 +460,12 @@ mod tests {
     #[test]
     fn beam_probes_along_the_span_are_sorted_by_x() {
         let mut e = beam_envelopes();
-        let template = e.probes[0];
+        let template = e.probes[0].clone();
         e.probes = [24.0, 8.0, 16.0]
             .into_iter()
             .map(|x| ProbeEnvelope {
                 probe: Probe { span: 0, x, y: 6.5 },
-                ..template
+                ..template.clone()
             })
             .collect();
         let request = EnvelopeRequest {
