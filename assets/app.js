@@ -881,9 +881,13 @@ function peakRows(results, envelopes, checks) {
   const cars = (envelopes && envelopes.cars) || [];
   const worstCar = cars.reduce((a, c) => (!a || c.max_abs_acceleration > a.max_abs_acceleration ? c : a), null);
   add('max_abs_carbody_acceleration', 'Max |carbody acceleration|', 'm/s^2', worstCar ? { where: `car ${worstCar.car}` } : null, /carbody|comfort/);
-  add('min_contact_force', 'Min contact force', 'N', null, /contact_force/);
-  add('max_contact_force', 'Max contact force', 'N', null);
-  add('max_unloading_ratio', 'Max unloading ratio', '', null, /unloading/);
+  const onBridge = 'min_contact_force_whole_run' in summary ? { where: 'wheels on the bridge' } : null;
+  add('min_contact_force', 'Min contact force', 'N', onBridge, /contact_force/);
+  add('max_contact_force', 'Max contact force', 'N', onBridge);
+  add('max_unloading_ratio', 'Max unloading ratio', '', onBridge, /unloading/);
+  add('min_contact_force_whole_run', 'Min contact force, whole run', 'N', { where: 'lead-in and lead-out included' });
+  add('max_contact_force_whole_run', 'Max contact force, whole run', 'N', { where: 'lead-in and lead-out included' });
+  add('max_unloading_ratio_whole_run', 'Max unloading ratio, whole run', '', { where: 'lead-in and lead-out included' });
   // Whatever else the summary reports, as it names it.
   const shown = new Set(rows.map((r) => r.key));
   for (const key of Object.keys(summary)) {
@@ -945,7 +949,13 @@ async function drawResults(job, body, checks) {
     return;
   }
   const results = result.body;
-  const warnings = warningsBlock(results.warnings);
+  const loss = results.summary && results.summary.contact_loss;
+  const warnings = warningsBlock([
+    ...(Array.isArray(results.warnings) ? results.warnings : []),
+    ...(loss && typeof loss === 'object' ? [`A wheel left the rail: ${loss.first_contact} first at t = ${formatNumber(loss.first_t)} s`
+      + `${loss.first_on_bridge ? ' on the bridge' : ' off the bridge'} (${loss.contacts} contact points, ${loss.steps} steps); `
+      + 'the linear contact spring then pulls it down, so the results past this point overstate the contact.'] : []),
+  ]);
   if (warnings) body.append(warnings);
   body.append(peaksTable(results, envelopes.ok ? envelopes.body : null, checks || results.checks));
   if (Array.isArray(results.frequencies_hz) && results.frequencies_hz.length) {
