@@ -581,7 +581,7 @@ components:
             kind: { type: string, enum: [sprung, moving_forces, preset] }
             name:
               type: string
-              description: A preset (`kind: preset`).
+              description: 'A preset (`kind: preset`).'
               enum: [HSLM-A1, HSLM-A2, HSLM-A3, HSLM-A4, HSLM-A5, HSLM-A6, HSLM-A7, HSLM-A8, HSLM-A9, HSLM-A10, ICE2, Talgo-350, ICE3, Shinkansen-300]
             cars:
               description: A paper formation by count, or a list of cars.

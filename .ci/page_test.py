@@ -103,6 +103,13 @@ def shown_number(text):
     return float(text.replace("\u2212", "-"))
 
 
+def submit(page):
+    """Submits the form; the page then selects the new job."""
+    before = page.evaluate("() => state.selected")
+    page.click("#submit-button")
+    page.wait_for_function("(before) => state.selected && state.selected !== before", arg=before, timeout=TIMEOUT_MS)
+
+
 def wait_succeeded(page, what):
     page.wait_for_selector('#detail[data-status="succeeded"]', timeout=TIMEOUT_MS)
     live = page.get_attribute("#detail", "data-live")
@@ -173,7 +180,8 @@ def main():
 def run(base, shots):
     contract = yaml.safe_load(urllib.request.urlopen(base + "/openapi.yaml", timeout=30).read())
     has_events = "/v1/jobs/{id}/events" in contract["paths"]
-    has_design = status_of(base, "/v1/trains") == 200
+    has_presets = status_of(base, "/v1/trains") == 200
+    has_sweep = "/v1/jobs/{id}/sweep" in contract["paths"]
 
     with sync_playwright() as p:
         browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
@@ -225,7 +233,7 @@ def run(base, shots):
               "a JSON edit shows in the fields, in GPa")
         set_field(page, "bridge.damping_ratio", 2)
         check(spec_box(page)["bridge"]["damping_ratio"] == 0.02, "damping typed in % is a ratio in the JSON")
-        page.click("#submit-button")
+        submit(page)
         live = wait_succeeded(page, "sprung train over a beam")
         if has_events and live:
             check(live == "events", "progress came by the event stream")
@@ -275,8 +283,7 @@ def run(base, shots):
               and page.input_value('[name="bridge.plate.nodes_x"]') == "7"
               and page.is_hidden('[name="train.cars"]'),
               "the fields follow a JSON edit (kind, nodes; cars hidden for moving forces)")
-        page.click("#submit-button")
-        page.wait_for_function("() => document.querySelector('#detail').dataset.status !== 'succeeded'", timeout=TIMEOUT_MS)
+        submit(page)
         wait_succeeded(page, "moving forces over a plate")
         page.wait_for_selector('#detail figure.series[data-series="carbody_acceleration"]', timeout=TIMEOUT_MS)
         images = wait_plots(page)
@@ -300,8 +307,7 @@ def run(base, shots):
             "bridge": {"model": "plate", "plate": {"nodes_x": 21, "nodes_y": 9}},
             "train": {"cars": 4}, "analysis": {"dx": 0.02, "lead_in": 5, "lead_out": 5},
         })
-        page.click("#submit-button")
-        page.wait_for_function("() => document.querySelector('#detail').dataset.status !== 'succeeded'", timeout=TIMEOUT_MS)
+        submit(page)
         live = wait_succeeded(page, "a plate of a few seconds")
         seen = page.evaluate("() => window.seenStatus")
         running = [int(m.group(1)) for m in (re.match(r"(?:queued|running), (\d+) %", s) for s in seen) if m]
@@ -323,14 +329,52 @@ def run(base, shots):
         page.eval_on_selector("#jobs", "j => j.scrollIntoView()")
         page.screenshot(path=os.path.join(shots, "5-list.png"))
 
-        # ---- A design check (when the server has presets). ----
-        if has_design:
+        # ---- A preset train, and the presets of the design form. ----
+        if has_presets:
+            presets(page, base, shots)
+        else:
+            print("skip presets: this server has no GET /v1/trains")
+        # ---- A design check (when the server runs sweeps). ----
+        if has_sweep:
             design_check(page, base, shots)
         else:
-            print("skip the design check: this server has no GET /v1/trains")
+            print("skip the design check: this server has no GET /v1/jobs/{id}/sweep")
 
         check(not errors, f"no JavaScript errors ({errors})")
         browser.close()
+
+
+def presets(page, base, shots):
+    names = [t["name"] for t in get_json(base, "/v1/trains")["trains"]]
+    page.evaluate("() => window.scrollTo(0, 0)")
+    page.click("#example-beam")
+    set_field(page, "train.kind", "preset")
+    check(page.is_visible('[name="train.name"]') and page.is_hidden('[name="train.cars"]'),
+          "a preset train shows the preset chooser, not the car count")
+    options = page.eval_on_selector('[name="train.name"]', "s => [...s.options].map((o) => o.value).filter(Boolean)")
+    check(options == names, f"the preset chooser lists the server's presets ({len(names)})")
+    set_field(page, "train.name", names[0])
+    set_field(page, "train.speed_kmh", 300)
+    set_field(page, "analysis.dx", 0.5)
+    spec = spec_box(page)
+    check(spec["train"] == {"kind": "preset", "name": names[0], "speed_kmh": 300},
+          f"the preset is in the JSON: {json.dumps(spec['train'])}")
+    submit(page)
+    wait_succeeded(page, f"{names[0]} over the beam")
+    no_broken_images(wait_plots(page), f"{names[0]} job")
+    page.screenshot(path=os.path.join(shots, "5-preset.png"))
+    page.evaluate("() => window.scrollTo(0, 0)")
+    page.check('input[name="mode"][value="design"]')
+    ticks = page.eval_on_selector_all("#train-ticks input", "boxes => boxes.map((b) => b.value)")
+    check(ticks == names, "the design form offers every preset to tick")
+    page.click("#tick-hslm")
+    spec = spec_box(page)
+    hslm = [n for n in names if n.startswith("HSLM-A")]
+    check([t["name"] for t in spec["sweep"]["trains"]] == hslm and "train" not in spec,
+          f"'All HSLM-A' ticks the {len(hslm)} HSLM trains into the sweep")
+    page.screenshot(path=os.path.join(shots, "6-design-form.png"), full_page=True)
+    page.check('input[name="mode"][value="single"]')
+    check("sweep" not in spec_box(page), "back to one crossing drops the sweep")
 
 
 def design_check(page, base, shots):
@@ -350,9 +394,7 @@ def design_check(page, base, shots):
     check("train" not in spec and spec["sweep"]["trains"] == [{"kind": "preset", "name": first}]
           and spec["design"]["line_speed_kmh"] == 200,
           f"the design form writes a sweep and a design: {json.dumps(spec)}")
-    page.screenshot(path=os.path.join(shots, "6-design-form.png"), full_page=True)
-    page.click("#submit-button")
-    page.wait_for_function("() => document.querySelector('#detail').dataset.status !== 'succeeded'", timeout=TIMEOUT_MS)
+    submit(page)
     wait_succeeded(page, f"design check of {first}")
     page.wait_for_selector("#detail table.checks", timeout=TIMEOUT_MS)
     job_id = page.evaluate("() => state.selected")

@@ -747,6 +747,7 @@ function showJob(id) {
   $('detail-body').replaceChildren();
   $('detail-status').textContent = id ? 'Loading…' : '';
   delete $('detail').dataset.live;
+  delete $('detail').dataset.status;
   for (const row of document.querySelectorAll('#job-table tr[data-id]')) {
     row.classList.toggle('selected', row.dataset.id === id);
   }
