@@ -25,7 +25,10 @@ paths:
       description: |
         The spec is validated at once; every default is filled in and the
         normalised spec is what the job runs (see `spec` in the response).
-        Unknown fields are an error.
+        Unknown fields are an error. The body must be sent as
+        `application/json` (any other type, `+json` types included, is a
+        415): a web page cannot send that cross-origin without a CORS
+        preflight, so no page a user visits can queue jobs.
       requestBody:
         required: true
         content:
@@ -46,6 +49,7 @@ paths:
               schema: { $ref: '#/components/schemas/Job' }
         '400': { $ref: '#/components/responses/BadRequest' }
         '413': { $ref: '#/components/responses/PayloadTooLarge' }
+        '415': { $ref: '#/components/responses/UnsupportedMediaType' }
         '422': { $ref: '#/components/responses/Unprocessable' }
         '500': { $ref: '#/components/responses/Internal' }
     get:
@@ -70,6 +74,7 @@ paths:
           content:
             application/json:
               schema: { $ref: '#/components/schemas/JobList' }
+        '400': { $ref: '#/components/responses/BadRequest' }
         '422': { $ref: '#/components/responses/Unprocessable' }
         '500': { $ref: '#/components/responses/Internal' }
   /v1/jobs/{id}:
@@ -160,6 +165,7 @@ paths:
       parameters:
         - name: format
           in: query
+          description: In any case (`CSV` is `csv`).
           schema: { type: string, enum: [json, csv], default: json }
         - name: every
           in: query
@@ -367,7 +373,10 @@ components:
         image/svg+xml:
           schema: { type: string }
     BadRequest:
-      description: Malformed JSON body or malformed path parameter.
+      description: |
+        Malformed JSON body, malformed path parameter, or a query parameter
+        the operation does not take or given twice (unknown parameters are
+        refused, not ignored).
       content:
         application/problem+json:
           schema: { $ref: '#/components/schemas/Problem' }
@@ -384,6 +393,11 @@ components:
       content:
         application/problem+json:
           schema: { $ref: '#/components/schemas/Problem' }
+    UnsupportedMediaType:
+      description: A body not sent as `application/json`.
+      content:
+        application/problem+json:
+          schema: { $ref: '#/components/schemas/Problem' }
     PayloadTooLarge:
       description: Body larger than the server's limit (8 MiB by default).
       content:
@@ -391,8 +405,8 @@ components:
           schema: { $ref: '#/components/schemas/Problem' }
     Unprocessable:
       description: |
-        A well-formed spec that fails validation (with `errors`), a bad
-        query parameter (an unknown plot column, a time window that is not
+        A well-formed spec that fails validation (with `errors`), a query
+        parameter value that does not parse or is out of range (an unknown plot column, a time window that is not
         an interval or holds no samples), or a plot the job's results
         cannot give (an acceleration map of a beam job).
       content:
@@ -439,7 +453,7 @@ components:
         detail: { type: string }
     Job:
       type: object
-      required: [id, status, progress, created_at, started_at, finished_at, attempts, cancel_requested, error, spec]
+      required: [id, status, progress, created_at, started_at, finished_at, attempts, cancel_requested, error, spec, warnings]
       properties:
         id: { type: string, format: uuid }
         name: { type: string, description: 'spec.name, when given' }
@@ -454,10 +468,11 @@ components:
           description: Claims so far (more than one after a restart interrupted a run; 3 interrupted runs fail the job).
         cancel_requested: { type: boolean }
         error: { $ref: '#/components/schemas/JobError' }
-        spec:
-          type: object
-          description: The spec as run, every default filled in.
-          additionalProperties: true
+        spec: { $ref: '#/components/schemas/SpecAsRun' }
+        warnings:
+          type: array
+          description: Values of the spec that run but are outside engineering ranges (the same list as the results').
+          items: { $ref: '#/components/schemas/Warning' }
     JobSummary:
       type: object
       description: A job in a list (the job resource without `spec`).
@@ -483,164 +498,321 @@ components:
         next_cursor: { type: string, nullable: true }
     JobSpec:
       type: object
-      description: The job document (API.md, "Job spec"). Everything but `bridge.model` has a default.
+      description: |
+        The job document (API.md, "Job spec"). Everything but `bridge.model`
+        has a default (`default` of each field: the paper's numerical
+        example); `x-unit` is each quantity's unit, `minimum`/`maximum` the
+        range validation accepts (a value outside is a 422 with a pointer).
+        Values inside the range but outside engineering practice run with
+        `warnings` on the job. Objects only: an array in place of an object
+        is a 422.
       required: [bridge]
       additionalProperties: false
       properties:
-        name: { type: string }
-        bridge:
-          type: object
-          required: [model]
-          additionalProperties: false
-          properties:
-            model: { type: string, enum: [plate, beam] }
-            spans: { type: integer, minimum: 1 }
-            span_length: { type: number, description: m }
-            width: { type: number, description: m }
-            thickness: { type: number, description: m; or width_thickness_ratio }
-            width_thickness_ratio: { type: number }
-            youngs_modulus: { type: number, description: Pa }
-            poisson_ratio: { type: number }
-            density: { type: number, description: kg/m^3 }
-            damping_ratio: { type: number }
-            plate:
-              type: object
-              additionalProperties: false
-              properties:
-                nodes_x: { type: integer }
-                nodes_y: { type: integer }
-                support_factor: { type: number }
-                rbf_alpha: { type: number }
-                rbf_q: { type: number }
-                gauss_points: { type: integer }
-                shear_integration:
-                  type: string
-                  enum: [full, reduced]
-                  description: '`reduced`: the shear term with one Gauss point per background cell (bending keeps gauss_points), against shear locking of thin decks.'
-            beam:
-              type: object
-              additionalProperties: false
-              properties:
-                elements_per_span: { type: integer }
-        track:
-          type: object
-          additionalProperties: false
-          properties:
-            rail_y:
-              type: array
-              description: Lateral positions of the left and right contact lines, m.
-              minItems: 2
-              maxItems: 2
-              items: { type: number }
-        train:
-          type: object
-          description: '`kind: sprung` (default; `cars`, `car_length`, `speed_kmh`) or `kind: moving_forces` (`speed_kmh`, `axles`).'
-          properties:
-            kind: { type: string, enum: [sprung, moving_forces] }
-            cars:
-              description: A paper formation by count, or a list of cars.
-              oneOf:
-                - type: integer
-                  minimum: 1
-                - type: array
-                  items:
-                    type: object
-                    additionalProperties: false
-                    properties:
-                      type: { type: string, enum: [motor, trailer] }
-                      m_c: { type: number }
-                      j_c: { type: number }
-                      m_t: { type: number }
-                      j_t: { type: number }
-                      m_w: { type: number }
-                      k_s: { type: number }
-                      c_s: { type: number }
-                      k_p: { type: number }
-                      c_p: { type: number }
-                      l_c: { type: number }
-                      l_t: { type: number }
-            car_length: { type: number }
-            speed_kmh: { type: number }
-            axles:
-              type: array
-              items:
-                type: object
-                required: [offset, force]
-                additionalProperties: false
-                properties:
-                  offset: { type: number, description: m behind the first axle }
-                  force: { type: number, description: 'N, downward' }
-        irregularity:
-          type: object
-          description: >-
-            `kind`: german (default), none, harmonic or profile, with that kind's fields.
-            `german`: the German vertical spectrum S(O) = A_v O_c^2 / ((O^2 + O_r^2)(O^2 + O_c^2))
-            (the published form, with the O_c^2 factor the paper's Eq. 61 omits), low A_v = 4.032e-7,
-            high 1.080e-6, O_r = 0.0206, O_c = 0.8246 rad/m, by the trigonometric series over `bands`
-            equal bands of [omega_min, omega_max]; phases from ChaCha20 (seed_from_u64(seed); stream 0
-            for the left or both rails, 1 for an independent right rail), stable across releases.
-            The profile of `length` m is centred on the bridge and must cover every wheel for the whole run.
-            `harmonic`: amplitude cos(2 pi x / wavelength + phase). `profile`: samples at start + i spacing,
-            natural cubic spline. `modulation` (Eq. 63): sqrt(c) on the bridge with half-sine transitions
-            of `transition` m; default for german {c: 0.7, transition: 20}, none for the others.
-          properties:
-            kind: { type: string, enum: [german, none, harmonic, profile] }
-            level: { type: string, enum: [low, high] }
-            seed: { type: integer, minimum: 0 }
-            length: { type: number }
-            omega_min: { type: number }
-            omega_max: { type: number }
-            bands: { type: integer }
-            rails: { type: string, enum: [identical, independent] }
-            amplitude: { type: number }
-            wavelength: { type: number }
-            phase: { type: number }
-            start: { type: number }
-            spacing: { type: number }
-            values:
-              type: array
-              items: { type: number }
-            modulation:
-              type: object
-              nullable: true
-              additionalProperties: false
-              properties:
-                c: { type: number }
-                transition: { type: number }
-        analysis:
-          type: object
-          additionalProperties: false
-          properties:
-            dx: { type: number, description: m per step; or dt }
-            dt: { type: number, description: s }
-            lead_in: { type: number }
-            lead_out: { type: number }
-            tail: { type: number }
-            newmark_beta: { type: number }
-            newmark_gamma: { type: number }
-            solver:
-              type: string
-              enum: [direct]
-              description: '`direct` (the only one so far): the coupled system integrated in full with the bridge matrices factored once. A modal solver is planned.'
-        outputs:
-          type: object
-          additionalProperties: false
-          properties:
-            probes:
-              type: array
-              items: { $ref: '#/components/schemas/Probe' }
-            every: { type: integer, minimum: 1 }
+        name: { type: string, maxLength: 200, description: A label for the job. }
+        bridge: { $ref: '#/components/schemas/Bridge' }
+        track: { $ref: '#/components/schemas/Track' }
+        train: { $ref: '#/components/schemas/Train' }
+        irregularity: { $ref: '#/components/schemas/Irregularity' }
+        analysis: { $ref: '#/components/schemas/Analysis' }
+        outputs: { $ref: '#/components/schemas/Outputs' }
+    SpecAsRun:
+      description: |
+        The spec a job runs: its JobSpec with every default filled in and
+        normalised (`bridge.thickness` set and `width_thickness_ratio`
+        absent, `train.cars` an explicit list of cars with every parameter,
+        `analysis.dt` set and `dx` absent, moving-force axles sorted by
+        offset). Submitting it again runs the same job.
+      allOf:
+        - $ref: '#/components/schemas/JobSpec'
+    Bridge:
+      type: object
+      description: '`spans` identical simply supported spans.'
+      required: [model]
+      additionalProperties: false
+      properties:
+        model: { type: string, enum: [plate, beam], description: 'Reissner–Mindlin RPIM plate or Euler–Bernoulli beam.' }
+        spans: { type: integer, minimum: 1, maximum: 10, default: 1 }
+        span_length: { type: number, exclusiveMinimum: true, minimum: 0, default: 32, x-unit: m }
+        width: { type: number, exclusiveMinimum: true, minimum: 0, default: 13, x-unit: m }
+        thickness:
+          type: number
+          exclusiveMinimum: true
+          minimum: 0
+          default: 2.6
+          x-unit: m
+          description: Deck thickness; give it or `width_thickness_ratio`, not both.
+        width_thickness_ratio:
+          type: number
+          exclusiveMinimum: true
+          minimum: 0
+          description: '`width / thickness`, instead of `thickness`.'
+        youngs_modulus:
+          type: number
+          minimum: 1000000
+          default: 34510000000
+          x-unit: Pa
+          description: Below 1e6 Pa is refused as a modulus in GPa or MPa typed as Pa.
+        poisson_ratio: { type: number, minimum: 0, maximum: 0.5, exclusiveMaximum: true, default: 0.2 }
+        density:
+          type: number
+          minimum: 10
+          default: 2650
+          x-unit: kg/m^3
+          description: Below 10 kg/m^3 is refused as a density in t/m^3 typed as kg/m^3.
+        damping_ratio:
+          type: number
+          minimum: 0
+          maximum: 1
+          exclusiveMaximum: true
+          default: 0.05
+          description: Rayleigh damping ratio of the two lowest modes.
+        plate: { $ref: '#/components/schemas/PlateDiscretisation' }
+        beam: { $ref: '#/components/schemas/BeamDiscretisation' }
+    PlateDiscretisation:
+      type: object
+      description: 'The RPIM plate: nodes_x * nodes_y <= 10000 nodes per span.'
+      additionalProperties: false
+      properties:
+        nodes_x: { type: integer, minimum: 4, default: 65, description: Nodes along the span. }
+        nodes_y: { type: integer, minimum: 3, default: 27, description: Nodes across the width. }
+        support_factor: { type: number, minimum: 1.5, maximum: 4, default: 2.4, description: Support half-size in nodal spacings. }
+        rbf_alpha: { type: number, exclusiveMinimum: true, minimum: 0, default: 1 }
+        rbf_q: { type: number, exclusiveMinimum: true, minimum: 0, default: 1.03, description: Not an integer. }
+        gauss_points: { type: integer, minimum: 1, maximum: 8, default: 4, description: Per direction per background cell. }
+        shear_integration:
+          type: string
+          enum: [full, reduced]
+          default: full
+          description: '`reduced`: the shear term with one Gauss point per background cell (bending keeps gauss_points, which must then be >= 2), against shear locking of thin decks.'
+    BeamDiscretisation:
+      type: object
+      additionalProperties: false
+      properties:
+        elements_per_span: { type: integer, minimum: 2, maximum: 2000, default: 64, description: Hermite elements. }
+    Track:
+      type: object
+      additionalProperties: false
+      properties:
+        rail_y:
+          type: array
+          description: Lateral positions of the left and right contact lines, each in [0, width].
+          minItems: 2
+          maxItems: 2
+          items: { type: number, minimum: 0 }
+          default: [2.5, 4]
+          x-unit: m
+    Train:
+      description: '`kind`: sprung (the default when absent) or moving_forces, with that kind''s fields.'
+      oneOf:
+        - $ref: '#/components/schemas/SprungTrain'
+        - $ref: '#/components/schemas/MovingForcesTrain'
+    SprungTrain:
+      type: object
+      description: The paper's 6-DOF cars.
+      additionalProperties: false
+      properties:
+        kind: { type: string, enum: [sprung], default: sprung }
+        cars:
+          description: A paper formation by count (motor + trailers + motor; one motor car for 1), or a list of cars.
+          default: 4
+          oneOf:
+            - type: integer
+              minimum: 1
+              maximum: 30
+            - type: array
+              minItems: 1
+              maxItems: 30
+              items: { $ref: '#/components/schemas/Car' }
+        car_length:
+          type: number
+          exclusiveMinimum: true
+          minimum: 0
+          default: 25
+          x-unit: m
+          description: Between the same points of consecutive cars; at least 2 (l_c + l_t) of every car.
+        speed_kmh: { type: number, exclusiveMinimum: true, minimum: 0, maximum: 1000, default: 300, x-unit: km/h }
+    Car:
+      type: object
+      description: A preset (`type`, trailer when absent) with any of its parameters overridden (paper Table 2).
+      additionalProperties: false
+      properties:
+        type: { type: string, enum: [motor, trailer] }
+        m_c: { type: number, exclusiveMinimum: true, minimum: 0, x-unit: kg, description: Carbody mass. }
+        j_c: { type: number, exclusiveMinimum: true, minimum: 0, x-unit: kg m^2, description: Carbody pitch inertia. }
+        m_t: { type: number, exclusiveMinimum: true, minimum: 0, x-unit: kg, description: Bogie mass. }
+        j_t: { type: number, exclusiveMinimum: true, minimum: 0, x-unit: kg m^2, description: Bogie pitch inertia. }
+        m_w: { type: number, exclusiveMinimum: true, minimum: 0, x-unit: kg, description: Wheelset mass. }
+        k_s: { type: number, exclusiveMinimum: true, minimum: 0, x-unit: N/m, description: Secondary suspension stiffness. }
+        c_s: { type: number, minimum: 0, x-unit: N s/m, description: Secondary suspension damping. }
+        k_p: { type: number, exclusiveMinimum: true, minimum: 0, x-unit: N/m, description: Primary suspension stiffness. }
+        c_p: { type: number, minimum: 0, x-unit: N s/m, description: Primary suspension damping. }
+        l_c: { type: number, exclusiveMinimum: true, minimum: 0, x-unit: m, description: Half the bogie spacing. }
+        l_t: { type: number, exclusiveMinimum: true, minimum: 0, x-unit: m, description: Half the wheelbase (< l_c). }
+    MovingForcesTrain:
+      type: object
+      description: Constant axle forces.
+      required: [kind, axles]
+      additionalProperties: false
+      properties:
+        kind: { type: string, enum: [moving_forces] }
+        speed_kmh: { type: number, exclusiveMinimum: true, minimum: 0, maximum: 1000, default: 300, x-unit: km/h }
+        axles:
+          type: array
+          minItems: 1
+          maxItems: 200
+          items: { $ref: '#/components/schemas/Axle' }
+    Axle:
+      type: object
+      required: [offset, force]
+      additionalProperties: false
+      properties:
+        offset: { type: number, minimum: 0, x-unit: m, description: Behind the first axle (the smallest offset is 0). }
+        force: { type: number, x-unit: N, description: Downward. }
+    Irregularity:
+      description: |
+        `kind`: german (the default when absent), none, harmonic or profile,
+        with that kind's fields. Every kind's profile must cover every wheel
+        for the whole run.
+      oneOf:
+        - $ref: '#/components/schemas/GermanIrregularity'
+        - $ref: '#/components/schemas/NoIrregularity'
+        - $ref: '#/components/schemas/HarmonicIrregularity'
+        - $ref: '#/components/schemas/ProfileIrregularity'
+    GermanIrregularity:
+      type: object
+      description: >-
+        The German vertical spectrum S(O) = A_v O_c^2 / ((O^2 + O_r^2)(O^2 + O_c^2))
+        (the published form, with the O_c^2 factor the paper's Eq. 61 omits), low A_v = 4.032e-7,
+        high 1.080e-6, O_r = 0.0206, O_c = 0.8246 rad/m, by the trigonometric series over `bands`
+        equal bands of [omega_min, omega_max]; phases from ChaCha20 (seed_from_u64(seed); stream 0
+        for the left or both rails, 1 for an independent right rail), stable across releases.
+        The profile of `length` m is centred on the bridge.
+      additionalProperties: false
+      properties:
+        kind: { type: string, enum: [german], default: german }
+        level: { type: string, enum: [low, high], default: low }
+        seed: { type: integer, minimum: 0, default: 1 }
+        length: { type: number, exclusiveMinimum: true, minimum: 0, default: 1000, x-unit: m }
+        omega_min: { type: number, exclusiveMinimum: true, minimum: 0, default: 0.05, x-unit: rad/m }
+        omega_max: { type: number, exclusiveMinimum: true, minimum: 0, default: 0.3, x-unit: rad/m, description: Greater than omega_min. }
+        bands: { type: integer, minimum: 1, maximum: 20000, default: 1000 }
+        rails: { type: string, enum: [identical, independent], default: identical }
+        modulation:
+          allOf:
+            - $ref: '#/components/schemas/Modulation'
+          nullable: true
+          description: 'Absent: {c: 0.7, transition: 20} (the fields'' defaults); `null` for none.'
+    NoIrregularity:
+      type: object
+      description: A smooth track.
+      required: [kind]
+      additionalProperties: false
+      properties:
+        kind: { type: string, enum: [none] }
+    HarmonicIrregularity:
+      type: object
+      description: amplitude cos(2 pi x / wavelength + phase) on both rails.
+      required: [kind]
+      additionalProperties: false
+      properties:
+        kind: { type: string, enum: [harmonic] }
+        amplitude: { type: number, minimum: 0, maximum: 0.1, default: 0.001, x-unit: m }
+        wavelength: { type: number, exclusiveMinimum: true, minimum: 0, default: 20, x-unit: m }
+        phase: { type: number, default: 0, x-unit: rad }
+        modulation:
+          allOf:
+            - $ref: '#/components/schemas/Modulation'
+          nullable: true
+          default: null
+    ProfileIrregularity:
+      type: object
+      description: Measured samples values[i] at start + i spacing on both rails, a natural cubic spline between them.
+      required: [kind, values]
+      additionalProperties: false
+      properties:
+        kind: { type: string, enum: [profile] }
+        start: { type: number, default: -200, x-unit: m }
+        spacing: { type: number, exclusiveMinimum: true, minimum: 0, default: 0.25, x-unit: m }
+        values:
+          type: array
+          minItems: 4
+          items: { type: number }
+          x-unit: m
+        modulation:
+          allOf:
+            - $ref: '#/components/schemas/Modulation'
+          nullable: true
+          default: null
+    Modulation:
+      type: object
+      description: 'Paper Eq. (63): sqrt(c) on the bridge, half-sine transitions of `transition` m.'
+      additionalProperties: false
+      properties:
+        c: { type: number, minimum: 0, maximum: 1, default: 0.7 }
+        transition: { type: number, exclusiveMinimum: true, minimum: 0, default: 20, x-unit: m }
+    Analysis:
+      type: object
+      description: The time grid and Newmark's parameters.
+      additionalProperties: false
+      properties:
+        dx:
+          type: number
+          exclusiveMinimum: true
+          minimum: 0
+          default: 0.05
+          x-unit: m
+          description: Distance travelled per step; give it or `dt`, not both.
+        dt: { type: number, exclusiveMinimum: true, minimum: 0, x-unit: s, description: Time step, instead of `dx`. }
+        lead_in: { type: number, minimum: 0, default: 150, x-unit: m, description: Before the bridge, where the first axle starts. }
+        lead_out: { type: number, minimum: 0, default: 150, x-unit: m, description: Past the bridge, where the last axle ends. }
+        tail: { type: number, minimum: 0, default: 0, x-unit: s, description: Free vibration after the lead-out. }
+        newmark_beta:
+          type: number
+          minimum: 0.25
+          maximum: 0.5
+          default: 0.25
+          description: 'In [(gamma + 1/2)^2 / 4, 1/2] (unconditional stability); the minimum is that of gamma = 1/2.'
+        newmark_gamma: { type: number, minimum: 0.5, default: 0.5 }
+        solver:
+          type: string
+          enum: [direct]
+          default: direct
+          description: '`direct` (the only one so far): the coupled system integrated in full with the bridge matrices factored once.'
+    Outputs:
+      type: object
+      additionalProperties: false
+      properties:
+        probes:
+          type: array
+          description: Where displacement and acceleration are recorded; absent for the mid-span line of every span.
+          minItems: 1
+          maxItems: 200
+          items: { $ref: '#/components/schemas/Probe' }
+        every: { type: integer, minimum: 1, default: 1, description: Keep every k-th step. }
+    Warning:
+      type: object
+      description: A value that runs but is outside engineering ranges, or a time step too coarse for the deck accelerations.
+      required: [pointer, detail]
+      properties:
+        pointer: { type: string, description: 'JSON Pointer into the spec as run.', example: /bridge/youngs_modulus }
+        detail: { type: string }
     Probe:
       type: object
       required: [span, x, y]
+      additionalProperties: false
       properties:
-        span: { type: integer, minimum: 0 }
-        x: { type: number }
-        y: { type: number }
+        span: { type: integer, minimum: 0, description: 'From 0; less than `spans`.' }
+        x: { type: number, minimum: 0, x-unit: m, description: From the start of the span; at most span_length. }
+        y: { type: number, minimum: 0, x-unit: m, description: Across the deck; at most width. }
     ResultsIndex:
       type: object
-      required: [steps, dt, every, frequencies_hz, rayleigh, series, summary, timing]
+      required: [steps, dt, every, frequencies_hz, rayleigh, series, summary, timing, warnings]
       properties:
+        warnings:
+          type: array
+          description: The job's warnings.
+          items: { $ref: '#/components/schemas/Warning' }
         steps: { type: integer }
         dt: { type: number }
         every: { type: integer }

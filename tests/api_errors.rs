@@ -251,3 +251,195 @@ async fn health_and_cors() {
     assert!(resp.headers().get("access-control-allow-origin").is_none());
     server.shutdown().await.unwrap();
 }
+
+/// The job list is empty: nothing was queued.
+async fn assert_nothing_queued(app: &TestApp) {
+    let list: Value = app.get("/v1/jobs").await.json().await.unwrap();
+    assert_eq!(list["jobs"].as_array().unwrap().len(), 0, "{list}");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn array_shaped_specs_are_422_with_a_pointer() {
+    let app = TestApp::spawn_with(0).await;
+    // serde's positional form of a struct: accepted and run before.
+    for (body, pointer) in [
+        (json!(["job", {"model": "beam"}]), ""),
+        (json!({"bridge": ["beam"]}), "/bridge"),
+        (
+            json!({"bridge": {"model": "beam"}, "analysis": [0.5]}),
+            "/analysis",
+        ),
+        (
+            json!({"bridge": {"model": "beam"}, "train": {"cars": [["motor"]]}}),
+            "/train/cars/0",
+        ),
+    ] {
+        let p = expect_problem(app.post_json("/v1/jobs", &body).await, 422).await;
+        assert_eq!(p["errors"][0]["pointer"], pointer, "{body}: {p}");
+        let detail = p["errors"][0]["detail"].as_str().unwrap();
+        assert!(
+            detail.contains("object") && detail.contains("array"),
+            "{body}: {p}"
+        );
+    }
+    assert_nothing_queued(&app).await;
+    app.shutdown().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_body_not_sent_as_json_is_415() {
+    let app = TestApp::spawn_with(0).await;
+    let spec = fast_spec().to_string();
+    // The types a web page may POST cross-origin without a preflight, and none.
+    for content_type in [
+        Some("text/plain"),
+        Some("text/plain; charset=utf-8"),
+        Some("application/x-www-form-urlencoded"),
+        Some("multipart/form-data; boundary=x"),
+        Some("application/vnd.tbis+json"),
+        None,
+    ] {
+        let mut request = app.client.post(app.url("/v1/jobs")).body(spec.clone());
+        if let Some(t) = content_type {
+            request = request.header("content-type", t);
+        }
+        let p = expect_problem(request.send().await.unwrap(), 415).await;
+        assert_eq!(p["type"], "urn:tbis:problem:unsupported-media-type");
+        assert!(
+            p["detail"].as_str().unwrap().contains("application/json"),
+            "{p}"
+        );
+    }
+    assert_nothing_queued(&app).await;
+    // JSON with parameters, in any case, is JSON.
+    let resp = app
+        .client
+        .post(app.url("/v1/jobs"))
+        .header("content-type", "Application/JSON; charset=utf-8")
+        .body(spec)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(resp.status(), 202);
+    app.shutdown().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn spec_errors_say_what_the_field_needs() {
+    let app = TestApp::spawn_with(0).await;
+    for (body, pointer, detail) in [
+        (
+            json!({"bridge": {"model": "beam", "span_length": "long"}}),
+            "/bridge/span_length",
+            r#"must be a number, got "long""#,
+        ),
+        (
+            json!(3),
+            "",
+            r#"must be a job spec object, e.g. {"bridge": {"model": "beam"}}, got 3"#,
+        ),
+        (
+            json!({"bridge": {"model": "arch"}}),
+            "/bridge/model",
+            r#"must be "plate" or "beam", got "arch""#,
+        ),
+        (
+            json!({"bridge": {"model": "beam", "youngs_modulus": 34.5}}),
+            "/bridge/youngs_modulus",
+            "is in Pa and must be >= 1e6, got 34.5",
+        ),
+    ] {
+        let p = expect_problem(app.post_json("/v1/jobs", &body).await, 422).await;
+        assert_eq!(p["errors"][0]["pointer"], pointer, "{body}: {p}");
+        assert!(
+            p["errors"][0]["detail"].as_str().unwrap().contains(detail),
+            "{body}: {p}"
+        );
+    }
+    assert_nothing_queued(&app).await;
+    app.shutdown().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn unknown_query_parameters_are_400_and_values_speak_plainly() {
+    let app = TestApp::spawn().await;
+    let id = app.submit(&fast_spec()).await["id"]
+        .as_str()
+        .unwrap()
+        .to_owned();
+    app.wait_status(&id, "succeeded").await;
+    let series = format!("/v1/jobs/{id}/results/bridge_displacement");
+    // Unknown (a typo would otherwise silently give the default) or repeated.
+    for path in [
+        "/v1/jobs?limt=5".to_owned(),
+        format!("/v1/jobs/{id}?verbose=1"),
+        format!("/v1/jobs/{id}/results?x=1"),
+        format!("/v1/jobs/{id}/envelopes?x=1"),
+        format!("{series}?evry=10"),
+        format!("{series}?every=1&every=2"),
+        format!("/v1/jobs/{id}/plots/bridge_displacement.svg?colums=0"),
+    ] {
+        let p = expect_problem(app.get(&path).await, 400).await;
+        assert_eq!(p["type"], "urn:tbis:problem:malformed-query", "{path}: {p}");
+    }
+    let p = expect_problem(app.get(&format!("{series}?evry=10")).await, 400).await;
+    assert_eq!(
+        p["detail"],
+        "unknown query parameter \"evry\": this resource takes format, every, from, to"
+    );
+    let resp = app
+        .client
+        .delete(app.url(&format!("/v1/jobs/{id}?force=1")))
+        .send()
+        .await
+        .unwrap();
+    expect_problem(resp, 400).await;
+    // A value that does not parse says which parameter needs what.
+    for (query, detail) in [
+        ("every=ten", "every must be a whole number"),
+        ("from=abc", "from must be a finite number, got \"abc\""),
+        ("format=xml", "format must be one of json, csv, got \"xml\""),
+    ] {
+        let p = expect_problem(app.get(&format!("{series}?{query}")).await, 422).await;
+        let text = p["detail"].as_str().unwrap();
+        assert!(text.contains(detail), "{query}: {p}");
+        assert!(!text.contains("invalid digit"), "{query}: {p}");
+    }
+    // format in any case.
+    let resp = app.get(&format!("{series}?format=CSV&every=5")).await;
+    assert_eq!(resp.status(), 200);
+    assert!(
+        resp.headers()["content-type"]
+            .to_str()
+            .unwrap()
+            .starts_with("text/csv")
+    );
+    // An unknown series lists the ones there are.
+    let p = expect_problem(
+        app.get(&format!("/v1/jobs/{id}/results/bridge_displacment"))
+            .await,
+        404,
+    )
+    .await;
+    let index: Value = app
+        .get(&format!("/v1/jobs/{id}/results"))
+        .await
+        .json()
+        .await
+        .unwrap();
+    let names: Vec<&str> = index["series"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s.as_str().unwrap())
+        .collect();
+    assert!(names.len() >= 2, "{index}");
+    assert!(
+        p["detail"]
+            .as_str()
+            .unwrap()
+            .ends_with(&format!("its series are {}", names.join(", "))),
+        "{p}"
+    );
+    app.shutdown().await;
+}

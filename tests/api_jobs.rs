@@ -353,3 +353,45 @@ async fn lists_are_newest_first_and_paginate_with_a_cursor() {
     assert_eq!(only["jobs"][0]["name"], "job 2");
     app.shutdown().await;
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn implausible_values_run_with_warnings_the_job_and_results_share() {
+    let app = TestApp::spawn().await;
+    // A deck of steel-and-a-half stiffness (1e12 Pa) and a 0.5 m step at
+    // 300 km/h (dt = 6e-3 s), coarser than a tenth of the period of the
+    // deck's 30 Hz acceleration band.
+    let mut spec = fast_spec();
+    spec["bridge"]["youngs_modulus"] = 1e12.into();
+    let submitted = app.submit(&spec).await;
+    let id = id_of(&submitted);
+    let pointers: Vec<&str> = submitted["warnings"]
+        .as_array()
+        .expect("warnings")
+        .iter()
+        .map(|w| w["pointer"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        pointers,
+        ["/bridge/youngs_modulus", "/analysis/dt"],
+        "{submitted}"
+    );
+    let done = app.wait_status(&id, "succeeded").await;
+    assert_eq!(done["warnings"], submitted["warnings"]);
+    let index: Value = app
+        .get(&format!("/v1/jobs/{id}/results"))
+        .await
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(index["warnings"], submitted["warnings"], "{index}");
+    // List items leave them out, like the spec.
+    let list: Value = app.get("/v1/jobs").await.json().await.unwrap();
+    assert!(list["jobs"][0].get("warnings").is_none(), "{list}");
+
+    // The paper's step on a plausible deck: none.
+    let mut fine = fast_spec();
+    fine["analysis"]["dx"] = 0.05.into();
+    let job = app.submit(&fine).await;
+    assert_eq!(job["warnings"], serde_json::json!([]), "{job}");
+    app.shutdown().await;
+}

@@ -7,6 +7,7 @@ use axum::http::{StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use serde::Serialize;
 
+use super::query::QueryError;
 use crate::jobs::JobError;
 use crate::plots::PlotError;
 use crate::spec::{Problem, SpecError};
@@ -18,11 +19,15 @@ pub enum ApiError {
     MalformedBody(String),
     /// 400: a path parameter is malformed (a job id that is not a UUID).
     MalformedPath(String),
+    /// 400: a query parameter the resource does not take, or one given twice.
+    MalformedQuery(String),
+    /// 415: a body that is not sent as `application/json`.
+    UnsupportedMediaType(String),
     /// 413
     PayloadTooLarge(String),
     /// 422: a well-formed spec that fails validation.
     InvalidSpec(Vec<Problem>),
-    /// 422: a query parameter out of range or unknown.
+    /// 422: a query parameter whose value does not parse or is out of range.
     BadQuery(String),
     /// 422: the job's results cannot be drawn as the plot asked for (an
     /// acceleration map of a beam job).
@@ -61,6 +66,16 @@ impl ApiError {
                 StatusCode::BAD_REQUEST,
                 "malformed-path",
                 "Malformed path parameter",
+            ),
+            MalformedQuery(_) => (
+                StatusCode::BAD_REQUEST,
+                "malformed-query",
+                "Query parameter not taken",
+            ),
+            UnsupportedMediaType(_) => (
+                StatusCode::UNSUPPORTED_MEDIA_TYPE,
+                "unsupported-media-type",
+                "Unsupported media type",
             ),
             PayloadTooLarge(_) => (
                 StatusCode::PAYLOAD_TOO_LARGE,
@@ -126,6 +141,8 @@ impl IntoResponse for ApiError {
             ApiError::MethodNotAllowed => "this method is not allowed on this path".to_owned(),
             ApiError::MalformedBody(d)
             | ApiError::MalformedPath(d)
+            | ApiError::MalformedQuery(d)
+            | ApiError::UnsupportedMediaType(d)
             | ApiError::PayloadTooLarge(d)
             | ApiError::BadQuery(d)
             | ApiError::Unplottable(d)
@@ -197,15 +214,27 @@ impl From<serde_json::Error> for ApiError {
     }
 }
 
+impl From<QueryError> for ApiError {
+    fn from(e: QueryError) -> Self {
+        match e {
+            QueryError::Unknown { .. } | QueryError::Repeated(_) => {
+                ApiError::MalformedQuery(e.to_string())
+            }
+            QueryError::Invalid(detail) => ApiError::BadQuery(detail),
+        }
+    }
+}
+
 impl From<PathRejection> for ApiError {
     fn from(e: PathRejection) -> Self {
         ApiError::MalformedPath(e.body_text())
     }
 }
 
+/// A query string that does not decode as `name=value` pairs.
 impl From<QueryRejection> for ApiError {
     fn from(e: QueryRejection) -> Self {
-        ApiError::BadQuery(e.body_text())
+        ApiError::MalformedQuery(e.body_text())
     }
 }
 

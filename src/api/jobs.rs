@@ -8,10 +8,10 @@ use chrono::{DateTime, Utc};
 use serde::{Deserialize, Serialize};
 use uuid::Uuid;
 
-use super::extract::{ApiPath, ApiQuery, RawBody};
+use super::extract::{ApiPath, ApiQuery, JsonBody, NoParams};
 use super::{ApiError, AppState, Route, route};
 use crate::jobs::{JobFailure, JobRecord, JobStatus};
-use crate::spec::Spec;
+use crate::spec::{Spec, Warning};
 
 pub(super) fn routes() -> Vec<Route> {
     vec![
@@ -42,6 +42,9 @@ struct JobResource {
     /// The spec as run; left out of list items.
     #[serde(skip_serializing_if = "Option::is_none")]
     spec: Option<serde_json::Value>,
+    /// [`Spec::warnings`] of the spec as run; left out of list items.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    warnings: Option<Vec<Warning>>,
 }
 
 impl JobResource {
@@ -58,16 +61,24 @@ impl JobResource {
             cancel_requested: job.cancel_requested && !job.status.is_finished(),
             error: job.error,
             spec: None,
+            warnings: None,
         }
     }
 
     fn full(job: JobRecord) -> Result<Self, ApiError> {
         let spec = serde_json::from_str(&job.spec)?;
+        let warnings = stored_spec(&job)?.warnings();
         Ok(JobResource {
             spec: Some(spec),
+            warnings: Some(warnings),
             ..JobResource::summary(job)
         })
     }
+}
+
+/// The spec a job runs, as stored (normalised by [`Spec::parse`] at submission).
+pub(super) fn stored_spec(job: &JobRecord) -> Result<Spec, ApiError> {
+    Ok(serde_json::from_str(&job.spec)?)
 }
 
 fn location(id: Uuid) -> String {
@@ -77,7 +88,8 @@ fn location(id: Uuid) -> String {
 /// `POST /v1/jobs`: 202 with the queued job and its `Location`.
 async fn submit(
     State(state): State<AppState>,
-    RawBody(body): RawBody,
+    ApiQuery(NoParams {}): ApiQuery<NoParams>,
+    JsonBody(body): JsonBody,
 ) -> Result<Response, ApiError> {
     let spec = Spec::parse(&body)?;
     let job = state.jobs.submit(&spec).await?;
@@ -89,6 +101,7 @@ async fn submit(
 async fn get_job(
     State(state): State<AppState>,
     ApiPath(id): ApiPath<Uuid>,
+    ApiQuery(NoParams {}): ApiQuery<NoParams>,
 ) -> Result<Json<JobResource>, ApiError> {
     Ok(Json(JobResource::full(state.jobs.get(id).await?)?))
 }
@@ -98,6 +111,7 @@ async fn get_job(
 async fn cancel(
     State(state): State<AppState>,
     ApiPath(id): ApiPath<Uuid>,
+    ApiQuery(NoParams {}): ApiQuery<NoParams>,
 ) -> Result<Response, ApiError> {
     let job = state.jobs.cancel(id).await?;
     let headers = [(header::LOCATION, location(job.id))];
@@ -108,6 +122,7 @@ async fn cancel(
 async fn delete_job(
     State(state): State<AppState>,
     ApiPath(id): ApiPath<Uuid>,
+    ApiQuery(NoParams {}): ApiQuery<NoParams>,
 ) -> Result<StatusCode, ApiError> {
     state.jobs.delete(id).await?;
     Ok(StatusCode::NO_CONTENT)

@@ -11,6 +11,7 @@ mod jobs;
 mod meta;
 mod page;
 mod plots;
+mod query;
 mod results;
 
 use std::time::Duration;

@@ -10,9 +10,10 @@ use axum::response::{IntoResponse, Response};
 use serde::{Deserialize, Serialize};
 use uuid::Uuid;
 
-use super::extract::{ApiPath, ApiQuery};
+use super::extract::{ApiPath, ApiQuery, NoParams};
+use super::jobs::stored_spec;
 use super::{ApiError, AppState, Route, route};
-use crate::jobs::StoredSeries;
+use crate::jobs::{JobError, StoredSeries};
 
 pub(super) fn routes() -> Vec<Route> {
     vec![
@@ -27,18 +28,47 @@ fn json_text(body: String) -> Response {
     ([(header::CONTENT_TYPE, "application/json")], body).into_response()
 }
 
-/// `GET /v1/jobs/{id}/results`: 409 unless the job succeeded.
+/// `GET /v1/jobs/{id}/results`: 409 unless the job succeeded. The stored
+/// index with the `warnings` of the spec as run, the same the job resource
+/// gives (both are [`crate::spec::Spec::warnings`] of the stored spec).
 async fn results_index(
     State(state): State<AppState>,
     ApiPath(id): ApiPath<Uuid>,
+    ApiQuery(NoParams {}): ApiQuery<NoParams>,
 ) -> Result<Response, ApiError> {
-    Ok(json_text(state.jobs.results(id).await?))
+    let index = state.jobs.results(id).await?;
+    let warnings = stored_spec(&state.jobs.get(id).await?)?.warnings();
+    let mut index: serde_json::Map<String, serde_json::Value> = serde_json::from_str(&index)?;
+    index.insert("warnings".to_owned(), serde_json::to_value(warnings)?);
+    Ok(Json(index).into_response())
+}
+
+/// The series names of a result index.
+#[derive(Debug, Deserialize)]
+struct SeriesNames {
+    series: Vec<String>,
+}
+
+/// A 404 for a series the job does not have, listing the ones it has.
+async fn unknown_series(state: &AppState, id: Uuid, name: &str) -> ApiError {
+    let index = match state.jobs.results(id).await {
+        Ok(index) => index,
+        Err(e) => return e.into(),
+    };
+    match serde_json::from_str::<SeriesNames>(&index) {
+        Ok(names) => ApiError::NotFound(format!(
+            "job {id} has no series {name:?}; its series are {}",
+            names.series.join(", ")
+        )),
+        Err(e) => e.into(),
+    }
 }
 
 /// `GET /v1/jobs/{id}/envelopes`: 409 unless the job succeeded.
 async fn envelopes(
     State(state): State<AppState>,
     ApiPath(id): ApiPath<Uuid>,
+    ApiQuery(NoParams {}): ApiQuery<NoParams>,
 ) -> Result<Response, ApiError> {
     Ok(json_text(state.jobs.envelopes(id).await?))
 }
@@ -118,13 +148,17 @@ struct ColumnBody<'a> {
 }
 
 /// `GET /v1/jobs/{id}/results/{series}?format=json|csv&every=k&from=t0&to=t1`
+/// (`format` in any case)
 async fn series(
     State(state): State<AppState>,
     ApiPath((id, name)): ApiPath<(Uuid, String)>,
     ApiQuery(query): ApiQuery<SeriesQuery>,
 ) -> Result<Response, ApiError> {
     let selection = Selection::try_from(&query)?;
-    let stored = state.jobs.series(id, &name).await?;
+    let stored = match state.jobs.series(id, &name).await {
+        Err(JobError::UnknownSeries { .. }) => return Err(unknown_series(&state, id, &name).await),
+        stored => stored?,
+    };
     let keep = selection.indices(&stored.t);
     Ok(match query.format.unwrap_or_default() {
         Format::Json => Json(series_body(&stored, &keep)).into_response(),

@@ -442,3 +442,276 @@ impl<'de> Visitor<'de> for CarsVisitor {
         Ok(CarsSpec::List(cars))
     }
 }
+
+/// A deserializer through which no struct takes serde's positional form: a
+/// derived struct also accepts an array of its fields in order
+/// (`["job", {"model": "beam"}]` for a whole spec), which the job document
+/// does not allow (API.md, "Job spec": objects only). It wraps every nested
+/// deserializer, so the refusal happens wherever the array is, and the path
+/// of the error (`serde_path_to_error` outside it) is the array's.
+pub(super) struct ObjectsOnly<D>(pub D);
+
+/// What an array in place of an object is told.
+const NOT_AN_ARRAY: &str = "must be an object of named fields, not an array";
+
+macro_rules! forward_deserialize {
+    ($($method:ident($($arg:ident: $ty:ty),*) -> $wrap:ident;)*) => {$(
+        fn $method<V: Visitor<'de>>(self, $($arg: $ty,)* visitor: V) -> Result<V::Value, D::Error> {
+            self.0.$method($($arg,)* Wrap::$wrap(visitor))
+        }
+    )*};
+}
+
+impl<'de, D: Deserializer<'de>> Deserializer<'de> for ObjectsOnly<D> {
+    type Error = D::Error;
+
+    forward_deserialize! {
+        deserialize_any() -> any;
+        deserialize_bool() -> any;
+        deserialize_i8() -> any;
+        deserialize_i16() -> any;
+        deserialize_i32() -> any;
+        deserialize_i64() -> any;
+        deserialize_i128() -> any;
+        deserialize_u8() -> any;
+        deserialize_u16() -> any;
+        deserialize_u32() -> any;
+        deserialize_u64() -> any;
+        deserialize_u128() -> any;
+        deserialize_f32() -> any;
+        deserialize_f64() -> any;
+        deserialize_char() -> any;
+        deserialize_str() -> any;
+        deserialize_string() -> any;
+        deserialize_bytes() -> any;
+        deserialize_byte_buf() -> any;
+        deserialize_option() -> any;
+        deserialize_unit() -> any;
+        deserialize_seq() -> any;
+        deserialize_map() -> any;
+        deserialize_identifier() -> any;
+        deserialize_ignored_any() -> any;
+        deserialize_unit_struct(name: &'static str) -> any;
+        deserialize_newtype_struct(name: &'static str) -> any;
+        deserialize_tuple(len: usize) -> any;
+        deserialize_tuple_struct(name: &'static str, len: usize) -> any;
+        deserialize_struct(name: &'static str, fields: &'static [&'static str]) -> object;
+    }
+
+    /// By its name: serde_json says only "expected value" to anything else.
+    fn deserialize_enum<V: Visitor<'de>>(
+        self,
+        _name: &'static str,
+        variants: &'static [&'static str],
+        visitor: V,
+    ) -> Result<V::Value, D::Error> {
+        self.0.deserialize_any(VariantName {
+            inner: visitor,
+            variants,
+        })
+    }
+
+    fn is_human_readable(&self) -> bool {
+        self.0.is_human_readable()
+    }
+}
+
+/// An enum of unit variants, read from one of their names.
+struct VariantName<V> {
+    inner: V,
+    variants: &'static [&'static str],
+}
+
+impl<'de, V: Visitor<'de>> Visitor<'de> for VariantName<V> {
+    type Value = V::Value;
+
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        let names: Vec<String> = self.variants.iter().map(|v| format!("\"{v}\"")).collect();
+        match names.as_slice() {
+            [one] => f.write_str(one),
+            _ => write!(f, "one of {}", names.join(", ")),
+        }
+    }
+
+    fn visit_str<E: de::Error>(self, name: &str) -> Result<V::Value, E> {
+        self.inner
+            .visit_enum(de::value::StrDeserializer::<E>::new(name))
+    }
+
+    fn visit_string<E: de::Error>(self, name: String) -> Result<V::Value, E> {
+        self.inner
+            .visit_enum(de::value::StringDeserializer::<E>::new(name))
+    }
+}
+
+/// A visitor whose nested input is read through [`ObjectsOnly`]; for a
+/// struct (`object`), an array is refused.
+struct Wrap<V> {
+    inner: V,
+    object: bool,
+}
+
+impl<V> Wrap<V> {
+    fn any(inner: V) -> Self {
+        Wrap {
+            inner,
+            object: false,
+        }
+    }
+
+    fn object(inner: V) -> Self {
+        Wrap {
+            inner,
+            object: true,
+        }
+    }
+}
+
+macro_rules! forward_visit {
+    ($($method:ident($ty:ty);)*) => {$(
+        fn $method<E: de::Error>(self, v: $ty) -> Result<V::Value, E> {
+            self.inner.$method(v)
+        }
+    )*};
+}
+
+impl<'de, V: Visitor<'de>> Visitor<'de> for Wrap<V> {
+    type Value = V::Value;
+
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        self.inner.expecting(f)
+    }
+
+    forward_visit! {
+        visit_bool(bool);
+        visit_i64(i64);
+        visit_i128(i128);
+        visit_u64(u64);
+        visit_u128(u128);
+        visit_f64(f64);
+        visit_char(char);
+        visit_str(&str);
+        visit_borrowed_str(&'de str);
+        visit_string(String);
+        visit_bytes(&[u8]);
+        visit_borrowed_bytes(&'de [u8]);
+        visit_byte_buf(Vec<u8>);
+    }
+
+    fn visit_none<E: de::Error>(self) -> Result<V::Value, E> {
+        self.inner.visit_none()
+    }
+
+    fn visit_unit<E: de::Error>(self) -> Result<V::Value, E> {
+        self.inner.visit_unit()
+    }
+
+    fn visit_some<D: Deserializer<'de>>(self, d: D) -> Result<V::Value, D::Error> {
+        self.inner.visit_some(ObjectsOnly(d))
+    }
+
+    fn visit_newtype_struct<D: Deserializer<'de>>(self, d: D) -> Result<V::Value, D::Error> {
+        self.inner.visit_newtype_struct(ObjectsOnly(d))
+    }
+
+    fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<V::Value, A::Error> {
+        if self.object {
+            return Err(de::Error::custom(NOT_AN_ARRAY));
+        }
+        self.inner.visit_seq(Nested(seq))
+    }
+
+    fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<V::Value, A::Error> {
+        self.inner.visit_map(Nested(map))
+    }
+
+    fn visit_enum<A: de::EnumAccess<'de>>(self, data: A) -> Result<V::Value, A::Error> {
+        self.inner.visit_enum(Nested(data))
+    }
+}
+
+/// A sequence, map, enum or variant access whose elements are read through
+/// [`ObjectsOnly`].
+struct Nested<A>(A);
+
+/// A seed that reads its value through [`ObjectsOnly`].
+struct Seed<S>(S);
+
+impl<'de, S: DeserializeSeed<'de>> DeserializeSeed<'de> for Seed<S> {
+    type Value = S::Value;
+
+    fn deserialize<D: Deserializer<'de>>(self, d: D) -> Result<S::Value, D::Error> {
+        self.0.deserialize(ObjectsOnly(d))
+    }
+}
+
+impl<'de, A: SeqAccess<'de>> SeqAccess<'de> for Nested<A> {
+    type Error = A::Error;
+
+    fn next_element_seed<T: DeserializeSeed<'de>>(
+        &mut self,
+        seed: T,
+    ) -> Result<Option<T::Value>, A::Error> {
+        self.0.next_element_seed(Seed(seed))
+    }
+
+    fn size_hint(&self) -> Option<usize> {
+        self.0.size_hint()
+    }
+}
+
+impl<'de, A: MapAccess<'de>> MapAccess<'de> for Nested<A> {
+    type Error = A::Error;
+
+    fn next_key_seed<K: DeserializeSeed<'de>>(
+        &mut self,
+        seed: K,
+    ) -> Result<Option<K::Value>, A::Error> {
+        self.0.next_key_seed(Seed(seed))
+    }
+
+    fn next_value_seed<T: DeserializeSeed<'de>>(&mut self, seed: T) -> Result<T::Value, A::Error> {
+        self.0.next_value_seed(Seed(seed))
+    }
+
+    fn size_hint(&self) -> Option<usize> {
+        self.0.size_hint()
+    }
+}
+
+impl<'de, A: de::EnumAccess<'de>> de::EnumAccess<'de> for Nested<A> {
+    type Error = A::Error;
+    type Variant = Nested<A::Variant>;
+
+    fn variant_seed<T: DeserializeSeed<'de>>(
+        self,
+        seed: T,
+    ) -> Result<(T::Value, Self::Variant), A::Error> {
+        let (value, variant) = self.0.variant_seed(Seed(seed))?;
+        Ok((value, Nested(variant)))
+    }
+}
+
+impl<'de, A: de::VariantAccess<'de>> de::VariantAccess<'de> for Nested<A> {
+    type Error = A::Error;
+
+    fn unit_variant(self) -> Result<(), A::Error> {
+        self.0.unit_variant()
+    }
+
+    fn newtype_variant_seed<T: DeserializeSeed<'de>>(self, seed: T) -> Result<T::Value, A::Error> {
+        self.0.newtype_variant_seed(Seed(seed))
+    }
+
+    fn tuple_variant<V: Visitor<'de>>(self, len: usize, visitor: V) -> Result<V::Value, A::Error> {
+        self.0.tuple_variant(len, Wrap::any(visitor))
+    }
+
+    fn struct_variant<V: Visitor<'de>>(
+        self,
+        fields: &'static [&'static str],
+        visitor: V,
+    ) -> Result<V::Value, A::Error> {
+        self.0.struct_variant(fields, Wrap::object(visitor))
+    }
+}

@@ -12,14 +12,18 @@
 //! Deserialisation alone (`serde_json::from_*`) fills defaults and rejects
 //! unknown fields everywhere but neither normalises nor validates; use
 //! [`Spec::parse`] for a document, [`Spec::validated`] for a spec built in code.
-//! (serde's derived structs also accept a complete positional array in place
-//! of an object; harmless, since every field must then be given in order.)
+//! [`Spec::parse`] takes objects only: serde's positional form of a derived
+//! struct (an array of its fields in order) is refused where it appears.
+//!
+//! A valid spec may still be implausible: [`Spec::warnings`] lists the values
+//! outside engineering ranges (`plausible.rs`).
 
 mod de;
 mod defaults;
 mod derived;
 mod limits;
 mod normalise;
+mod plausible;
 mod validate;
 
 #[cfg(test)]
@@ -28,6 +32,7 @@ mod tests;
 pub use defaults::{DEFAULT_DX, DEFAULT_THICKNESS};
 pub use derived::JobSize;
 pub use limits::{MAX_BRIDGE_WORK, MAX_PLATE_NODES_PER_SPAN, MAX_STEPS, MAX_STORED_VALUES};
+pub use plausible::{MIN_DENSITY, MIN_YOUNGS_MODULUS, Warning};
 pub use validate::{Problem, SpecError};
 
 use serde::{Deserialize, Serialize};
@@ -357,6 +362,16 @@ pub struct OutputsSpec {
     pub probes: Option<Vec<ProbeSpec>>,
     /// Keep every k-th step.
     pub every: usize,
+}
+
+impl Spec {
+    /// The values of a valid spec that run but are outside engineering
+    /// ranges, and a time step too coarse for the deck accelerations
+    /// (`plausible.rs`). Derived from the spec alone, so the job resource
+    /// and the results of a job give the same list.
+    pub fn warnings(&self) -> Vec<Warning> {
+        plausible::warnings(self)
+    }
 }
 
 /// The time grid of a run, derived from the spec (MODEL.md, Time integration).

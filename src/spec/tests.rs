@@ -293,22 +293,22 @@ fn type_errors_point_at_the_value() {
         (
             r#"{"bridge":{"model":"plate","plate":{"nodes_x":"many"}}}"#.to_owned(),
             "/bridge/plate/nodes_x",
-            "invalid type: string \"many\"",
+            r#"must be a whole number >= 0, got "many""#,
         ),
         (
             beam_with(r#""train":{"cars":[{},{},{"k_p":"stiff"}]}"#),
             "/train/cars/2/k_p",
-            "invalid type",
+            r#"must be a number, got "stiff""#,
         ),
         (
             beam_with(r#""train":{"cars":4.5}"#),
             "/train/cars",
-            "a number of cars or a list",
+            "must be a number of cars or a list of cars, got 4.5",
         ),
         (
             beam_with(r#""train":{"cars":-1}"#),
             "/train/cars",
-            "a number of cars or a list",
+            "must be a number of cars or a list of cars, got -1",
         ),
         (
             beam_with(r#""train":{"kind":"maglev"}"#),
@@ -318,43 +318,143 @@ fn type_errors_point_at_the_value() {
         (
             beam_with(r#""irregularity":{"kind":5}"#),
             "/irregularity/kind",
-            "invalid type",
+            "got 5",
         ),
         (
             beam_with(r#""train":4"#),
             "/train",
-            "expected a train object",
+            "must be a train object, got 4",
         ),
         (
             r#"{"bridge":{"model":"truss"}}"#.to_owned(),
             "/bridge/model",
-            "unknown variant `truss`",
+            r#"must be "plate" or "beam", got "truss""#,
         ),
         (
             r#"{"bridge":{"model":"beam","spans":-1}}"#.to_owned(),
             "/bridge/spans",
-            "invalid value",
+            "must be a whole number >= 0, got -1",
+        ),
+        (
+            r#"{"bridge":{"model":"beam","spans":null}}"#.to_owned(),
+            "/bridge/spans",
+            "must be a whole number >= 0, got null",
         ),
         (
             beam_with(r#""track":{"rail_y":[1]}"#),
             "/track/rail_y",
-            "invalid length 1",
+            "must be an array of length 2, got 1 items",
         ),
         (
             beam_with(r#""irregularity":{"kind":"profile","values":[0,0,"x"]}"#),
             "/irregularity/values/2",
-            "invalid type",
+            r#"must be a number, got "x""#,
+        ),
+        (
+            beam_with(r#""analysis":{"solver":true}"#),
+            "/analysis/solver",
+            r#"must be "direct", got true"#,
+        ),
+        (
+            r#"{"bridge":{"model":"beam","plate":{"rbf_q":[1]}}}"#.to_owned(),
+            "/bridge/plate/rbf_q",
+            "must be a number, got an array",
         ),
         (
             "3".to_owned(),
             "",
-            "invalid type: integer `3`, expected struct Spec",
+            r#"must be a job spec object, e.g. {"bridge": {"model": "beam"}}, got 3"#,
+        ),
+        (
+            r#"{"bridge":"beam"}"#.to_owned(),
+            "/bridge",
+            r#"must be an object, got "beam""#,
         ),
     ];
     for (json, pointer, text) in cases {
         assert_only(&json, pointer, text);
-        assert!(!only_problem(&json).detail.contains(" at line "), "{json}");
+        let detail = only_problem(&json).detail;
+        assert!(!detail.contains(" at line "), "{json}: {detail}");
+        // None of serde's words for Rust types.
+        for rust in [
+            "f64",
+            "usize",
+            "u64",
+            "struct ",
+            "sequence",
+            "unit value",
+            "invalid type",
+            "invalid value",
+            "variant",
+        ] {
+            assert!(!detail.contains(rust), "{json}: {detail:?} says {rust:?}");
+        }
     }
+}
+
+#[test]
+fn unknown_and_repeated_fields_are_said_plainly() {
+    assert_only(
+        r#"{"bridge":{"model":"beam","damping_ratoi":0.02}}"#,
+        "/bridge/damping_ratoi",
+        "unknown field `damping_ratoi`; the fields here are `model`, `spans`",
+    );
+    assert_only(
+        r#"{"bridge":{"model":"beam","spans":1,"spans":2}}"#,
+        "/bridge",
+        "the field `spans` is given more than once",
+    );
+}
+
+#[test]
+fn objects_only_never_serdes_positional_form() {
+    // Each array stands where an object is expected, and would otherwise be
+    // read as that struct's fields in order.
+    let cases = [
+        (r#"["job", {"model": "beam"}]"#.to_owned(), ""),
+        (r#"{"bridge": ["beam"]}"#.to_owned(), "/bridge"),
+        (
+            r#"{"bridge": {"model": "beam", "beam": [16]}}"#.to_owned(),
+            "/bridge/beam",
+        ),
+        (
+            r#"{"bridge": {"model": "plate", "plate": [10, 5]}}"#.to_owned(),
+            "/bridge/plate",
+        ),
+        (beam_with(r#""track": [[2.5, 4.0]]"#), "/track"),
+        (beam_with(r#""analysis": [0.05]"#), "/analysis"),
+        (beam_with(r#""outputs": [null, 2]"#), "/outputs"),
+        (
+            beam_with(r#""outputs": {"probes": [[0, 16.0, 0.0]]}"#),
+            "/outputs/probes/0",
+        ),
+        (
+            beam_with(r#""train": {"cars": [{"type": "motor"}, ["trailer"]]}"#),
+            "/train/cars/1",
+        ),
+        (
+            beam_with(r#""train": {"kind": "moving_forces", "axles": [[0, 1e5]]}"#),
+            "/train/axles/0",
+        ),
+        (
+            beam_with(r#""irregularity": {"modulation": [0.7, 20]}"#),
+            "/irregularity/modulation",
+        ),
+        (beam_with(r#""train": ["sprung"]"#), "/train"),
+    ];
+    for (json, pointer) in cases {
+        let problem = only_problem(&json);
+        assert_eq!(problem.pointer, pointer, "{json}: {problem:?}");
+        assert!(
+            problem.detail.contains("object") && problem.detail.contains("array"),
+            "{json}: {problem:?}"
+        );
+    }
+    // Arrays where the document has arrays are still arrays.
+    let spec = ok(&beam_with(
+        r#""track": {"rail_y": [2.0, 5.0]}, "outputs": {"probes": [{"span": 0, "x": 16, "y": 6.5}]}"#,
+    ));
+    assert_eq!(spec.track.rail_y, [2.0, 5.0]);
 }
 
 #[test]
@@ -806,6 +906,128 @@ fn serialised_form_is_tagged_and_explicit() {
     assert!(value["outputs"].get("probes").is_none());
     let none = serde_json::to_value(IrregularitySpec::None).unwrap();
     assert_eq!(none, serde_json::json!({"kind": "none"}));
+}
+
+// ------------------------------------------------------------ plausibility
+
+fn warnings_of(json: &str) -> Vec<Warning> {
+    ok(json).warnings()
+}
+
+fn assert_warning(warnings: &[Warning], pointer: &str, text: &str) {
+    assert!(
+        warnings
+            .iter()
+            .any(|w| w.pointer == pointer && w.detail.contains(text)),
+        "no warning at {pointer:?} containing {text:?} in {warnings:#?}"
+    );
+}
+
+#[test]
+fn the_papers_cases_have_no_warnings() {
+    for model in [BridgeModelKind::Beam, BridgeModelKind::Plate] {
+        let spec = Spec::paper(model).validated().unwrap();
+        assert_eq!(spec.warnings(), [], "{model:?}");
+    }
+}
+
+#[test]
+fn a_modulus_or_density_in_the_wrong_unit_is_refused() {
+    // GPa typed as Pa, and t/m³ typed as kg/m³.
+    assert_only(
+        r#"{"bridge":{"model":"beam","youngs_modulus":34.5}}"#,
+        "/bridge/youngs_modulus",
+        "is in Pa and must be >= 1e6, got 34.5",
+    );
+    assert_only(
+        r#"{"bridge":{"model":"beam","density":2.65}}"#,
+        "/bridge/density",
+        "is in kg/m³ and must be >= 10, got 2.65",
+    );
+    // The bounds themselves run.
+    ok(&format!(
+        r#"{{"bridge":{{"model":"beam","youngs_modulus":{MIN_YOUNGS_MODULUS},"density":{MIN_DENSITY}}}}}"#
+    ));
+}
+
+#[test]
+fn values_outside_engineering_ranges_are_warned_about() {
+    let w = warnings_of(
+        r#"{"bridge":{"model":"beam","youngs_modulus":3.451e12,"density":2e4,"poisson_ratio":0.45,
+            "damping_ratio":0.3,"span_length":200,"width":50}}"#,
+    );
+    for pointer in [
+        "/bridge/youngs_modulus",
+        "/bridge/density",
+        "/bridge/poisson_ratio",
+        "/bridge/damping_ratio",
+        "/bridge/span_length",
+        "/bridge/width",
+    ] {
+        assert_warning(&w, pointer, "is outside the usual range");
+    }
+    assert_warning(&w, "/bridge/youngs_modulus", "3451000000000 Pa");
+    // span / thickness: 200 / 2.6 = 76.9.
+    assert_warning(&w, "/bridge/thickness", "76.923");
+    let w = warnings_of(&beam_with(
+        r#""train":{"kind":"moving_forces","speed_kmh":500,"axles":[{"offset":0,"force":170},{"offset":3,"force":1.7e5}]}"#,
+    ));
+    assert_warning(&w, "/train/speed_kmh", "500 km/h");
+    // kN typed as N, on the first axle only.
+    assert_warning(&w, "/train/axles/0/force", "170 N");
+    assert!(
+        w.iter().all(|w| w.pointer != "/train/axles/1/force"),
+        "{w:#?}"
+    );
+    let w = warnings_of(&beam_with(
+        r#""irregularity":{"kind":"harmonic","amplitude":0.05}"#,
+    ));
+    assert_warning(&w, "/irregularity/amplitude", "0.05 m");
+}
+
+#[test]
+fn the_acceleration_band_of_the_paper_deck() {
+    // f1 = pi / (2 L^2) sqrt(E I / m), I = w h^3 / 12, m = rho w h, for the
+    // 32 m span, 13 m x 2.6 m section: 4.15482 Hz by hand; f3 = 9 f1 =
+    // 37.393 Hz is above 30 Hz and 1.5 f1.
+    let spec = Spec::paper(BridgeModelKind::Beam);
+    let (w, h, l) = (13.0_f64, 2.6_f64, 32.0_f64);
+    let ei = 3.451e10 * w * h.powi(3) / 12.0;
+    let m = 2650.0 * w * h;
+    let f1 = std::f64::consts::PI / (2.0 * l * l) * (ei / m).sqrt();
+    let band = plausible::AccelerationBand::of(&spec);
+    assert!((band.f1 - 4.15482).abs() < 1e-5, "{band:?}");
+    assert!((band.f1 - f1).abs() < 1e-12 * f1, "{band:?}");
+    assert!((band.upper - 9.0 * f1).abs() < 1e-12 * f1, "{band:?}");
+    // A longer, softer span: f3 = 9 f1 < 30 Hz, so the band is 30 Hz.
+    let mut soft = spec.clone();
+    soft.bridge.span_length = 64.0;
+    assert_eq!(plausible::AccelerationBand::of(&soft).upper, 30.0);
+}
+
+#[test]
+fn a_time_step_too_coarse_for_the_band_is_warned_about() {
+    // Band 37.393 Hz: dt must be <= 1 / (10 * 37.393) = 2.6743e-3 s.
+    let w = warnings_of(&beam_with(r#""analysis":{"dt":0.1}"#));
+    assert_eq!(w.len(), 1, "{w:#?}");
+    assert_warning(
+        &w,
+        "/analysis/dt",
+        "give dt <= 2.6743e-3 s, or dx <= 2.2286e-1 m",
+    );
+    assert_warning(&w, "/analysis/dt", "37.3934 Hz");
+    assert!(warnings_of(&beam_with(r#""analysis":{"dt":2.67e-3}"#)).is_empty());
+    assert_eq!(
+        warnings_of(&beam_with(r#""analysis":{"dt":2.68e-3}"#)).len(),
+        1
+    );
+    // The same limit for a step given as a distance: dx = v dt.
+    assert!(warnings_of(&beam_with(r#""analysis":{"dx":0.22}"#)).is_empty());
+    assert_warning(
+        &warnings_of(&beam_with(r#""analysis":{"dx":0.23}"#)),
+        "/analysis/dt",
+        "coarser than a tenth of the period",
+    );
 }
 
 // ------------------------------------------------------------ properties

@@ -13,11 +13,12 @@
 
 use serde::de::IgnoredAny;
 
-use super::limits;
+use super::de::ObjectsOnly;
 use super::{
     BridgeModelKind, CarSpec, CarsSpec, IrregularitySpec, ModulationSpec, ShearIntegration, Spec,
     TrainSpec,
 };
+use super::{limits, plausible};
 
 /// One invalid field: a JSON Pointer into the submitted document and why.
 #[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -66,7 +67,7 @@ impl Spec {
         // From the bytes, not a `Value`: keys then come in document order,
         // which the tagged objects' errors rely on (`de.rs`).
         let mut deserializer = serde_json::Deserializer::from_slice(bytes);
-        let spec: Spec = serde_path_to_error::deserialize(&mut deserializer)
+        let spec: Spec = serde_path_to_error::deserialize(ObjectsOnly(&mut deserializer))
             .map_err(|e| SpecError::Invalid(vec![shape_problem(&e)]))?;
         spec.validated()
     }
@@ -99,8 +100,9 @@ impl Spec {
 }
 
 /// A serde error as a problem: its path as a pointer, its message without
-/// serde_json's "at line L column C" (the pointer says where). A missing field
-/// points at the field itself, so a form can highlight what to fill in.
+/// serde_json's "at line L column C" (the pointer says where) and in the
+/// words of the document ([`field_words`]). A missing field points at the
+/// field itself, so a form can highlight what to fill in.
 fn shape_problem(e: &serde_path_to_error::Error<serde_json::Error>) -> Problem {
     let mut pointer = String::new();
     for segment in e.path() {
@@ -131,8 +133,73 @@ fn shape_problem(e: &serde_path_to_error::Error<serde_json::Error>) -> Problem {
         }
         None => Problem {
             pointer,
-            detail: message,
+            detail: field_words(&message),
         },
+    }
+}
+
+/// serde's messages (the formats of the default methods of
+/// `serde::de::Error`: "invalid type: string \"x\", expected f64") said as
+/// what the field needs and what it got ("must be a number, got \"x\"").
+/// Any other message (the hand-written ones of `de.rs`) is kept.
+fn field_words(message: &str) -> String {
+    let invalid = message
+        .strip_prefix("invalid type: ")
+        .or_else(|| message.strip_prefix("invalid value: "));
+    if let Some((got, expected)) = invalid.and_then(|rest| rest.split_once(", expected ")) {
+        return format!("must be {}, got {}", needs(expected), given(got));
+    }
+    if let Some((got, expected)) = message
+        .strip_prefix("invalid length ")
+        .and_then(|rest| rest.split_once(", expected "))
+    {
+        return format!("must be {}, got {got} items", needs(expected));
+    }
+    if let Some((got, expected)) = message
+        .strip_prefix("unknown variant ")
+        .and_then(|rest| rest.split_once(", expected "))
+    {
+        let expected = expected.strip_prefix("one of ").unwrap_or(expected);
+        return format!("must be {}, got {}", expected, got).replace('`', "\"");
+    }
+    if let Some((field, expected)) = message
+        .strip_prefix("unknown field ")
+        .and_then(|rest| rest.split_once(", expected "))
+    {
+        let expected = expected.strip_prefix("one of ").unwrap_or(expected);
+        return format!("unknown field {field}; the fields here are {expected}");
+    }
+    if let Some(field) = message.strip_prefix("duplicate field ") {
+        return format!("the field {field} is given more than once");
+    }
+    message.to_owned()
+}
+
+/// A serde `expected` (a Rust type or a visitor's `expecting`) in the
+/// document's words.
+fn needs(expected: &str) -> &str {
+    match expected {
+        "f64" | "f32" => "a number",
+        "usize" | "u64" | "u32" | "u16" | "u8" => "a whole number >= 0",
+        "isize" | "i64" | "i32" | "i16" | "i8" => "a whole number",
+        "a boolean" => "true or false",
+        "a sequence" => "an array",
+        "struct Spec" => r#"a job spec object, e.g. {"bridge": {"model": "beam"}}"#,
+        e if e.starts_with("struct ") => "an object",
+        e => e,
+    }
+}
+
+/// A serde `Unexpected` as the JSON it came from.
+fn given(got: &str) -> &str {
+    let literal = ["integer `", "floating point `", "boolean `"]
+        .iter()
+        .find_map(|prefix| got.strip_prefix(prefix)?.strip_suffix('`'));
+    match got {
+        "unit value" => "null",
+        "sequence" => "an array",
+        "map" => "an object",
+        g => literal.or_else(|| g.strip_prefix("string ")).unwrap_or(g),
     }
 }
 
@@ -215,6 +282,7 @@ fn check_fields(spec: &Spec, c: &mut Checker) {
     check_irregularity(&spec.irregularity, c);
     check_analysis(spec, c);
     check_outputs(spec, c);
+    plausible::refuse_unmeant(spec, c);
 }
 
 fn check_bridge(spec: &Spec, c: &mut Checker) {
