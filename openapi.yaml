@@ -7,13 +7,14 @@ info:
     progress, read its results. All quantities are SI except `speed_kmh`.
     Errors are `application/problem+json` (RFC 9457); a spec that fails
     validation carries an `errors` list of JSON Pointers into the submitted
-    document. Human-readable contract: API.md.
+    document. The model behind the numbers: docs/MODEL.md.
 servers:
   - url: http://127.0.0.1:8080
 tags:
   - name: jobs
   - name: results
   - name: plots
+  - name: trains
   - name: page
   - name: service
 paths:
@@ -270,6 +271,8 @@ paths:
         One curve (`<path class="series">`) per chosen column against time,
         the vertical axis titled with the series' quantity and unit, a
         legend of the column labels, titled with the job's name (or id).
+        A series without columns (`carbody_acceleration` of a moving-force
+        train) has nothing to draw: a 422 `unplottable` problem.
       parameters:
         - name: columns
           in: query
@@ -285,6 +288,40 @@ paths:
         '409': { $ref: '#/components/responses/Conflict' }
         '422': { $ref: '#/components/responses/Unprocessable' }
         '500': { $ref: '#/components/responses/Internal' }
+  /v1/trains:
+    get:
+      tags: [trains]
+      operationId: listTrains
+      summary: The train presets
+      responses:
+        '200':
+          description: Every preset, in order.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [trains]
+                properties:
+                  trains:
+                    type: array
+                    items: { $ref: '#/components/schemas/TrainPresetSummary' }
+  /v1/trains/{name}:
+    parameters:
+      - name: name
+        in: path
+        required: true
+        schema: { type: string }
+    get:
+      tags: [trains]
+      operationId: getTrain
+      summary: One train preset in full
+      responses:
+        '200':
+          description: The preset.
+          content:
+            application/json:
+              schema: { $ref: '#/components/schemas/TrainPreset' }
+        '404': { $ref: '#/components/responses/NotFound' }
   /healthz:
     get:
       tags: [service]
@@ -516,13 +553,16 @@ components:
         irregularity: { $ref: '#/components/schemas/Irregularity' }
         analysis: { $ref: '#/components/schemas/Analysis' }
         outputs: { $ref: '#/components/schemas/Outputs' }
+        sweep: { $ref: '#/components/schemas/Sweep' }
+        design: { $ref: '#/components/schemas/Design' }
     SpecAsRun:
       description: |
         The spec a job runs: its JobSpec with every default filled in and
         normalised (`bridge.thickness` set and `width_thickness_ratio`
         absent, `train.cars` an explicit list of cars with every parameter,
-        `analysis.dt` set and `dx` absent, moving-force axles sorted by
-        offset). Submitting it again runs the same job.
+        `analysis.dt` set and `dx` absent (a sweep keeps `dx`), moving-force
+        axles sorted by offset, a preset expanded). Submitting it again runs
+        the same job.
       allOf:
         - $ref: '#/components/schemas/JobSpec'
     Bridge:
@@ -603,10 +643,14 @@ components:
           default: [2.5, 4]
           x-unit: m
     Train:
-      description: '`kind`: sprung (the default when absent) or moving_forces, with that kind''s fields.'
+      description: >-
+        `kind`: sprung (the default when absent), moving_forces or preset, with that kind's
+        fields. The spec as run holds a preset expanded into its axles or cars. Not allowed
+        with `sweep`.
       oneOf:
         - $ref: '#/components/schemas/SprungTrain'
         - $ref: '#/components/schemas/MovingForcesTrain'
+        - $ref: '#/components/schemas/PresetTrain'
     SprungTrain:
       type: object
       description: The paper's 6-DOF cars.
@@ -662,6 +706,17 @@ components:
           minItems: 1
           maxItems: 200
           items: { $ref: '#/components/schemas/Axle' }
+    PresetTrain:
+      type: object
+      description: A train preset (`GET /v1/trains`).
+      required: [kind, name]
+      additionalProperties: false
+      properties:
+        kind: { type: string, enum: [preset] }
+        name:
+          type: string
+          enum: [HSLM-A1, HSLM-A2, HSLM-A3, HSLM-A4, HSLM-A5, HSLM-A6, HSLM-A7, HSLM-A8, HSLM-A9, HSLM-A10, ICE2, Talgo-350, ICE3, Shinkansen-300]
+        speed_kmh: { type: number, exclusiveMinimum: true, minimum: 0, maximum: 1000, default: 300, x-unit: km/h }
     Axle:
       type: object
       required: [offset, force]
@@ -797,6 +852,86 @@ components:
       properties:
         pointer: { type: string, description: 'JSON Pointer into the spec as run.', example: /bridge/youngs_modulus }
         detail: { type: string }
+    Sweep:
+      type: object
+      description: >-
+        Every train of `trains` at every speed of `speeds_kmh` (docs/design-check-api.md).
+        Each run is a single-run spec validated as one; size limits count every run
+        (at most 30 trains, 400 speeds, 2,000 runs, 1e11 bridge DOFs x steps in all).
+        Normalised: `speeds_kmh` a list, every train expanded and labelled, `analysis.dx` kept.
+      required: [trains]
+      additionalProperties: false
+      properties:
+        trains:
+          type: array
+          minItems: 1
+          items:
+            type: object
+            description: A train of any kind without `speed_kmh`, and an optional `label` (default the preset name, else `train N`).
+            properties:
+              kind: { type: string, enum: [sprung, moving_forces, preset] }
+              label: { type: string }
+        speeds_kmh:
+          description: km/h; absent with `design`, 144 km/h to 1.2 x line speed in 5 km/h steps.
+          oneOf:
+            - type: array
+              items: { type: number }
+            - type: object
+              required: [from, to, step]
+              additionalProperties: false
+              properties:
+                from: { type: number }
+                to: { type: number }
+                step: { type: number }
+    Design:
+      type: object
+      description: >-
+        Inputs of the design check's verdicts (needs `sweep`). Rules and sources:
+        docs/DESIGN-CHECKS.md; a rule set names its edition.
+      required: [line_speed_kmh]
+      additionalProperties: false
+      properties:
+        track:
+          type: string
+          enum: [ballasted, direct_fastening]
+          description: 'Deck acceleration limit 3.5 m/s^2 (ballasted) or 5 m/s^2 (direct fastening, unverified).'
+        line_speed_kmh: { type: number }
+        bridge_type:
+          type: string
+          enum: [steel_composite, prestressed_concrete, reinforced_concrete]
+          description: EN 1991-2 Table 6.6 damping lower bound (reinforced_concrete includes filler beams).
+        edition: { type: string, enum: ['EN 1991-2:2003'] }
+    TrainPresetSummary:
+      type: object
+      required: [name, kind, axle_count, length, total_load, source]
+      properties:
+        name: { type: string }
+        kind: { type: string, enum: [moving_forces, sprung] }
+        axle_count: { type: integer }
+        length: { type: number, description: m, first to last axle }
+        total_load: { type: number, description: N, sum of the static axle loads }
+        source: { type: string }
+    TrainPreset:
+      allOf:
+        - $ref: '#/components/schemas/TrainPresetSummary'
+        - type: object
+          required: [axles]
+          properties:
+            axles:
+              type: array
+              description: Moving forces as a spec gives them; for sprung presets the derived axle positions and static axle loads.
+              items:
+                type: object
+                required: [offset, force]
+                properties:
+                  offset: { type: number, description: m behind the first axle }
+                  force: { type: number, description: N }
+            coach_length: { type: number, description: 'HSLM-A only: D, m (resonance speeds n0 D / i)' }
+            car_length: { type: number, description: 'sprung only, m' }
+            cars:
+              type: array
+              description: sprung only; every parameter of each car, as a spec takes them.
+              items: { type: object }
     Probe:
       type: object
       required: [span, x, y]
@@ -830,15 +965,61 @@ components:
           items: { type: string }
         summary:
           type: object
+          description: |
+            Peak values over every step (not only the kept ones). The contact
+            values describe the crossing: a contact point counts while it is
+            on a span; the `_whole_run` values include the lead-in and
+            lead-out.
           additionalProperties: true
           properties:
             min_bridge_displacement: { type: number }
             max_bridge_displacement: { type: number }
             max_abs_bridge_acceleration: { type: number }
             max_abs_carbody_acceleration: { type: number, nullable: true }
-            min_contact_force: { type: number }
-            max_contact_force: { type: number }
-            max_unloading_ratio: { type: number }
+            min_contact_force:
+              type: number
+              description: Smallest contact force (static plus dynamic) of a wheel on the bridge, N.
+            max_contact_force:
+              type: number
+              description: Largest contact force of a wheel on the bridge, N.
+            max_unloading_ratio:
+              type: number
+              description: Largest wheel load reduction (P - Q) / P of a wheel on the bridge.
+            min_contact_force_whole_run:
+              type: number
+              description: Smallest contact force over the whole run, on the bridge or off, N.
+            max_contact_force_whole_run:
+              type: number
+              description: Largest contact force over the whole run, N.
+            max_unloading_ratio_whole_run:
+              type: number
+              description: Largest (P - Q) / P over the whole run.
+            contact_loss:
+              type: object
+              nullable: true
+              description: |
+                Wheel lift-off: some contact force was <= 0 (the linear contact
+                spring then holds the wheel to the rail, so the results past
+                `first_t` overstate the contact). `null` when every wheel
+                stayed on the rail.
+              required: [steps, contacts, first_t, first_contact, first_on_bridge]
+              properties:
+                steps:
+                  type: integer
+                  description: Steps at which at least one contact force was <= 0.
+                contacts:
+                  type: integer
+                  description: Contact points whose force was <= 0 at least once.
+                first_t:
+                  type: number
+                  description: First time a contact force was <= 0, s.
+                first_contact:
+                  type: string
+                  description: That contact point, as labelled in the `contact_force` series.
+                  example: car0 axle3 left
+                first_on_bridge:
+                  type: boolean
+                  description: Whether that contact point was on the bridge then.
         timing:
           type: object
           additionalProperties: true
@@ -897,6 +1078,7 @@ components:
               max_abs_acceleration: { type: number }
         contact:
           type: object
+          description: The contact forces of the wheels on the bridge, as in the summary.
           required: [min_force, max_unloading_ratio]
           properties:
             min_force: { type: number }

@@ -1,4 +1,4 @@
-//! HTTP only (`API.md`): one router per resource, wire types, and one
+//! HTTP only (`openapi.yaml`): one router per resource, wire types, and one
 //! [`ApiError`] mapped to `application/problem+json`. Handlers are thin:
 //! extract, call [`crate::jobs`], shape the response.
 //!
@@ -13,6 +13,7 @@ mod page;
 mod plots;
 mod query;
 mod results;
+mod trains;
 
 use std::time::Duration;
 
@@ -123,6 +124,7 @@ fn routes() -> Vec<Route> {
         plots::routes(),
         meta::routes(),
         page::routes(),
+        trains::routes(),
     ]
     .into_iter()
     .flatten()

@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use super::validate::Checker;
 use super::{IrregularitySpec, Spec, TrainSpec};
+use crate::design::{self, Edition};
 
 /// A value that runs but is outside engineering ranges.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -31,8 +32,6 @@ pub const MIN_DENSITY: f64 = 10.0;
 
 /// A time step resolves a frequency f when dt <= 1 / (STEPS_PER_PERIOD f).
 const STEPS_PER_PERIOD: f64 = 10.0;
-/// EN 1990 A2.4.4.2.1(4): the lowest upper frequency of deck accelerations, Hz.
-const MIN_ACCELERATION_BAND_HZ: f64 = 30.0;
 
 /// An engineering range of one field: typical values, for the message.
 struct Range {
@@ -93,9 +92,33 @@ pub(super) fn refuse_unmeant(spec: &Spec, c: &mut Checker) {
     }
 }
 
-/// The warnings of a valid spec (see the module docs), in field order.
+/// The warnings of a valid spec (see the module docs), in field order. A
+/// sweep's trains are its own (`sweep.rs`): of a sweep, the bridge, the
+/// irregularity and the time step at its slowest speed (the coarsest `dt =
+/// dx / v`) are checked.
 pub(super) fn warnings(spec: &Spec) -> Vec<Warning> {
     let mut out = Vec::new();
+    check_bridge(spec, &mut out);
+    if spec.sweep.is_none() {
+        check_train(spec, &mut out);
+    }
+    if let IrregularitySpec::Harmonic(h) = &spec.irregularity {
+        HARMONIC_AMPLITUDE.check("/irregularity/amplitude", h.amplitude, &mut out);
+    }
+    if spec.sweep.is_none() {
+        check_time_step(spec, "/analysis/dt", &mut out);
+    } else if let Some(slowest) = spec.sweep_speeds().into_iter().reduce(f64::min) {
+        let pointer = if spec.analysis.dt.is_some() {
+            "/analysis/dt"
+        } else {
+            "/analysis/dx"
+        };
+        check_time_step(&spec.sweep_run(0, slowest), pointer, &mut out);
+    }
+    out
+}
+
+fn check_bridge(spec: &Spec, out: &mut Vec<Warning>) {
     let b = &spec.bridge;
     let fields = [
         (
@@ -158,24 +181,14 @@ pub(super) fn warnings(spec: &Spec) -> Vec<Warning> {
                 typical: "EN 1991-2 Table 6.6 gives 0.005 to 0.04",
             },
         ),
-        (
-            "/train/speed_kmh",
-            spec.train.speed_kmh(),
-            Range {
-                lo: 0.0,
-                hi: 420.0,
-                unit: "km/h",
-                typical: "the fastest lines run at 350 km/h",
-            },
-        ),
     ];
     for (pointer, v, range) in &fields {
-        range.check(pointer, *v, &mut out);
+        range.check(pointer, *v, out);
     }
     let slenderness = b.span_length / b.deck_thickness();
     if !(3.0..=50.0).contains(&slenderness) {
         warn(
-            &mut out,
+            out,
             "/bridge/thickness",
             format!(
                 "span_length / thickness = {slenderness:.3} is outside the usual range [3, 50] \
@@ -183,17 +196,24 @@ pub(super) fn warnings(spec: &Spec) -> Vec<Warning> {
             ),
         );
     }
+}
+
+fn check_train(spec: &Spec, out: &mut Vec<Warning>) {
+    SPEED.check("/train/speed_kmh", spec.train.speed_kmh(), out);
     if let TrainSpec::MovingForces(t) = &spec.train {
         for (i, axle) in t.axles.iter().enumerate() {
-            AXLE_FORCE.check(&format!("/train/axles/{i}/force"), axle.force, &mut out);
+            AXLE_FORCE.check(&format!("/train/axles/{i}/force"), axle.force, out);
         }
     }
-    if let IrregularitySpec::Harmonic(h) = &spec.irregularity {
-        HARMONIC_AMPLITUDE.check("/irregularity/amplitude", h.amplitude, &mut out);
-    }
-    check_time_step(spec, &mut out);
-    out
 }
+
+/// A train's speed, km/h.
+const SPEED: Range = Range {
+    lo: 0.0,
+    hi: 420.0,
+    unit: "km/h",
+    typical: "the fastest lines run at 350 km/h",
+};
 
 /// A downward axle force, N (a value in kN is below the range).
 const AXLE_FORCE: Range = Range {
@@ -213,14 +233,14 @@ const HARMONIC_AMPLITUDE: Range = Range {
 
 /// The time step must resolve the highest frequency the bridge results
 /// promise: a tenth of its period at most.
-fn check_time_step(spec: &Spec, out: &mut Vec<Warning>) {
+fn check_time_step(spec: &Spec, pointer: &str, out: &mut Vec<Warning>) {
     let band = AccelerationBand::of(spec);
     let dt = spec.dt();
     let needed = 1.0 / (STEPS_PER_PERIOD * band.upper);
     if dt > needed {
         warn(
             out,
-            "/analysis/dt",
+            pointer,
             format!(
                 "dt = {dt:.4e} s is coarser than a tenth of the period of {upper:.4} Hz, \
                  the highest frequency of the deck accelerations (EN 1990 A2.4.4.2.1: \
@@ -234,8 +254,9 @@ fn check_time_step(spec: &Spec, out: &mut Vec<Warning>) {
     }
 }
 
-/// EN 1990 A2.4.4.2.1(4): deck accelerations count every mode up to
-/// `max(30 Hz, 1.5 f1, f3)`, with `f_n` the bending frequencies of one
+/// EN 1990 A2.4.4.2.1(4) ([`design::acceleration_band`]): deck
+/// accelerations count every mode up to `max(30 Hz, 1.5 f1, f3)`, with `f_n`
+/// the bending frequencies of one
 /// simply supported span as an Euler–Bernoulli beam of rectangular section,
 /// `f_n = n² π / (2 L²) sqrt(E I / (ρ A)) = n² π h / (2 L²) sqrt(E / (12 ρ))`
 /// (an estimate for the plate, whose first bending modes are close to it).
@@ -255,7 +276,7 @@ impl AccelerationBand {
         let f3 = 9.0 * f1;
         AccelerationBand {
             f1,
-            upper: MIN_ACCELERATION_BAND_HZ.max(1.5 * f1).max(f3),
+            upper: design::acceleration_band(Edition::default(), f1, f3).value,
         }
     }
 }

@@ -1,5 +1,5 @@
 //! Unit tests of parsing, validation, normalisation and the derived helpers
-//! (API.md, "Job spec"; MODEL.md, Time integration).
+//! (openapi.yaml, `JobSpec`; docs/MODEL.md, Time integration).
 
 use super::*;
 use crate::model::train::{CarParameters, Train};
@@ -1127,4 +1127,20 @@ mod properties {
             }
         }
     }
+}
+
+#[test]
+fn a_sweeps_step_is_checked_at_its_slowest_speed() {
+    // dx = 0.2 m: dt = 0.2 / (300 / 3.6) = 2.4e-3 s resolves the 37.4 Hz
+    // band (<= 2.6743e-3 s), dt = 0.2 / (200 / 3.6) = 3.6e-3 s does not.
+    let sweep = |speeds: &str| {
+        format!(
+            r#"{{"bridge": {{"model": "beam"}}, "analysis": {{"dx": 0.2}},
+                "sweep": {{"trains": [{{"kind": "preset", "name": "HSLM-A1"}}], "speeds_kmh": {speeds}}}}}"#
+        )
+    };
+    assert!(warnings_of(&sweep("[300]")).is_empty());
+    let w = warnings_of(&sweep("[300, 200]"));
+    assert_eq!(w.len(), 1, "{w:#?}");
+    assert_warning(&w, "/analysis/dx", "dt = 3.6000e-3 s");
 }

@@ -1,4 +1,4 @@
-//! Parsing and validation of the job document (API.md, "Job spec" and the
+//! Parsing and validation of the job document (openapi.yaml, `JobSpec`, and the
 //! problem+json errors).
 //!
 //! Three stages, each reporting with JSON Pointers (RFC 6901) into the
@@ -51,7 +51,7 @@ const MAX_AXLES: usize = 200;
 /// Most probes (each is two series).
 const MAX_PROBES: usize = 200;
 /// Fastest accepted train, km/h.
-const MAX_SPEED_KMH: f64 = 1000.0;
+pub(super) const MAX_SPEED_KMH: f64 = 1000.0;
 /// Largest harmonic irregularity amplitude, m (10 cm is far beyond any track).
 const MAX_HARMONIC_AMPLITUDE: f64 = 0.1;
 /// Most bands of the German series.
@@ -69,6 +69,14 @@ impl Spec {
         let mut deserializer = serde_json::Deserializer::from_slice(bytes);
         let spec: Spec = serde_path_to_error::deserialize(ObjectsOnly(&mut deserializer))
             .map_err(|e| SpecError::Invalid(vec![shape_problem(&e)]))?;
+        if spec.sweep.is_some() && given_train(bytes) {
+            return Err(SpecError::Invalid(vec![Problem {
+                pointer: "/train".to_owned(),
+                detail: "a sweep takes its trains from /sweep/trains and its speeds from \
+                         /sweep/speeds_kmh: remove `train`"
+                    .to_owned(),
+            }]));
+        }
         spec.validated()
     }
 
@@ -76,6 +84,9 @@ impl Spec {
     /// [`Spec::paper`]. Pointers name the fields as serialised. A normalised
     /// spec is returned unchanged.
     pub fn validated(self) -> Result<Spec, SpecError> {
+        if self.sweep.is_some() || self.design.is_some() {
+            return self.validated_sweep();
+        }
         let mut check = Checker::default();
         check_fields(&self, &mut check);
         if !check.problems.is_empty() {
@@ -97,6 +108,16 @@ impl Spec {
             Err(SpecError::Invalid(check.problems))
         }
     }
+}
+
+/// Whether the document has a top-level `train` (the parsed spec cannot
+/// tell: an absent train is the default).
+fn given_train(bytes: &[u8]) -> bool {
+    #[derive(serde::Deserialize)]
+    struct TopLevel {
+        train: Option<IgnoredAny>,
+    }
+    serde_json::from_slice::<TopLevel>(bytes).is_ok_and(|t| t.train.is_some())
 }
 
 /// A serde error as a problem: its path as a pointer, its message without
@@ -258,7 +279,7 @@ impl Checker {
         })
     }
 
-    fn count(&mut self, pointer: &str, n: usize, lo: usize, hi: usize) -> bool {
+    pub(super) fn count(&mut self, pointer: &str, n: usize, lo: usize, hi: usize) -> bool {
         self.require((lo..=hi).contains(&n), pointer, || {
             format!("must be between {lo} and {hi}, got {n}")
         })
@@ -269,7 +290,7 @@ impl Checker {
     }
 }
 
-/// Every rule on one field or a few neighbouring ones (API.md, "Job spec").
+/// Every rule on one field or a few neighbouring ones (openapi.yaml, `JobSpec`).
 fn check_fields(spec: &Spec, c: &mut Checker) {
     if let Some(name) = &spec.name {
         let chars = name.chars().count();
@@ -598,6 +619,10 @@ fn check_outputs(spec: &Spec, c: &mut Checker) {
 /// irregularity): the German profile is generated over `length` centred on
 /// the bridge, a measured one covers `[start, start + spacing (n - 1)]`.
 fn check_coverage(spec: &Spec, c: &mut Checker) {
+    // Constant moving forces never read the rails (MODEL.md, Moving forces).
+    if matches!(spec.train, TrainSpec::MovingForces(_)) {
+        return;
+    }
     let (from, to) = spec.contact_range();
     match &spec.irregularity {
         IrregularitySpec::German(g) => {
