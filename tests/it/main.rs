@@ -4,13 +4,14 @@
 //! SQLite file, real HTTP, the real solver.
 
 mod api_errors;
+mod api_events;
 mod api_jobs;
 mod api_openapi;
 mod api_plots;
 mod api_recovery;
 mod cli;
-mod common;
 mod design_references;
+mod common;
 mod plate;
 mod plate_coupled;
 mod solver_beam;
