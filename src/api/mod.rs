@@ -12,6 +12,7 @@ mod jobs;
 mod meta;
 mod page;
 mod plots;
+mod query;
 mod results;
 mod trains;
 
