@@ -114,9 +114,21 @@ fn run_specs_carry_the_probes_the_peaks_need() {
 #[test]
 fn the_example_design_specs_are_valid_sweeps() {
     for (name, json, runs) in [
-        ("design_hslm_beam", include_str!("../../examples/specs/design_hslm_beam.json"), 450),
-        ("design_hslm_plate", include_str!("../../examples/specs/design_hslm_plate.json"), 450),
-        ("design_real_trains", include_str!("../../examples/specs/design_real_trains.json"), 88),
+        (
+            "design_hslm_beam",
+            include_str!("../../examples/specs/design_hslm_beam.json"),
+            450,
+        ),
+        (
+            "design_hslm_plate",
+            include_str!("../../examples/specs/design_hslm_plate.json"),
+            450,
+        ),
+        (
+            "design_real_trains",
+            include_str!("../../examples/specs/design_real_trains.json"),
+            88,
+        ),
         (
             "design_fails_acceleration",
             include_str!("../../examples/specs/design_fails_acceleration.json"),
