@@ -8,6 +8,7 @@
 mod blob;
 mod jobs;
 mod results;
+mod sweeps;
 
 use std::str::FromStr;
 use std::time::Duration;
@@ -20,6 +21,7 @@ use uuid::Uuid;
 
 pub use jobs::{CancelOutcome, DeleteOutcome, Page, Recovery};
 pub use results::{StoredColumn, StoredSeries};
+pub use sweeps::{ClaimedRun, SweepCounts};
 
 /// Why the store could not answer.
 #[derive(Debug, thiserror::Error)]
