@@ -7,7 +7,7 @@ info:
     progress, read its results. All quantities are SI except `speed_kmh`.
     Errors are `application/problem+json` (RFC 9457); a spec that fails
     validation carries an `errors` list of JSON Pointers into the submitted
-    document. Human-readable contract: API.md.
+    document. The model behind the numbers: docs/MODEL.md.
 servers:
   - url: http://127.0.0.1:8080
 tags:
@@ -123,6 +123,47 @@ paths:
         '400': { $ref: '#/components/responses/BadRequest' }
         '404': { $ref: '#/components/responses/NotFound' }
         '409': { $ref: '#/components/responses/Conflict' }
+        '500': { $ref: '#/components/responses/Internal' }
+  /v1/jobs/{id}/events:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    get:
+      tags: [jobs]
+      operationId: jobEvents
+      summary: The job's status and progress, live (server-sent events)
+      description: |
+        A `text/event-stream`. Each event's `data` is the JSON object
+        `{"status": ..., "progress": ...}` (as in the job resource).
+
+        - `progress`: sent whenever the status or progress changed, at most
+          four times a second; the first one is the state at connection.
+        - `status`: sent once the job has succeeded, failed or been
+          cancelled; then the stream ends.
+        - Comment lines (`:`) keep an idle connection open (every 15 s).
+        - Event ids rise with every change of the job. A client that
+          reconnects with `Last-Event-ID` gets only what changed since; if it
+          already saw the final state the stream ends at once.
+
+        It works whichever process runs the job (the API process reads the
+        database), on SQLite and on PostgreSQL.
+      parameters:
+        - name: Last-Event-ID
+          in: header
+          required: false
+          description: The id of the last event received (a reconnecting client).
+          schema: { type: string }
+      responses:
+        '200':
+          description: The event stream.
+          content:
+            text/event-stream:
+              schema:
+                type: string
+                description: |
+                  Server-sent events, for example
+                  `event: progress`, `id: 7`, `data: {"status":"running","progress":0.42}`.
+        '400': { $ref: '#/components/responses/BadRequest' }
+        '404': { $ref: '#/components/responses/NotFound' }
         '500': { $ref: '#/components/responses/Internal' }
   /v1/jobs/{id}/results:
     parameters:
@@ -265,6 +306,8 @@ paths:
         One curve (`<path class="series">`) per chosen column against time,
         the vertical axis titled with the series' quantity and unit, a
         legend of the column labels, titled with the job's name (or id).
+        A series without columns (`carbody_acceleration` of a moving-force
+        train) has nothing to draw: a 422 `unplottable` problem.
       parameters:
         - name: columns
           in: query
@@ -318,7 +361,7 @@ paths:
     get:
       tags: [service]
       operationId: health
-      summary: 200 when the store answers
+      summary: 200 when the store answers, with its size and the queue's depth
       responses:
         '200':
           description: Healthy.
@@ -326,9 +369,29 @@ paths:
             application/json:
               schema:
                 type: object
-                required: [status]
+                required: [status, database, queue]
                 properties:
                   status: { type: string, enum: [ok] }
+                  database:
+                    type: object
+                    required: [backend, size_bytes]
+                    properties:
+                      backend: { type: string, enum: [sqlite, postgres] }
+                      size_bytes:
+                        type: integer
+                        minimum: 0
+                        description: |
+                          Bytes the database takes: SQLite `page_count *
+                          page_size` (free pages included: SQLite reuses them,
+                          the file does not shrink), PostgreSQL
+                          `pg_database_size`. Finished jobs can be deleted
+                          after some days with `--retention-days`.
+                  queue:
+                    type: object
+                    required: [queued, running]
+                    properties:
+                      queued: { type: integer, minimum: 0, description: Jobs waiting for a worker. }
+                      running: { type: integer, minimum: 0, description: Jobs held by a worker (under a lease). }
         '503': { $ref: '#/components/responses/Unavailable' }
   /openapi.yaml:
     get:
@@ -486,7 +549,7 @@ components:
         attempts:
           type: integer
           minimum: 0
-          description: Claims so far (more than one after a restart interrupted a run; 3 interrupted runs fail the job).
+          description: Claims so far (more than one after a worker died while running it and its lease expired; 3 such claims fail the job).
         cancel_requested: { type: boolean }
         error: { $ref: '#/components/schemas/JobError' }
         spec:
@@ -518,7 +581,7 @@ components:
         next_cursor: { type: string, nullable: true }
     JobSpec:
       type: object
-      description: The job document (API.md, "Job spec"). Everything but `bridge.model` has a default.
+      description: The job document (the model behind it is docs/MODEL.md). Everything but `bridge.model` has a default.
       required: [bridge]
       additionalProperties: false
       properties:
@@ -780,15 +843,61 @@ components:
           items: { type: string }
         summary:
           type: object
+          description: |
+            Peak values over every step (not only the kept ones). The contact
+            values describe the crossing: a contact point counts while it is
+            on a span; the `_whole_run` values include the lead-in and
+            lead-out.
           additionalProperties: true
           properties:
             min_bridge_displacement: { type: number }
             max_bridge_displacement: { type: number }
             max_abs_bridge_acceleration: { type: number }
             max_abs_carbody_acceleration: { type: number, nullable: true }
-            min_contact_force: { type: number }
-            max_contact_force: { type: number }
-            max_unloading_ratio: { type: number }
+            min_contact_force:
+              type: number
+              description: Smallest contact force (static plus dynamic) of a wheel on the bridge, N.
+            max_contact_force:
+              type: number
+              description: Largest contact force of a wheel on the bridge, N.
+            max_unloading_ratio:
+              type: number
+              description: Largest wheel load reduction (P - Q) / P of a wheel on the bridge.
+            min_contact_force_whole_run:
+              type: number
+              description: Smallest contact force over the whole run, on the bridge or off, N.
+            max_contact_force_whole_run:
+              type: number
+              description: Largest contact force over the whole run, N.
+            max_unloading_ratio_whole_run:
+              type: number
+              description: Largest (P - Q) / P over the whole run.
+            contact_loss:
+              type: object
+              nullable: true
+              description: |
+                Wheel lift-off: some contact force was <= 0 (the linear contact
+                spring then holds the wheel to the rail, so the results past
+                `first_t` overstate the contact). `null` when every wheel
+                stayed on the rail.
+              required: [steps, contacts, first_t, first_contact, first_on_bridge]
+              properties:
+                steps:
+                  type: integer
+                  description: Steps at which at least one contact force was <= 0.
+                contacts:
+                  type: integer
+                  description: Contact points whose force was <= 0 at least once.
+                first_t:
+                  type: number
+                  description: First time a contact force was <= 0, s.
+                first_contact:
+                  type: string
+                  description: That contact point, as labelled in the `contact_force` series.
+                  example: car0 axle3 left
+                first_on_bridge:
+                  type: boolean
+                  description: Whether that contact point was on the bridge then.
         timing:
           type: object
           additionalProperties: true
@@ -847,6 +956,7 @@ components:
               max_abs_acceleration: { type: number }
         contact:
           type: object
+          description: The contact forces of the wheels on the bridge, as in the summary.
           required: [min_force, max_unloading_ratio]
           properties:
             min_force: { type: number }

@@ -1,4 +1,4 @@
-//! HTTP only (`API.md`): one router per resource, wire types, and one
+//! HTTP only (`openapi.yaml`): one router per resource, wire types, and one
 //! [`ApiError`] mapped to `application/problem+json`. Handlers are thin:
 //! extract, call [`crate::jobs`], shape the response.
 //!
@@ -6,6 +6,7 @@
 //! that list and the OpenAPI contract test reads it through [`route_table`].
 
 mod error;
+mod events;
 mod extract;
 mod jobs;
 mod meta;
@@ -119,6 +120,7 @@ where
 fn routes() -> Vec<Route> {
     [
         jobs::routes(),
+        events::routes(),
         results::routes(),
         plots::routes(),
         meta::routes(),

@@ -1,8 +1,7 @@
 //! Nothing accepted is lost: the `tbis` binary as a child process, killed
 //! with SIGKILL mid-job or stopped with SIGTERM, then restarted on the same
-//! database.
-
-mod common;
+//! database. A killed process's job runs again once its lease (2 s here)
+//! has expired.
 
 use std::io::{BufRead, BufReader};
 use std::net::SocketAddr;
@@ -10,7 +9,7 @@ use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
-use common::{eventually, fast_spec, long_spec, submit, wait_for};
+use crate::common::{eventually, fast_spec, long_spec, submit, wait_for};
 use reqwest::Client;
 use serde_json::Value;
 
@@ -23,6 +22,8 @@ fn start(db: &Path, workers: u32) -> (Child, SocketAddr) {
             "127.0.0.1:0",
             "--workers",
             &workers.to_string(),
+            "--lease-seconds",
+            "2",
         ])
         .arg("--database-url")
         .arg(format!("sqlite://{}", db.display()))
