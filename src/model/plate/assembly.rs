@@ -5,13 +5,15 @@
 //! `K = sum_gp w |J| (B_b^T D_b B_b + B_s^T D_s B_s)`, `M = sum_gp w |J|
 //! N^T rho N`. Pairs of nodes couple only when both lie in one support
 //! rectangle, so a node's neighbours are within `floor(2 chi)` grid steps
-//! each way: the matrices are accumulated in per-node blocks over that fixed
-//! neighbourhood (no triplet per Gauss point, which would be ~10^8 entries at
-//! 27 x 65) and turned into triplets once.
+//! each way: the matrices are accumulated in per-node-pair blocks over that
+//! fixed neighbourhood and written straight into CSC storage. Each background
+//! cell's integral is computed once per class of cells with the same
+//! supports relative to the cell ([`CellIntegral`]) and added into every
+//! cell of the class.
 
 use std::collections::HashMap;
 
-use faer::sparse::{SparseColMat, Triplet};
+use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 
 use super::grid::{NodeGrid, SupportWindow};
 use super::quadrature::gauss_legendre;
@@ -35,16 +37,14 @@ pub enum Field {
 /// The fields carried per node, in DOF order.
 ///
 /// The symmetric isotropic plate uses [`DofLayout::BENDING`]: the membrane
-/// fields decouple (`B = 0`, `I_1 = 0` in Eqs. 16, 42). The strain rows below
-/// place each entry by field, so a 5-DOF layout (box girders) needs only the
-/// membrane rows `B_I` (Eq. 35) and the `A` block added.
+/// fields decouple (`B = 0`, `I_1 = 0` in Eqs. 16, 42). The integration
+/// kernel (`stiffness_block`) is written out for this layout; a 5-DOF layout
+/// (box girders) needs the membrane rows `B_I` (Eq. 35) and the `A` block
+/// added there.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct DofLayout {
     fields: &'static [Field],
 }
-
-/// Most fields a node can carry.
-const MAX_FIELDS: usize = 5;
 
 impl DofLayout {
     /// `(w, theta_x, theta_y)` per node.
@@ -92,21 +92,6 @@ impl Section {
             inertia_theta: density * h.powi(3) / 12.0,
         }
     }
-
-    /// `D_b` (MODEL.md), N m.
-    fn d_bending(&self) -> [[f64; 3]; 3] {
-        let (d, nu) = (self.bending, self.poisson);
-        [
-            [d, nu * d, 0.0],
-            [nu * d, d, 0.0],
-            [0.0, 0.0, d * (1.0 - nu) / 2.0],
-        ]
-    }
-
-    /// `D_s = k G h I_2`, N/m.
-    fn d_shear(&self) -> [[f64; 2]; 2] {
-        [[self.shear, 0.0], [0.0, self.shear]]
-    }
 }
 
 /// Which essential conditions
@@ -147,194 +132,255 @@ pub struct AssemblyFailure {
     pub failure: MomentFailure,
 }
 
-/// Per-node blocks over the fixed neighbourhood `|dix|, |diy| <= reach`.
-struct BlockStore {
+/// Fields per node of [`DofLayout::BENDING`], the layout the kernel below
+/// integrates.
+const P: usize = 3;
+
+/// Per-node-pair values over the fixed neighbourhood `|dix|, |diy| <= reach`:
+/// `per_pair` numbers for the pair `(i, j)` at
+/// `((i * span + dix + reach) * span + diy + reach) * per_pair`.
+struct PairStore {
     reach: usize,
     span: usize,
-    per_node: usize,
+    per_pair: usize,
     grid: NodeGrid,
     values: Vec<f64>,
 }
 
-impl BlockStore {
-    fn new(grid: NodeGrid, reach: usize, per_node: usize) -> Self {
+impl PairStore {
+    fn new(grid: NodeGrid, reach: usize, per_pair: usize) -> Self {
         let span = 2 * reach + 1;
         Self {
             reach,
             span,
-            per_node,
+            per_pair,
             grid,
-            values: vec![0.0; grid.node_count() * span * span * per_node * per_node],
+            values: vec![0.0; grid.node_count() * span * span * per_pair],
         }
     }
 
-    fn block_start(&self, i: usize, j: usize) -> usize {
-        let (ix, iy) = self.grid.indices(i);
-        let (jx, jy) = self.grid.indices(j);
-        let ox = jx + self.reach - ix;
-        let oy = jy + self.reach - iy;
-        debug_assert!(
-            ox < self.span && oy < self.span,
-            "node pair outside the coupling reach"
-        );
-        ((i * self.span + ox) * self.span + oy) * self.per_node * self.per_node
+    /// Start of the pair `(node, node + offset)`, where `offset` is
+    /// `(dix + reach) * span + diy + reach`.
+    fn start(&self, node: usize, offset: usize) -> usize {
+        (node * self.span * self.span + offset) * self.per_pair
     }
 
-    /// Adds `block` (row-major, `per_node^2`) at `(i, j)` and its transpose at `(j, i)`.
-    fn add_symmetric(&mut self, i: usize, j: usize, block: &[f64]) {
-        let p = self.per_node;
-        let s = self.block_start(i, j);
-        for (v, b) in self.values[s..s + p * p].iter_mut().zip(block) {
-            *v += b;
-        }
-        if i != j {
-            let t = self.block_start(j, i);
-            for a in 0..p {
-                for b in 0..p {
-                    self.values[t + b * p + a] += block[a * p + b];
+    /// The CSC matrix over the free DOFs. `value(pair, a, b)` is the entry
+    /// at field `a` of the row node and field `b` of the column node, read
+    /// from the pair's values; both stores are exactly symmetric
+    /// (`(i, j)` holds the transpose of `(j, i)`), so column `(j, b)` reads
+    /// the pairs `(j, i)`, which are contiguous, and needs no sort.
+    fn into_matrix(
+        self,
+        dof_of: &[Option<usize>],
+        dofs: usize,
+        value: impl Fn(&[f64], usize, usize) -> f64,
+    ) -> SparseColMat<usize, f64> {
+        let (grid, span, reach, per_pair) = (self.grid, self.span, self.reach, self.per_pair);
+        let mut col_ptr = Vec::with_capacity(dofs + 1);
+        let mut row_idx = Vec::with_capacity(dofs * span * span * P);
+        let mut values = Vec::with_capacity(dofs * span * span * P);
+        col_ptr.push(0);
+        for j in 0..grid.node_count() {
+            let (jx, jy) = grid.indices(j);
+            for b in 0..P {
+                if dof_of[j * P + b].is_none() {
+                    continue;
                 }
-            }
-        }
-    }
-
-    fn into_matrix(self, dof_of: &[Option<usize>], dofs: usize) -> SparseColMat<usize, f64> {
-        let p = self.per_node;
-        let mut triplets = Vec::new();
-        for i in 0..self.grid.node_count() {
-            let (ix, iy) = self.grid.indices(i);
-            for ox in 0..self.span {
-                for oy in 0..self.span {
-                    let (Some(jx), Some(jy)) = (
-                        (ix + ox).checked_sub(self.reach),
-                        (iy + oy).checked_sub(self.reach),
-                    ) else {
+                for ox in 0..span {
+                    let Some(ix) = (jx + ox).checked_sub(reach).filter(|&i| i < grid.nodes_x)
+                    else {
                         continue;
                     };
-                    if jx >= self.grid.nodes_x || jy >= self.grid.nodes_y {
-                        continue;
-                    }
-                    let j = self.grid.node(jx, jy);
-                    let s = ((i * self.span + ox) * self.span + oy) * p * p;
-                    for a in 0..p {
-                        for b in 0..p {
-                            let v = self.values[s + a * p + b];
-                            if let (Some(r), Some(c), true) =
-                                (dof_of[i * p + a], dof_of[j * p + b], v != 0.0)
-                            {
-                                triplets.push(Triplet::new(r, c, v));
+                    for oy in 0..span {
+                        let Some(iy) = (jy + oy).checked_sub(reach).filter(|&i| i < grid.nodes_y)
+                        else {
+                            continue;
+                        };
+                        let i = grid.node(ix, iy);
+                        let s = self.start(j, ox * span + oy);
+                        let pair = &self.values[s..s + per_pair];
+                        for a in 0..P {
+                            // The pair (j, i) read as (i, j): fields swap.
+                            let v = value(pair, b, a);
+                            if let (Some(r), true) = (dof_of[i * P + a], v != 0.0) {
+                                row_idx.push(r);
+                                values.push(v);
                             }
                         }
                     }
                 }
+                col_ptr.push(row_idx.len());
             }
         }
-        SparseColMat::try_new_from_triplets(dofs, dofs, &triplets)
-            .expect("unique, in-range triplets")
+        let symbolic = SymbolicSparseColMat::new_checked(dofs, dofs, col_ptr, None, row_idx);
+        SparseColMat::new(symbolic, values)
     }
 }
 
-/// Strain rows of one node: `rows[r][column]`, columns in layout order.
-type Rows<const R: usize> = [[f64; MAX_FIELDS]; R];
-
-/// `B_II` of node `I` with the Eq. (12)/(36) errata: curvature
-/// `[theta_x,x ; theta_y,y ; theta_x,y + theta_y,x]`.
-fn curvature_rows(layout: &DofLayout, phi_x: f64, phi_y: f64) -> Rows<3> {
-    let mut rows = [[0.0; MAX_FIELDS]; 3];
-    if let Some(tx) = layout.offset(Field::ThetaX) {
-        rows[0][tx] = phi_x;
-        rows[2][tx] = phi_y;
-    }
-    if let Some(ty) = layout.offset(Field::ThetaY) {
-        rows[1][ty] = phi_y;
-        rows[2][ty] = phi_x;
-    }
-    rows
+/// Which terms a Gauss point carries: with selective reduced integration
+/// the shear term has points of its own.
+#[derive(Debug, Clone, Copy)]
+struct Terms {
+    bending_and_mass: bool,
+    shear: bool,
 }
 
-/// `B_III` of node `I` with the Eq. (37) errata: shear
-/// `[theta_x + w,x ; theta_y + w,y]`.
-fn shear_rows(layout: &DofLayout, phi: f64, phi_x: f64, phi_y: f64) -> Rows<2> {
-    let mut rows = [[0.0; MAX_FIELDS]; 2];
-    if let Some(w) = layout.offset(Field::W) {
-        rows[0][w] = phi_x;
-        rows[1][w] = phi_y;
-    }
-    if let Some(tx) = layout.offset(Field::ThetaX) {
-        rows[0][tx] = phi;
-    }
-    if let Some(ty) = layout.offset(Field::ThetaY) {
-        rows[1][ty] = phi;
-    }
-    rows
+/// The integral of one background cell, over the nodes of the union of its
+/// Gauss points' supports: for each coupled node pair, the `K` block
+/// (row-major `P x P`) and `sum w Phi_I Phi_J` (the mass block is that times
+/// `diag(I_0, I_2, I_2)`).
+///
+/// On the regular grid the integral depends only on where the supports sit
+/// relative to the cell: the shape functions are functions of the local
+/// coordinates of the point and the support nodes (`rpim.rs`), and the Gauss
+/// points sit at the same offsets in every cell. Cells whose Gauss points
+/// have the same supports relative to the cell (all interior cells, and the
+/// cells at the same distance from an edge) share one [`CellIntegral`], so
+/// the RPIM solves and the `B^T D B` products are done once per class
+/// (about 50 at 27 x 65 instead of 1,664 cells) and each cell only adds it
+/// in. The result equals integrating every cell up to rounding.
+struct CellIntegral {
+    /// Per pair: the row node relative to the cell's lower-left node
+    /// (`dix * nodes_y + diy`), and the column node's offset in the
+    /// [`PairStore`] neighbourhood.
+    pairs: Vec<(isize, usize)>,
+    stiffness: Vec<[f64; P * P]>,
+    mass: Vec<f64>,
 }
 
-/// Adds `weight * B_I^T D B_J` for every pair `I <= J` of the support.
-fn add_btdb<const R: usize>(
-    store: &mut BlockStore,
-    nodes: &[usize],
-    rows: &[Rows<R>],
-    d: &[[f64; R]; R],
-    weight: f64,
-) {
-    let p = store.per_node;
-    let db: Vec<Rows<R>> = rows
-        .iter()
-        .map(|b| {
-            let mut out = [[0.0; MAX_FIELDS]; R];
-            for r in 0..R {
-                for c in 0..p {
-                    out[r][c] = weight * (0..R).map(|s| d[r][s] * b[s][c]).sum::<f64>();
-                }
-            }
-            out
-        })
-        .collect();
-    let mut block = vec![0.0; p * p];
-    for i in 0..nodes.len() {
-        for j in i..nodes.len() {
-            for a in 0..p {
-                // The diagonal block is filled from its upper triangle so that
-                // K is exactly symmetric.
-                let first = if i == j { a } else { 0 };
-                for b in first..p {
-                    let v: f64 = (0..R).map(|r| rows[i][r][a] * db[j][r][b]).sum();
-                    block[a * p + b] = v;
-                    if i == j {
-                        block[b * p + a] = v;
-                    }
-                }
-            }
-            store.add_symmetric(nodes[i], nodes[j], &block);
-        }
-    }
-}
-
-/// Adds `weight * N_I^T rho N_J` (paper Eqs. 40–42 with `I_1 = 0`).
-fn add_mass(
-    store: &mut BlockStore,
-    layout: &DofLayout,
+/// `w (B_b,I^T D_b B_b,J + B_s,I^T D_s B_s,J)` for the fields
+/// `(w, theta_x, theta_y)`, `B_b` and `B_s` as corrected for Eqs. (36)–(37)
+/// (curvature `[theta_x,x ; theta_y,y ; theta_x,y + theta_y,x]`, shear
+/// `[theta_x + w,x ; theta_y + w,y]`), `D_b` and `D_s = k G h I_2` of
+/// [`Section`], written out entry by entry; `si`, `sj` are
+/// `(phi, phi_x, phi_y)` of nodes `I` and `J`.
+fn stiffness_block(
     section: &Section,
-    sf: &ShapeFunctions,
-    weight: f64,
-) {
-    let p = layout.per_node();
-    let inertia: Vec<f64> = layout
-        .fields()
-        .iter()
-        .map(|f| match f {
-            Field::U | Field::V | Field::W => section.inertia_w,
-            Field::ThetaX | Field::ThetaY => section.inertia_theta,
-        })
-        .collect();
-    let mut block = vec![0.0; p * p];
-    for i in 0..sf.nodes.len() {
-        for j in i..sf.nodes.len() {
-            let pp = weight * sf.phi[i] * sf.phi[j];
-            for a in 0..p {
-                block[a * p + a] = inertia[a] * pp;
+    terms: Terms,
+    w: f64,
+    si: [f64; 3],
+    sj: [f64; 3],
+) -> [f64; P * P] {
+    let [p_i, x_i, y_i] = si;
+    let [p_j, x_j, y_j] = sj;
+    let mut k = [0.0; P * P];
+    if terms.bending_and_mass {
+        let d = section.bending;
+        let nu_d = section.poisson * d;
+        let g = d * (1.0 - section.poisson) / 2.0;
+        k[4] = w * (d * x_i * x_j + g * y_i * y_j);
+        k[5] = w * (nu_d * x_i * y_j + g * y_i * x_j);
+        k[7] = w * (nu_d * y_i * x_j + g * x_i * y_j);
+        k[8] = w * (d * y_i * y_j + g * x_i * x_j);
+    }
+    if terms.shear {
+        let s = w * section.shear;
+        k[0] += s * (x_i * x_j + y_i * y_j);
+        k[1] += s * x_i * p_j;
+        k[2] += s * y_i * p_j;
+        k[3] += s * p_i * x_j;
+        k[4] += s * p_i * p_j;
+        k[6] += s * p_i * y_j;
+        k[8] += s * p_i * p_j;
+    }
+    k
+}
+
+impl CellIntegral {
+    /// Integrates the cell with lower-left node `(cx, cy)` over `points`
+    /// `(x, y, weight, terms)`.
+    fn new(
+        shapes: &mut LocalShapes<'_>,
+        section: &Section,
+        store_span: usize,
+        (cx, cy): (usize, usize),
+        points: &[(f64, f64, f64, Terms)],
+    ) -> Result<Self, AssemblyFailure> {
+        let grid = shapes.disc.grid;
+        let chi = shapes.disc.support_factor;
+        let evaluated = points
+            .iter()
+            .map(|&(x, y, w, terms)| Ok((shapes.at(x, y)?, grid.support(x, y, chi), w, terms)))
+            .collect::<Result<Vec<_>, AssemblyFailure>>()?;
+        let ux0 = evaluated.iter().map(|e| e.1.ix0).min().unwrap_or(cx);
+        let uy0 = evaluated.iter().map(|e| e.1.iy0).min().unwrap_or(cy);
+        let ux1 = evaluated.iter().map(|e| e.1.ix1).max().unwrap_or(cx);
+        let uy1 = evaluated.iter().map(|e| e.1.iy1).max().unwrap_or(cy);
+        let ny = uy1 + 1 - uy0;
+        let n = (ux1 + 1 - ux0) * ny;
+        let local = |node: usize| {
+            let (ix, iy) = grid.indices(node);
+            (ix - ux0) * ny + iy - uy0
+        };
+        let mut stiffness = vec![[0.0; P * P]; n * n];
+        let mut mass = vec![0.0; n * n];
+        let mut coupled = vec![false; n * n];
+        for (sf, _, w, terms) in &evaluated {
+            let nodes: Vec<(usize, [f64; 3])> = (0..sf.nodes.len())
+                .map(|i| {
+                    (
+                        local(sf.nodes[i]),
+                        [sf.phi[i], sf.dphi_dx[i], sf.dphi_dy[i]],
+                    )
+                })
+                .collect();
+            for (i, &(li, si)) in nodes.iter().enumerate() {
+                for (j, &(lj, sj)) in nodes.iter().enumerate().skip(i) {
+                    // Upper pair and its transpose from one block, so that
+                    // K and M are exactly symmetric.
+                    let mut k = stiffness_block(section, *terms, *w, si, sj);
+                    if i == j {
+                        // The products round differently in the lower triangle.
+                        (k[3], k[6], k[7]) = (k[1], k[2], k[5]);
+                    }
+                    let upper = &mut stiffness[li * n + lj];
+                    for (u, v) in upper.iter_mut().zip(&k) {
+                        *u += v;
+                    }
+                    if i != j {
+                        let lower = &mut stiffness[lj * n + li];
+                        for a in 0..P {
+                            for b in 0..P {
+                                lower[b * P + a] += k[a * P + b];
+                            }
+                        }
+                    }
+                    if terms.bending_and_mass {
+                        let m = w * si[0] * sj[0];
+                        mass[li * n + lj] += m;
+                        if i != j {
+                            mass[lj * n + li] += m;
+                        }
+                    }
+                    coupled[li * n + lj] = true;
+                    coupled[lj * n + li] = true;
+                }
             }
-            store.add_symmetric(sf.nodes[i], sf.nodes[j], &block);
         }
+        let reach = store_span / 2;
+        let relative = |l: usize| {
+            (
+                (ux0 + l / ny) as isize - cx as isize,
+                (uy0 + l % ny) as isize - cy as isize,
+            )
+        };
+        let mut out = Self {
+            pairs: Vec::new(),
+            stiffness: Vec::new(),
+            mass: Vec::new(),
+        };
+        for index in (0..n * n).filter(|&index| coupled[index]) {
+            let (li, lj) = (index / n, index % n);
+            let ((ix, iy), (jx, jy)) = (relative(li), relative(lj));
+            let ox = (jx - ix + reach as isize) as usize;
+            let oy = (jy - iy + reach as isize) as usize;
+            out.pairs
+                .push((ix * grid.nodes_y as isize + iy, ox * store_span + oy));
+            out.stiffness.push(stiffness[index]);
+            out.mass.push(mass[index]);
+        }
+        Ok(out)
     }
 }
 
@@ -359,25 +405,71 @@ impl LocalShapes<'_> {
     }
 }
 
-/// Gauss points `(x, y, weight)` of one background cell (the cell of the
-/// node grid with lower-left node `(cx, cy)`), `n x n` points.
+/// Gauss points `(x, y, weight, terms)` of one background cell (the cell
+/// of the node grid with lower-left node `(cx, cy)`): the `n_g x n_g` points
+/// with bending and mass (and shear unless it has its own rule), then the
+/// shear rule's points if it has one.
 fn cell_points(
-    grid: &NodeGrid,
+    disc: &Discretisation,
     cx: usize,
     cy: usize,
-    rule: &(Vec<f64>, Vec<f64>),
-) -> Vec<(f64, f64, f64)> {
-    let (xi, wi) = rule;
+    full: &(Vec<f64>, Vec<f64>),
+    shear: Option<&(Vec<f64>, Vec<f64>)>,
+) -> Vec<(f64, f64, f64, Terms)> {
+    let grid = disc.grid;
     let jacobian = 0.25 * grid.dx * grid.dy;
-    let mut out = Vec::with_capacity(xi.len() * xi.len());
-    for (a, wa) in xi.iter().zip(wi) {
-        for (b, wb) in xi.iter().zip(wi) {
-            let x = (cx as f64 + 0.5 * (1.0 + a)) * grid.dx;
-            let y = (cy as f64 + 0.5 * (1.0 + b)) * grid.dy;
-            out.push((x, y, wa * wb * jacobian));
+    let mut out = Vec::new();
+    let mut add = |(xi, wi): &(Vec<f64>, Vec<f64>), terms: Terms| {
+        for (a, wa) in xi.iter().zip(wi) {
+            for (b, wb) in xi.iter().zip(wi) {
+                let x = (cx as f64 + 0.5 * (1.0 + a)) * grid.dx;
+                let y = (cy as f64 + 0.5 * (1.0 + b)) * grid.dy;
+                out.push((x, y, wa * wb * jacobian, terms));
+            }
         }
+    };
+    add(
+        full,
+        Terms {
+            bending_and_mass: true,
+            shear: shear.is_none(),
+        },
+    );
+    if let Some(rule) = shear {
+        add(
+            rule,
+            Terms {
+                bending_and_mass: false,
+                shear: true,
+            },
+        );
     }
     out
+}
+
+/// The class of each cell along one direction: cells whose Gauss points
+/// have the same support index ranges relative to the cell share a class.
+/// `range(cell, abscissa)` is the support range of an abscissa of the cell.
+fn cell_classes(
+    cells: usize,
+    abscissae: &[f64],
+    range: impl Fn(usize, f64) -> (usize, usize),
+) -> (Vec<usize>, usize) {
+    let mut ids: HashMap<Vec<(isize, isize)>, usize> = HashMap::new();
+    let classes = (0..cells)
+        .map(|c| {
+            let key = abscissae
+                .iter()
+                .map(|&a| {
+                    let (lo, hi) = range(c, a);
+                    (lo as isize - c as isize, hi as isize - c as isize)
+                })
+                .collect();
+            let next = ids.len();
+            *ids.entry(key).or_insert(next)
+        })
+        .collect();
+    (classes, ids.len())
 }
 
 /// Assembles `K` and `M` of one span and removes the essential DOFs.
@@ -386,53 +478,80 @@ pub fn assemble(
     section: &Section,
     supports: Supports,
 ) -> Result<Assembled, AssemblyFailure> {
+    assert_eq!(
+        disc.layout,
+        DofLayout::BENDING,
+        "the integration kernel is the bending one"
+    );
     let grid = disc.grid;
-    let layout = disc.layout;
-    let p = layout.per_node();
+    let chi = disc.support_factor;
     // Two nodes of one support are at most floor(2 chi) steps apart.
-    let reach = (2.0 * disc.support_factor + 1e-6).floor() as usize;
-    let mut k = BlockStore::new(grid, reach, p);
-    let mut m = BlockStore::new(grid, reach, p);
+    let reach = (2.0 * chi + 1e-6).floor() as usize;
+    let mut k = PairStore::new(grid, reach, P * P);
+    let mut m = PairStore::new(grid, reach, 1);
+    let span = k.span;
     let mut shapes = LocalShapes {
         disc,
         factors: HashMap::new(),
     };
     let full_rule = gauss_legendre(disc.gauss_points);
-    let shear_rule = gauss_legendre(disc.shear_gauss_points);
-    let separate_shear = disc.shear_gauss_points != disc.gauss_points;
-    let (d_b, d_s) = (section.d_bending(), section.d_shear());
+    let shear_rule = (disc.shear_gauss_points != disc.gauss_points)
+        .then(|| gauss_legendre(disc.shear_gauss_points));
+    let abscissae: Vec<f64> = full_rule
+        .0
+        .iter()
+        .chain(shear_rule.iter().flat_map(|r| &r.0))
+        .map(|a| 0.5 * (1.0 + a))
+        .collect();
+    let (class_x, count_x) = cell_classes(grid.nodes_x - 1, &abscissae, |c, a| {
+        let w = grid.support((c as f64 + a) * grid.dx, 0.0, chi);
+        (w.ix0, w.ix1)
+    });
+    let (class_y, count_y) = cell_classes(grid.nodes_y - 1, &abscissae, |c, a| {
+        let w = grid.support(0.0, (c as f64 + a) * grid.dy, chi);
+        (w.iy0, w.iy1)
+    });
+    let mut integrals: Vec<Option<CellIntegral>> = (0..count_x * count_y).map(|_| None).collect();
     for cx in 0..grid.nodes_x - 1 {
         for cy in 0..grid.nodes_y - 1 {
-            for (x, y, weight) in cell_points(&grid, cx, cy, &full_rule) {
-                let sf = shapes.at(x, y)?;
-                let bending: Vec<Rows<3>> = (0..sf.nodes.len())
-                    .map(|i| curvature_rows(&layout, sf.dphi_dx[i], sf.dphi_dy[i]))
-                    .collect();
-                add_btdb(&mut k, &sf.nodes, &bending, &d_b, weight);
-                if !separate_shear {
-                    let shear: Vec<Rows<2>> = (0..sf.nodes.len())
-                        .map(|i| shear_rows(&layout, sf.phi[i], sf.dphi_dx[i], sf.dphi_dy[i]))
-                        .collect();
-                    add_btdb(&mut k, &sf.nodes, &shear, &d_s, weight);
-                }
-                add_mass(&mut m, &layout, section, &sf, weight);
+            let slot = &mut integrals[class_x[cx] * count_y + class_y[cy]];
+            if slot.is_none() {
+                let points = cell_points(disc, cx, cy, &full_rule, shear_rule.as_ref());
+                *slot = Some(CellIntegral::new(
+                    &mut shapes,
+                    section,
+                    span,
+                    (cx, cy),
+                    &points,
+                )?);
             }
-            if separate_shear {
-                for (x, y, weight) in cell_points(&grid, cx, cy, &shear_rule) {
-                    let sf = shapes.at(x, y)?;
-                    let shear: Vec<Rows<2>> = (0..sf.nodes.len())
-                        .map(|i| shear_rows(&layout, sf.phi[i], sf.dphi_dx[i], sf.dphi_dy[i]))
-                        .collect();
-                    add_btdb(&mut k, &sf.nodes, &shear, &d_s, weight);
+            let cell = slot.as_ref().expect("integrated above");
+            let base = grid.node(cx, cy) as isize;
+            for ((&(row, offset), block), &mass) in
+                cell.pairs.iter().zip(&cell.stiffness).zip(&cell.mass)
+            {
+                let node = (base + row) as usize;
+                let s = k.start(node, offset);
+                for (v, b) in k.values[s..s + P * P].iter_mut().zip(block) {
+                    *v += b;
                 }
+                let s = m.start(node, offset);
+                m.values[s] += mass;
             }
         }
     }
-    let dof_of = dof_map(&grid, &layout, supports);
+    let dof_of = dof_map(&grid, &disc.layout, supports);
     let dofs = dof_of.iter().flatten().count();
+    let inertia = [
+        section.inertia_w,
+        section.inertia_theta,
+        section.inertia_theta,
+    ];
     Ok(Assembled {
-        stiffness: k.into_matrix(&dof_of, dofs),
-        mass: m.into_matrix(&dof_of, dofs),
+        stiffness: k.into_matrix(&dof_of, dofs, |pair, a, b| pair[a * P + b]),
+        mass: m.into_matrix(&dof_of, dofs, |pair, a, b| {
+            if a == b { inertia[a] * pair[0] } else { 0.0 }
+        }),
         dof_of,
     })
 }

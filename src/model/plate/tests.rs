@@ -207,3 +207,180 @@ fn line_dofs_cover_every_deflection_row_on_the_line() {
     assert_eq!(ys.len(), 9);
     assert!((ys[8] - 13.0).abs() < 1e-12 && ys.windows(2).all(|p| p[0] < p[1]));
 }
+
+/// `K` and `M` by the textbook loop, independent of the assembly's cell
+/// classes and written-out kernel: every Gauss point of every cell gets a
+/// fresh moment factorisation, dense `B_b` (3 x 3n), `B_s` (2 x 3n) and `N`
+/// (3 x 3n) from Eqs. (36)–(37) with the MODEL.md errata, and the dense
+/// products `w B^T D B`, `w N^T diag(rho h, rho h^3/12, rho h^3/12) N` with
+/// `D_b`, `D_s` from E, nu, h. Over all `3 nodes` DOFs, none removed.
+fn reference_matrices(p: &PlateParameters) -> (faer::Mat<f64>, faer::Mat<f64>) {
+    let grid = NodeGrid::new(p.length, p.width, p.nodes_x, p.nodes_y);
+    let rbf = Multiquadric {
+        alpha: p.rbf_alpha,
+        q: p.rbf_q,
+        d_c: 0.5 * (grid.dx + grid.dy),
+    };
+    let (e, nu, h) = (p.youngs_modulus, p.poisson_ratio, p.thickness);
+    let d = e * h.powi(3) / (12.0 * (1.0 - nu * nu));
+    let d_b = faer::mat![
+        [d, nu * d, 0.0],
+        [nu * d, d, 0.0],
+        [0.0, 0.0, d * (1.0 - nu) / 2.0]
+    ];
+    let ks = 5.0 / 6.0 * e / (2.0 * (1.0 + nu)) * h;
+    let d_s = faer::mat![[ks, 0.0], [0.0, ks]];
+    let inertia = [
+        p.density * h,
+        p.density * h.powi(3) / 12.0,
+        p.density * h.powi(3) / 12.0,
+    ];
+    let n = 3 * grid.node_count();
+    let mut k = faer::Mat::<f64>::zeros(n, n);
+    let mut m = faer::Mat::<f64>::zeros(n, n);
+    let shear_points = if p.reduced_shear { 1 } else { p.gauss_points };
+    for cx in 0..p.nodes_x - 1 {
+        for cy in 0..p.nodes_y - 1 {
+            for (rule_points, bending, shear) in [
+                (p.gauss_points, true, shear_points == p.gauss_points),
+                (shear_points, false, shear_points != p.gauss_points),
+            ] {
+                if !bending && !shear {
+                    continue;
+                }
+                let (xi, wi) = gauss_legendre(rule_points);
+                for (a, wa) in xi.iter().zip(&wi) {
+                    for (b, wb) in xi.iter().zip(&wi) {
+                        let x = (cx as f64 + 0.5 * (1.0 + a)) * grid.dx;
+                        let y = (cy as f64 + 0.5 * (1.0 + b)) * grid.dy;
+                        let w = wa * wb * 0.25 * grid.dx * grid.dy;
+                        let sf = factor_at(&grid, &rbf, p.support_factor, x, y)
+                            .shape_functions(x, y, &rbf)
+                            .unwrap();
+                        let cols = 3 * sf.nodes.len();
+                        let mut bb = faer::Mat::<f64>::zeros(3, cols);
+                        let mut bs = faer::Mat::<f64>::zeros(2, cols);
+                        let mut nn = faer::Mat::<f64>::zeros(3, cols);
+                        for i in 0..sf.nodes.len() {
+                            let (phi, px, py) = (sf.phi[i], sf.dphi_dx[i], sf.dphi_dy[i]);
+                            // Columns (w, theta_x, theta_y) of node i.
+                            bb[(0, 3 * i + 1)] = px;
+                            bb[(1, 3 * i + 2)] = py;
+                            bb[(2, 3 * i + 1)] = py;
+                            bb[(2, 3 * i + 2)] = px;
+                            bs[(0, 3 * i)] = px;
+                            bs[(0, 3 * i + 1)] = phi;
+                            bs[(1, 3 * i)] = py;
+                            bs[(1, 3 * i + 2)] = phi;
+                            for f in 0..3 {
+                                nn[(f, 3 * i + f)] = phi * inertia[f].sqrt();
+                            }
+                        }
+                        let mut local = faer::Mat::<f64>::zeros(cols, cols);
+                        if bending {
+                            local += bb.transpose() * &d_b * &bb;
+                        }
+                        if shear {
+                            local += bs.transpose() * &d_s * &bs;
+                        }
+                        let local_m = nn.transpose() * &nn;
+                        for (li, &ni) in sf.nodes.iter().enumerate() {
+                            for (lj, &nj) in sf.nodes.iter().enumerate() {
+                                for f in 0..3 {
+                                    for g in 0..3 {
+                                        let (r, c) = (3 * ni + f, 3 * nj + g);
+                                        let (lr, lc) = (3 * li + f, 3 * lj + g);
+                                        k[(r, c)] += w * local[(lr, lc)];
+                                        if bending {
+                                            m[(r, c)] += w * local_m[(lr, lc)];
+                                        }
+                                    }
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    (k, m)
+}
+
+/// The assembled `K` and `M` equal the textbook loop to 1e-12 of their
+/// largest entry, on grids with repeated interior cell classes in both
+/// directions, for the paper's `chi = 2.4`, a smaller and a larger support
+/// (another neighbourhood reach), and selective reduced integration. At
+/// `chi = 3.1` (49-node supports) `G` is worse conditioned, and evaluating a
+/// cell class at its first cell instead of at each cell moves `K` by about
+/// 3e-12 of its largest entry (1e-14 when every cell is its own class), so
+/// that case gets 1e-11.
+#[test]
+fn assembly_matches_the_textbook_gauss_point_loop() {
+    let cases = [
+        (small_plate(13, 9), 1e-12),
+        (
+            PlateParameters {
+                support_factor: 2.0,
+                ..small_plate(12, 10)
+            },
+            1e-12,
+        ),
+        (
+            PlateParameters {
+                support_factor: 3.1,
+                ..small_plate(14, 11)
+            },
+            1e-11,
+        ),
+        (
+            PlateParameters {
+                reduced_shear: true,
+                thickness: 0.4,
+                ..small_plate(13, 9)
+            },
+            1e-12,
+        ),
+    ];
+    for (params, tolerance) in cases {
+        let span = PlateSpan::with_supports(params, Supports::Free).unwrap();
+        let (k_ref, m_ref) = reference_matrices(&params);
+        for (name, got, want) in [
+            ("K", dense(span.stiffness()), k_ref),
+            ("M", dense(span.mass()), m_ref),
+        ] {
+            assert_eq!(got.nrows(), want.nrows());
+            let scale = max_abs(&want);
+            let error = max_abs(&(&got - &want));
+            assert!(
+                error <= tolerance * scale,
+                "{name} of {params:?}: max error {error:e} vs largest entry {scale:e}"
+            );
+        }
+    }
+}
+
+/// Timing harness, not a check: the median of several builds of the span at
+/// the paper's 27 x 65 and at 14 x 33. Run with
+/// `cargo test --release --lib model::plate::tests::assembly_timing -- --ignored --nocapture`.
+#[test]
+#[ignore = "timing harness"]
+fn assembly_timing() {
+    for (nodes_y, nodes_x, builds) in [(14, 33, 9), (27, 65, 7)] {
+        let params = small_plate(nodes_x, nodes_y);
+        let mut seconds: Vec<f64> = (0..builds)
+            .map(|_| {
+                let start = std::time::Instant::now();
+                let span = PlateSpan::new(params).expect("paper deck assembles");
+                std::hint::black_box(&span);
+                start.elapsed().as_secs_f64()
+            })
+            .collect();
+        seconds.sort_by(f64::total_cmp);
+        println!(
+            "{nodes_y} x {nodes_x}: median {:.4} s over {builds} builds (min {:.4}, max {:.4})",
+            seconds[builds / 2],
+            seconds[0],
+            seconds[builds - 1]
+        );
+    }
+}
