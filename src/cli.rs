@@ -15,6 +15,13 @@ use crate::spec::{Spec, SpecError};
 pub fn run(spec_path: &Path, out: Option<&Path>) -> anyhow::Result<()> {
     let bytes = fs::read(spec_path).with_context(|| format!("reading {}", spec_path.display()))?;
     let spec = Spec::parse(&bytes).map_err(|e| describe(spec_path, e))?;
+    if spec.sweep.is_some() {
+        anyhow::bail!(
+            "{}: /sweep {}",
+            spec_path.display(),
+            crate::sweep::NOT_RUN_BY_THE_SERVICE
+        );
+    }
     let job = spec
         .name
         .clone()

@@ -15,7 +15,7 @@ use tokio::sync::Notify;
 use uuid::Uuid;
 
 use crate::solver::output::{Column, Envelopes, Series};
-use crate::spec::Spec;
+use crate::spec::{Problem, Spec};
 use crate::store::{CancelOutcome, DeleteOutcome, Store};
 
 pub use crate::store::{
@@ -92,6 +92,12 @@ impl Jobs {
 
     /// Queues a validated spec (stored as run: normalised) and wakes a worker.
     pub async fn submit(&self, spec: &Spec) -> Result<JobRecord, JobError> {
+        if spec.sweep.is_some() {
+            return Err(JobError::NotRunnable(Problem {
+                pointer: "/sweep".into(),
+                detail: crate::sweep::NOT_RUN_BY_THE_SERVICE.into(),
+            }));
+        }
         let spec_json =
             serde_json::to_string(spec).map_err(|e| JobError::Internal(e.to_string()))?;
         let id = Uuid::new_v4();

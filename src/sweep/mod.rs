@@ -16,6 +16,11 @@ use crate::spec::{
     AnalysisSpec, BridgeModelKind, IrregularitySpec, ProbeSpec, Spec, SweepRun, TrainSpec,
 };
 
+/// Why a sweep spec is refused by `POST /v1/jobs` and `tbis run`: its runs are
+/// not yet tasks the workers claim, and running it as a single crossing
+/// would answer another question.
+pub const NOT_RUN_BY_THE_SERVICE: &str = "is a valid design check, but the job service and `tbis run` do not run sweeps yet: run it in-process with `cargo run --release --example design_check -- SPEC.json`";
+
 pub use filter::low_pass_zero_phase;
 
 /// Crawl speed of the static response of [`static_peak`], km/h: the speed
