@@ -354,10 +354,11 @@ def presets(page, base, shots):
     options = page.eval_on_selector('[name="train.name"]', "s => [...s.options].map((o) => o.value).filter(Boolean)")
     check(options == names, f"the preset chooser lists the server's presets ({len(names)})")
     set_field(page, "train.name", names[0])
-    set_field(page, "train.speed_kmh", 300)
+    # 300 km/h is the schema's default, which the form leaves out of the JSON.
+    set_field(page, "train.speed_kmh", 250)
     set_field(page, "analysis.dx", 0.5)
     spec = spec_box(page)
-    check(spec["train"] == {"kind": "preset", "name": names[0], "speed_kmh": 300},
+    check(spec["train"] == {"kind": "preset", "name": names[0], "speed_kmh": 250},
           f"the preset is in the JSON: {json.dumps(spec['train'])}")
     submit(page)
     wait_succeeded(page, f"{names[0]} over the beam")

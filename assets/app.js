@@ -267,7 +267,30 @@ function resolve(node) {
   for (let hops = 0; node && node.$ref && hops < 8; hops += 1) {
     node = state.components && state.components[node.$ref.split('/').pop()];
   }
-  return node || null;
+  return merged(node || null);
+}
+
+/**
+ * A `oneOf` (the kinds of `train` and of `irregularity`) read as one object
+ * for the form: the union of the variants' properties, where two variants
+ * share a property its `enum`s are joined, else the first variant's (the
+ * default kind comes first).
+ */
+function merged(node) {
+  const variants = node && node.oneOf;
+  if (!Array.isArray(variants)) return node;
+  const properties = {};
+  for (const variant of variants.map(resolve)) {
+    for (const [name, raw] of Object.entries((variant && variant.properties) || {})) {
+      const property = resolve(raw);
+      const seen = properties[name];
+      if (!seen) properties[name] = property;
+      else if (seen && property && Array.isArray(seen.enum) && Array.isArray(property.enum)) {
+        properties[name] = { ...seen, enum: [...new Set([...seen.enum, ...property.enum])] };
+      }
+    }
+  }
+  return { ...node, properties };
 }
 
 async function loadSchema() {
