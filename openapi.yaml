@@ -503,6 +503,11 @@ components:
             poisson_ratio: { type: number }
             density: { type: number, description: kg/m^3 }
             damping_ratio: { type: number }
+            damping_model:
+              type: string
+              enum: [rayleigh, modal]
+              default: rayleigh
+              description: '`rayleigh`: `C = a M + b K` with `damping_ratio` at the two lowest modes (both solvers). `modal`: `damping_ratio` in every mode, as EN 1991-2 Table 6.6 prescribes; only with `analysis.solver: modal` (422 with `direct`, which has no such damping matrix).'
             plate:
               type: object
               additionalProperties: false
@@ -620,8 +625,16 @@ components:
             newmark_gamma: { type: number }
             solver:
               type: string
-              enum: [direct]
-              description: '`direct` (the only one so far): the coupled system integrated in full with the bridge matrices factored once. A modal solver is planned.'
+              enum: [direct, modal]
+              default: direct
+              description: '`direct`: every bridge DOF integrated, the span''s effective matrix factored once per run (the reference). `modal`: the lowest modes of a span (see `modal`), the modes above dropped (`results.modal.residual_flexibility` says whether their quasi-static flexibility was added; not yet in jobs); bridge accelerations come from the modes kept only (`results.modal.acceleration_band_hz`). Much faster, and its deck is reused across speeds; choose `direct` to check a modal result or when accelerations above the kept band matter.'
+            modal:
+              type: object
+              additionalProperties: false
+              description: Which modes `modal` keeps; at most one field. Neither keeps every mode up to 100 Hz.
+              properties:
+                max_frequency_hz: { type: number, exclusiveMinimum: 0, description: 'Every mode up to this frequency (at least the lowest).' }
+                modes: { type: integer, minimum: 1, maximum: 500, description: The lowest this many modes. }
         outputs:
           type: object
           additionalProperties: false
@@ -653,6 +666,17 @@ components:
           properties:
             a: { type: number }
             b: { type: number }
+        modal:
+          type: object
+          description: What a `modal` run kept; absent for `direct`.
+          required: [modes, frequencies_hz, acceleration_band_hz, residual_flexibility]
+          properties:
+            modes: { type: integer, description: Modes kept per span. }
+            frequencies_hz:
+              type: array
+              items: { type: number }
+            acceleration_band_hz: { type: number, description: 'Bridge accelerations cover [0, this] Hz: the highest mode kept.' }
+            residual_flexibility: { type: boolean, description: 'Whether the quasi-static flexibility of the modes left out is in the displacements and the wheel–rail coupling.' }
         series:
           type: array
           items: { type: string }
@@ -671,9 +695,14 @@ components:
           type: object
           additionalProperties: true
           properties:
-            assembly_s: { type: number }
-            eigen_s: { type: number }
+            assembly_s: { type: number, description: 0 when the bridge was reused }
+            eigen_s: { type: number, description: 0 when the bridge was reused }
+            operators_s: { type: number, description: 'The factor and Z (direct), the modes and residual flexibility (modal); 0 when the bridge was reused.' }
             integration_s: { type: number }
+            bridge:
+              type: string
+              enum: [built, reused]
+              description: '`reused`: an earlier job on the same deck (same bridge fields and rail lines; for `direct` also the same dt, Newmark parameters and damping ratio) prepared it.'
     Series:
       type: object
       required: [name, unit, t, columns]

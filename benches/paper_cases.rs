@@ -2,13 +2,15 @@
 //!
 //!     cargo bench --bench paper_cases            # every case
 //!     cargo bench --bench paper_cases -- beam    # cases whose name contains "beam"
+//!     cargo bench --bench paper_cases -- ratios  # issue 9's rows, as ratios to B
 //!
 //! Prints the median over repeated runs (a benchmark, not a test: nothing here
 //! fails on a time) and the process's peak resident memory after each case.
 
 use std::time::Instant;
 
-use tbis::solver::{Control, simulate};
+use tbis::solver::prepared::Operators;
+use tbis::solver::{BridgeOrigin, Control, PreparedBridge, simulate, simulate_on};
 use tbis::spec::Spec;
 
 struct Case {
@@ -79,10 +81,17 @@ fn main() {
         for case in CASES {
             Spec::parse(case.spec.as_bytes()).expect("benchmark specs are valid");
         }
-        println!("{} benchmark specs parse; run them with `cargo bench`", CASES.len());
+        println!(
+            "{} benchmark specs parse; run them with `cargo bench`",
+            CASES.len()
+        );
         return;
     }
     let filter: Vec<String> = args.into_iter().filter(|a| !a.starts_with('-')).collect();
+    if filter.iter().any(|f| f == "ratios") {
+        ratios();
+        return;
+    }
     println!("| case | steps | median wall (s) | min | max | paper (s) | peak RSS (MiB) |");
     println!("|---|---|---|---|---|---|---|");
     for case in CASES {
@@ -111,4 +120,85 @@ fn main() {
             peak_rss_mib().map_or("-".into(), |m| format!("{m:.0}")),
         );
     }
+}
+
+/// Median wall time of `repeats` calls, s.
+fn median(repeats: usize, mut f: impl FnMut()) -> f64 {
+    let mut times: Vec<f64> = (0..repeats)
+        .map(|_| {
+            let started = Instant::now();
+            f();
+            started.elapsed().as_secs_f64()
+        })
+        .collect();
+    times.sort_by(f64::total_cmp);
+    times[times.len() / 2]
+}
+
+fn run(spec: &Spec) {
+    simulate(spec, &mut |_| Control::Continue).expect("benchmark cases run");
+}
+
+/// Issue 9's rows, each as a ratio to `B`, the direct paper beam case, in
+/// one process. The modal plate rows run first so that the peak resident
+/// memory printed after them is theirs.
+fn ratios() {
+    let parse = |s: &str| Spec::parse(s.as_bytes()).expect("benchmark specs are valid");
+    let plate_modal = parse(r#"{"bridge":{"model":"plate"},"analysis":{"solver":"modal"}}"#);
+    let plate_direct = parse(r#"{"bridge":{"model":"plate"}}"#);
+    let beam_modal = parse(r#"{"bridge":{"model":"beam"},"analysis":{"solver":"modal"}}"#);
+    let beam_direct = parse(r#"{"bridge":{"model":"beam"}}"#);
+
+    let built = median(3, || run(&plate_modal));
+    let prepared = PreparedBridge::prepare(&plate_modal).expect("prepares");
+    let reused = median(3, || {
+        simulate_on(&prepared, BridgeOrigin::Reused, &plate_modal, &mut |_| {
+            Control::Continue
+        })
+        .expect("runs");
+    });
+    let modal_rss = peak_rss_mib();
+    let b = median(11, || run(&beam_direct));
+    let beam = median(11, || run(&beam_modal));
+    let mut integration = 0.0;
+    let direct = median(1, || {
+        let out = simulate(&plate_direct, &mut |_| Control::Continue).expect("runs");
+        integration = out.results.timing.integration_s;
+    });
+    // The floor of a direct step: one triangular solve pair of the same factor.
+    let bridge = PreparedBridge::prepare(&plate_direct).expect("prepares");
+    let Operators::Direct(ops) = bridge.operators() else {
+        unreachable!("a direct spec")
+    };
+    let mut x = vec![1.0; bridge.span().dofs()];
+    let solve = median(5, || {
+        for _ in 0..20 {
+            ops.factor().solve_in_place(&mut x);
+        }
+    }) / 20.0;
+    let grid = plate_direct.time_grid();
+    let moving_steps =
+        grid.steps - (plate_direct.analysis.lead_in / (grid.speed * grid.dt)).floor() as usize;
+
+    println!("B = direct beam paper case = {b:.3} s\n");
+    println!("| row | wall (s) | ratio to B | target |");
+    println!("|---|---|---|---|");
+    for (row, t, target) in [
+        ("plate modal, deck built", built, "<= 5 B"),
+        ("plate modal, deck reused", reused, "<= 1 B"),
+        ("beam modal", beam, "<= 0.3 B"),
+        ("plate direct", direct, "<= 120 B"),
+    ] {
+        println!("| {row} | {t:.3} | {:.2} B | {target} |", t / b);
+    }
+    println!(
+        "\nplate direct: integration {integration:.3} s over {moving_steps} moving steps; one \
+         solve pair {:.3} ms; integration / (steps x solve) = {:.2}",
+        solve * 1e3,
+        integration / (moving_steps as f64 * solve)
+    );
+    println!(
+        "peak RSS after the modal plate rows: {} MiB (target <= 150)",
+        modal_rss.map_or("-".into(), |m| format!("{m:.0}"))
+    );
 }

@@ -7,6 +7,7 @@
 
 use std::future::Future;
 use std::net::SocketAddr;
+use std::sync::Arc;
 
 use anyhow::Context as _;
 use tokio::net::TcpListener;
@@ -17,6 +18,7 @@ use tracing_subscriber::EnvFilter;
 use crate::api::{self, AppState, Cors, HttpSettings};
 use crate::config::ServeConfig;
 use crate::jobs::{Jobs, WorkerPool, WorkerSettings};
+use crate::solver::BridgeCache;
 use crate::store::Store;
 
 /// Logs to stderr, filtered by `RUST_LOG` (default: info, sqlx quieter).
@@ -70,6 +72,7 @@ impl Server {
             WorkerSettings {
                 workers: usize::from(config.workers),
                 poll_interval: config.poll_interval(),
+                bridges: Arc::new(BridgeCache::new(config.bridge_cache_bytes())),
             },
             stop.clone(),
         );

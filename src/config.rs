@@ -56,7 +56,15 @@ pub struct ServeConfig {
     #[arg(long, env = "TBIS_MAX_ATTEMPTS", default_value_t = 3,
           value_parser = clap::value_parser!(u32).range(1..))]
     pub max_attempts: u32,
+
+    /// Memory for prepared bridges (assembled decks, modes, factors) that
+    /// later jobs on the same deck reuse, MiB (0: keep none).
+    #[arg(long, env = "TBIS_BRIDGE_CACHE_MIB", default_value_t = DEFAULT_BRIDGE_CACHE_MIB)]
+    pub bridge_cache_mib: u64,
 }
+
+/// Default of `--bridge-cache-mib`: a few paper plate decks.
+pub const DEFAULT_BRIDGE_CACHE_MIB: u64 = 512;
 
 impl ServeConfig {
     /// The defaults of `tbis serve` with another address and database:
@@ -70,7 +78,13 @@ impl ServeConfig {
             body_limit: 8 * 1024 * 1024,
             poll_interval_ms: 1000,
             max_attempts: 3,
+            bridge_cache_mib: DEFAULT_BRIDGE_CACHE_MIB,
         }
+    }
+
+    /// The bridge cache bound, bytes.
+    pub fn bridge_cache_bytes(&self) -> u64 {
+        self.bridge_cache_mib.saturating_mul(1024 * 1024)
     }
 
     /// The poll interval as a [`Duration`].
@@ -103,6 +117,7 @@ mod tests {
         assert_eq!(cfg.database_url, "sqlite://tbis.db");
         assert_eq!(cfg.workers, 2);
         assert!(cfg.cors_origin.is_empty());
+        assert_eq!(cfg.bridge_cache_mib, DEFAULT_BRIDGE_CACHE_MIB);
     }
 
     #[test]

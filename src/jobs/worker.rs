@@ -16,7 +16,7 @@ use uuid::Uuid;
 
 use super::blocking::spawn_blocking_in_span;
 use super::{JobFailure, Jobs, RunControl};
-use crate::solver::{self, Control, SimulationOutput, SolveError};
+use crate::solver::{self, BridgeCache, Control, SimulationOutput, SolveError};
 use crate::spec::Spec;
 use crate::store::{ClaimedJob, StoreError, StoredColumn, StoredSeries};
 
@@ -28,12 +28,14 @@ pub const PROGRESS_PERIOD: Duration = Duration::from_millis(250);
 const SHUTDOWN_GRACE: Duration = Duration::from_secs(5);
 
 /// Settings of the pool.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct WorkerSettings {
     /// Jobs run at once.
     pub workers: usize,
     /// How often idle workers look for work besides being woken.
     pub poll_interval: Duration,
+    /// Prepared bridges shared by every worker.
+    pub bridges: Arc<BridgeCache>,
 }
 
 /// The running workers.
@@ -50,6 +52,7 @@ impl WorkerPool {
                 let worker = Worker {
                     jobs: jobs.clone(),
                     poll_interval: settings.poll_interval,
+                    bridges: Arc::clone(&settings.bridges),
                     shutdown: shutdown.clone(),
                 };
                 tokio::spawn(
@@ -75,6 +78,7 @@ impl WorkerPool {
 struct Worker {
     jobs: Jobs,
     poll_interval: Duration,
+    bridges: Arc<BridgeCache>,
     shutdown: watch::Receiver<bool>,
 }
 
@@ -163,6 +167,7 @@ impl Worker {
         };
 
         let callback_control = Arc::clone(&control);
+        let bridges = Arc::clone(&self.bridges);
         let solve = spawn_blocking_in_span(tracing::Span::current(), move || {
             let mut progress = |fraction: f64| {
                 callback_control.set_progress(fraction);
@@ -172,7 +177,8 @@ impl Worker {
                     Control::Continue
                 }
             };
-            solver::simulate(&spec, &mut progress)
+            let (bridge, origin) = bridges.get_or_prepare(&spec)?;
+            solver::simulate_on(&bridge, origin, &spec, &mut progress)
         });
         tokio::pin!(solve);
 

@@ -8,19 +8,20 @@
 //! [ -E^T G U^T        A_v   ] [x_v] = [r_v]
 //! ```
 //!
-//! with `A_b = K_b + a0 M_b + a1 C_b` constant (factored once per span, the
-//! spans being identical), `A_v` the constant train block, `U` the deflection
+//! with `A_b = K_b + a0 M_b + a1 C_b` constant, `A_v` the constant train block, `U` the deflection
 //! rows `N_c^T` of the contact points now on the bridge, `D = k + a0 m + a1 c`
 //! and `G = k + a1 c` per point, and `E` the bogie-point rows of the train. With
 //! `y = U^T x_b` (the deck deflection under the wheels) the system reduces to a
-//! dense one in `y` of the size of the active contact set; the response to unit
-//! loads on every DOF a rail line touches, `Z = A_b^-1 S`, is computed once, so
-//! a step costs two sparse products and one solve per moving span, nothing is
-//! re-assembled and nothing re-factored.
+//! dense one in `y` of the size of the active contact set. The bridge enters
+//! only through [`DeckResponse`]: `U^T x_b0` (its load-free new deflection
+//! under the wheels), its flexibility `U^T A_b^-1 U` between wheels, and
+//! `x_b = x_b0 + A_b^-1 U f`; `direct.rs` and `modal.rs` implement it.
+//! Nothing is re-assembled and nothing re-factored per step.
 
 use nalgebra::{DMatrix, DVector};
 
-use super::linear::{Ordering, SymmetricFactor, linear_combination, symmetric_spmv_add};
+use super::deck::{BoundRow, DeckResponse};
+use super::direct::{DirectDeck, DirectOperators};
 use super::newmark::Newmark;
 use super::output::{Probe, RayleighCoefficients};
 use super::record::{Recorder, Sample};
@@ -66,9 +67,6 @@ pub struct FinalState {
     pub train_velocity: Vec<f64>,
 }
 
-/// Fill-reducing ordering of the span factor (see `Ordering`).
-const ORDERING: Ordering = Ordering::ReverseCuthillMckee;
-
 /// How many steps pass between two progress callbacks.
 const PROGRESS_INTERVAL: usize = 16;
 
@@ -93,72 +91,6 @@ struct Kinematics {
     span: Option<usize>,
 }
 
-/// The constant operators of one span.
-struct SpanOperators {
-    factor: SymmetricFactor,
-    /// `Z = A_b^-1 S`: column `b` is the response to a unit load on `band[b]`.
-    z: faer::Mat<f64>,
-    /// Band column of each span DOF (`usize::MAX` outside the band).
-    band_index: Vec<usize>,
-}
-
-impl SpanOperators {
-    fn new(
-        problem: &Problem<'_>,
-        a_b: &faer::sparse::SparseColMat<usize, f64>,
-    ) -> Result<Self, SolveError> {
-        let n = problem.span.dofs();
-        let factor = SymmetricFactor::new(a_b, ORDERING).map_err(SolveError::Factorization)?;
-        let mut band: Vec<usize> = problem
-            .rail_y
-            .iter()
-            .flat_map(|&y| problem.span.line_dofs(y))
-            .collect();
-        band.sort_unstable();
-        band.dedup();
-        let mut band_index = vec![usize::MAX; n];
-        let mut z = faer::Mat::<f64>::zeros(n, band.len());
-        for (b, &dof) in band.iter().enumerate() {
-            band_index[dof] = b;
-            z[(dof, b)] = 1.0;
-        }
-        factor.solve_columns_in_place(z.as_mut());
-        Ok(Self {
-            factor,
-            z,
-            band_index,
-        })
-    }
-
-    fn band(&self, dof: usize) -> Result<usize, SolveError> {
-        match self.band_index[dof] {
-            usize::MAX => Err(SolveError::ModelContract(format!(
-                "a contact row touches DOF {dof}, which line_dofs did not list"
-            ))),
-            b => Ok(b),
-        }
-    }
-
-    /// `N_i A_b^-1 N_j^T` for two rows on this span.
-    fn flexibility(
-        &self,
-        row_i: &[(usize, f64)],
-        row_j: &[(usize, f64)],
-    ) -> Result<f64, SolveError> {
-        let mut h = 0.0;
-        for &(di, vi) in row_i {
-            for &(dj, vj) in row_j {
-                h += vi * self.z[(di, self.band(dj)?)] * vj;
-            }
-        }
-        Ok(h)
-    }
-}
-
-fn dot_row(row: &[(usize, f64)], x: &[f64]) -> f64 {
-    row.iter().map(|&(dof, v)| v * x[dof]).sum()
-}
-
 /// Displacement, velocity and acceleration of every DOF: bridge spans one
 /// after another, then the train.
 struct State {
@@ -178,26 +110,12 @@ struct ContactSet {
     active: Vec<usize>,
 }
 
-/// Buffers reused by every step.
-struct Work {
-    hist_p: Vec<f64>,
-    hist_q: Vec<f64>,
-    x_b: Vec<f64>,
-    scratch: Vec<f64>,
-    band_load: Vec<f64>,
-    touched: Vec<usize>,
-}
-
 /// The constant operators of a run and the contact points' constants.
 struct CoupledSystem<'a> {
     problem: &'a Problem<'a>,
     nm: Newmark,
     /// DOFs of one span.
     ns: usize,
-    ops: SpanOperators,
-    /// `x_b0 = A_b^-1 M (P + q_in_m Q) + q_direct Q` (see `load_free_response`).
-    q_in_m: f64,
-    q_direct: f64,
     m_v: DMatrix<f64>,
     c_v: DMatrix<f64>,
     a_v_inv: DMatrix<f64>,
@@ -216,13 +134,7 @@ fn bogie_dot(p: &ContactPoint, x: &[f64]) -> f64 {
 impl<'a> CoupledSystem<'a> {
     fn new(problem: &'a Problem<'a>) -> Result<Self, SolveError> {
         let nm = problem.newmark;
-        let RayleighCoefficients { a: alpha, b: beta } = problem.rayleigh;
         let span = problem.span;
-
-        // Bridge: A_b = c1 K + c2 M with C = a M + b K.
-        let (c1, c2) = (1.0 + nm.a1 * beta, nm.a0 + nm.a1 * alpha);
-        let a_b = linear_combination(c1, span.stiffness(), c2, span.mass());
-        let ops = SpanOperators::new(problem, &a_b)?;
 
         // Train: A_v = K_v + a0 M_v + a1 C_v, dense and small.
         let (m_v, c_v, k_v) = problem.train.matrices();
@@ -265,9 +177,6 @@ impl<'a> CoupledSystem<'a> {
             problem,
             nm,
             ns: span.dofs(),
-            ops,
-            q_in_m: alpha - beta * c2 / c1,
-            q_direct: beta / c1,
             m_v,
             c_v,
             a_v_inv,
@@ -275,10 +184,6 @@ impl<'a> CoupledSystem<'a> {
             train_coupling,
             probe_rows,
         })
-    }
-
-    fn span_range(&self, s: usize) -> std::ops::Range<usize> {
-        s * self.ns..(s + 1) * self.ns
     }
 
     /// Positions, rail irregularity and deflection rows of every point at `t`.
@@ -334,46 +239,23 @@ impl<'a> CoupledSystem<'a> {
         }
     }
 
-    /// `x_b0 = A_b^-1 (M (P + a Q) + b K Q)` of one moving span: the new
-    /// displacement the span's own history asks for without any wheel.
-    /// With `A_b = c1 K + c2 M`, `A_b^-1 K = (I - c2 A_b^-1 M) / c1`, so one
-    /// product with M suffices: `A_b^-1 M (P + (a - b c2/c1) Q) + (b/c1) Q`.
-    fn load_free_response(&self, s: usize, w: &mut Work) {
-        let range = self.span_range(s);
-        for (i, value) in range.clone().zip(w.scratch.iter_mut()) {
-            *value = w.hist_p[i] + self.q_in_m * w.hist_q[i];
-        }
-        let out = &mut w.x_b[range.clone()];
-        out.fill(0.0);
-        symmetric_spmv_add(self.problem.span.mass(), &w.scratch, 1.0, out);
-        self.ops.factor.solve_in_place(out);
-        for (o, q) in out.iter_mut().zip(&w.hist_q[range]) {
-            *o += self.q_direct * q;
-        }
-    }
-
     /// One Newmark step to the contact positions in `set`: returns the new train
-    /// displacement; the new bridge displacement is left in `w.x_b`.
+    /// displacement; the new bridge displacement is left in `deck`.
     fn solve_step(
         &self,
         state: &State,
         set: &ContactSet,
         at_rest: &[bool],
-        w: &mut Work,
+        deck: &mut dyn DeckResponse,
     ) -> Result<DVector<f64>, SolveError> {
         let nm = &self.nm;
-        for (s, &resting) in at_rest.iter().enumerate() {
-            let range = self.span_range(s);
-            if resting {
-                w.x_b[range].fill(0.0);
-                continue;
-            }
-            for i in range {
-                w.hist_p[i] = nm.inertia_history(state.u_b[i], state.v_b[i], state.a_b[i]);
-                w.hist_q[i] = nm.damping_history(state.u_b[i], state.v_b[i], state.a_b[i]);
-            }
-            self.load_free_response(s, w);
-        }
+        deck.predict(at_rest);
+        let bound: Vec<BoundRow<'_>> = set
+            .active
+            .iter()
+            .map(|&c| (set.kinematics[c].span.expect("active"), &set.rows[c]))
+            .collect();
+        deck.bind(&bound)?;
 
         // Train history and forcing (paper Eq. 57) and C_vb (a1 u_b + a4 v_b + a5 a_b),
         // C_vb = -c e^T N.
@@ -385,22 +267,31 @@ impl<'a> CoupledSystem<'a> {
             nm.damping_history(state.u_v[i], state.v_v[i], state.a_v[i])
         });
         let mut r_v = &self.m_v * &hist_pv + &self.c_v * &hist_qv;
+        let active = &set.active;
+        let na = active.len();
+        let history: Vec<[f64; 3]> = (0..na).map(|i| deck.history(i)).collect();
+        let mut on_deck = active.iter().zip(&history).peekable();
         for (c, contact) in self.contacts.iter().enumerate() {
+            let deck_history = match on_deck.peek() {
+                Some(&(&a, h)) if a == c => {
+                    on_deck.next();
+                    Some(h)
+                }
+                _ => None,
+            };
             if let Some(b) = contact.point.bogie {
                 let k = set.kinematics[c];
                 let mut force = contact.point.stiffness * k.r + contact.point.damping * k.r_dot;
-                if let Some(s) = k.span {
-                    force -= contact.point.damping
-                        * dot_row(&set.rows[c], &w.hist_q[self.span_range(s)]);
+                if let Some(h) = deck_history {
+                    force -= contact.point.damping * h[1];
                 }
                 r_v[b.z_dof] += force;
                 r_v[b.phi_dof] += b.lever * force;
             }
         }
         let x_v0 = &self.a_v_inv * &r_v;
-        let active = &set.active;
-        let na = active.len();
         if na == 0 {
+            deck.apply(&[]);
             return Ok(x_v0);
         }
 
@@ -412,9 +303,7 @@ impl<'a> CoupledSystem<'a> {
         for (i, &c) in active.iter().enumerate() {
             let p = &self.contacts[c].point;
             let k = set.kinematics[c];
-            let range = self.span_range(k.span.expect("active"));
-            let p_c = dot_row(&set.rows[c], &w.hist_p[range.clone()]);
-            let q_c = dot_row(&set.rows[c], &w.hist_q[range]);
+            let [p_c, q_c, _] = history[i];
             let qv_c = bogie_dot(p, hist_qv.as_slice());
             load[i] = p.wheel_mass * p_c + p.damping * (q_c - qv_c)
                 - (p.static_force
@@ -423,7 +312,7 @@ impl<'a> CoupledSystem<'a> {
                     + p.damping * k.r_dot);
             for (j, &d) in active.iter().enumerate().take(i + 1) {
                 if set.kinematics[d].span == k.span {
-                    let value = self.ops.flexibility(&set.rows[c], &set.rows[d])?;
+                    let value = deck.flexibility(i, j);
                     h[(i, j)] = value;
                     h[(j, i)] = value;
                 }
@@ -436,8 +325,7 @@ impl<'a> CoupledSystem<'a> {
         let mut d_minus_w = DMatrix::zeros(na, na);
         for (i, &c) in active.iter().enumerate() {
             let ci = &self.contacts[c];
-            let range = self.span_range(set.kinematics[c].span.expect("active"));
-            rhs[i] += dot_row(&set.rows[c], &w.x_b[range]);
+            rhs[i] += history[i][2];
             g_ex[i] = ci.g * bogie_dot(&ci.point, x_v0.as_slice());
             for (j, &d) in active.iter().enumerate() {
                 let coupling = self.train_coupling[(c, d)];
@@ -459,31 +347,16 @@ impl<'a> CoupledSystem<'a> {
             }
         }
 
-        // x_b = x_b0 + Z N^T (t - z), z = D y - G E x_v, span by span.
-        for (i, &c) in active.iter().enumerate() {
-            let ci = &self.contacts[c];
-            let z = ci.d * y[i] - ci.g * bogie_dot(&ci.point, x_v.as_slice());
-            let net = load[i] - z;
-            for &(dof, value) in &set.rows[c] {
-                let b = self.ops.band(dof)?;
-                if w.band_load[b] == 0.0 {
-                    w.touched.push(b);
-                }
-                w.band_load[b] += value * net;
-            }
-            let s = set.kinematics[c].span;
-            if active[i + 1..].iter().all(|&d| set.kinematics[d].span != s) {
-                let out = &mut w.x_b[self.span_range(s.expect("active"))];
-                for &b in &w.touched {
-                    let load_b = w.band_load[b];
-                    for (o, z) in out.iter_mut().zip(self.ops.z.col(b).iter()) {
-                        *o += z * load_b;
-                    }
-                    w.band_load[b] = 0.0;
-                }
-                w.touched.clear();
-            }
-        }
+        // x_b = x_b0 + A_b^-1 N^T (t - z), z = D y - G E x_v.
+        let net: Vec<f64> = active
+            .iter()
+            .enumerate()
+            .map(|(i, &c)| {
+                let ci = &self.contacts[c];
+                load[i] - (ci.d * y[i] - ci.g * bogie_dot(&ci.point, x_v.as_slice()))
+            })
+            .collect();
+        deck.apply(&net);
         Ok(x_v)
     }
 
@@ -494,30 +367,27 @@ impl<'a> CoupledSystem<'a> {
         step: usize,
         state: &State,
         set: &ContactSet,
+        deck: &dyn DeckResponse,
         out: &mut Outputs,
         recorder: &mut Recorder,
     ) {
-        for (i, (s, row)) in self.probe_rows.iter().enumerate() {
-            let range = self.span_range(*s);
-            out.probe_u[i] = dot_row(row, &state.u_b[range.clone()]);
-            out.probe_a[i] = dot_row(row, &state.a_b[range]);
+        for i in 0..self.probe_rows.len() {
+            [out.probe_u[i], out.probe_a[i]] = deck.probe(i);
         }
+        let mut on_deck = set.active.iter().enumerate().peekable();
         for (c, value) in out.carbody.iter_mut().enumerate() {
             *value = state.a_v[6 * c];
         }
         for (c, contact) in self.contacts.iter().enumerate() {
             let p = &contact.point;
             let k = set.kinematics[c];
-            let (w, w_dot, w_ddot) = match k.span {
-                Some(s) => {
-                    let range = self.span_range(s);
-                    (
-                        dot_row(&set.rows[c], &state.u_b[range.clone()]),
-                        dot_row(&set.rows[c], &state.v_b[range.clone()]),
-                        dot_row(&set.rows[c], &state.a_b[range]),
-                    )
+            let (w, w_dot, w_ddot) = match on_deck.peek() {
+                Some(&(i, &a)) if a == c && k.span.is_some() => {
+                    on_deck.next();
+                    let [w, w_dot, w_ddot] = deck.contact_kinematics(i);
+                    (w, w_dot, w_ddot)
                 }
-                None => (0.0, 0.0, 0.0),
+                _ => (0.0, 0.0, 0.0),
             };
             out.forces[c] = p.static_force
                 + p.wheel_mass * (w_ddot + k.r_ddot)
@@ -545,9 +415,27 @@ struct Outputs {
     forces: Vec<f64>,
 }
 
-/// Integrates the coupled system over `problem.steps` steps from rest.
+/// Integrates the coupled system over `problem.steps` steps from rest with
+/// the direct deck (the span's effective matrix factored for this run).
 pub fn integrate(
     problem: &Problem<'_>,
+    progress: &mut dyn FnMut(f64) -> Control,
+) -> Result<Response, SolveError> {
+    let ops = DirectOperators::new(
+        problem.span,
+        problem.rail_y,
+        problem.newmark,
+        problem.rayleigh,
+    )?;
+    let mut deck = DirectDeck::new(&ops, problem.span, problem.spans, problem.newmark);
+    integrate_on(problem, &mut deck, progress)
+}
+
+/// Integrates the coupled system over `problem.steps` steps from rest on
+/// `deck` (whose damping is its own; `problem.rayleigh` is not read here).
+pub fn integrate_on(
+    problem: &Problem<'_>,
+    deck: &mut dyn DeckResponse,
     progress: &mut dyn FnMut(f64) -> Control,
 ) -> Result<Response, SolveError> {
     let system = CoupledSystem::new(problem)?;
@@ -568,15 +456,6 @@ pub fn integrate(
         rows: vec![InterpolationRow::new(); n_contacts],
         active: Vec::with_capacity(n_contacts),
     };
-    let nb = system.ns * problem.spans;
-    let mut work = Work {
-        hist_p: vec![0.0; nb],
-        hist_q: vec![0.0; nb],
-        x_b: vec![0.0; nb],
-        scratch: vec![0.0; system.ns],
-        band_load: vec![0.0; system.ops.z.ncols()],
-        touched: Vec::new(),
-    };
     let mut out = Outputs {
         probe_u: vec![0.0; problem.probes.len()],
         probe_a: vec![0.0; problem.probes.len()],
@@ -588,30 +467,30 @@ pub fn integrate(
 
     system.place(0.0, &mut set)?;
     let mut state = system.initial_state(&set);
-    system.record(0, &state, &set, &mut out, &mut recorder);
+    deck.start(&state.u_b, &state.v_b, &state.a_b)?;
+    let probes: Vec<BoundRow<'_>> = system.probe_rows.iter().map(|(s, r)| (*s, r)).collect();
+    deck.bind_probes(&probes)?;
+    let bound: Vec<BoundRow<'_>> = set
+        .active
+        .iter()
+        .map(|&c| (set.kinematics[c].span.expect("active"), &set.rows[c]))
+        .collect();
+    deck.bind(&bound)?;
+    system.record(0, &state, &set, deck, &mut out, &mut recorder);
     let nm = problem.newmark;
     for step in 1..=problem.steps {
         system.place(step as f64 * nm.dt, &mut set)?;
         for &c in &set.active {
             at_rest[set.kinematics[c].span.expect("active")] = false;
         }
-        let x_v = system.solve_step(&state, &set, &at_rest, &mut work)?;
-        if !x_v.iter().chain(&work.x_b).all(|v| v.is_finite()) {
+        let x_v = system.solve_step(&state, &set, &at_rest, deck)?;
+        if !(x_v.iter().all(|v| v.is_finite()) && deck.is_finite()) {
             return Err(SolveError::Diverged {
                 step,
                 t: step as f64 * nm.dt,
             });
         }
-        for s in (0..problem.spans).filter(|&s| !at_rest[s]) {
-            for i in system.span_range(s) {
-                nm.advance(
-                    &mut state.u_b[i],
-                    &mut state.v_b[i],
-                    &mut state.a_b[i],
-                    work.x_b[i],
-                );
-            }
-        }
+        deck.advance(&at_rest);
         for i in 0..x_v.len() {
             nm.advance(
                 &mut state.u_v[i],
@@ -620,18 +499,19 @@ pub fn integrate(
                 x_v[i],
             );
         }
-        system.record(step, &state, &set, &mut out, &mut recorder);
+        system.record(step, &state, &set, deck, &mut out, &mut recorder);
         if (step % PROGRESS_INTERVAL == 0 || step == problem.steps)
             && progress(step as f64 / problem.steps as f64) == Control::Stop
         {
             return Err(SolveError::Cancelled { step });
         }
     }
+    let (bridge_displacement, bridge_velocity) = deck.final_state();
     Ok(Response {
         recorder,
         final_state: FinalState {
-            bridge_displacement: state.u_b,
-            bridge_velocity: state.v_b,
+            bridge_displacement,
+            bridge_velocity,
             train_displacement: state.u_v.as_slice().to_vec(),
             train_velocity: state.v_v.as_slice().to_vec(),
         },

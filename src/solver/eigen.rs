@@ -22,6 +22,34 @@ pub enum EigenError {
 /// Largest system solved densely; larger ones go to the sparse path.
 pub const DENSE_LIMIT: usize = 800;
 
+/// The lowest modes of `K phi = omega^2 M phi`, increasing: `omegas[i]`
+/// (rad/s) and column `i` of `shapes`, `M`-normalised (`phi^T M phi = 1`).
+#[derive(Debug, Clone)]
+pub struct Modes {
+    pub omegas: Vec<f64>,
+    pub shapes: Mat<f64>,
+}
+
+/// The `count` lowest modes (see [`lowest_circular_frequencies`]).
+pub fn lowest_modes(
+    k: &SparseColMat<usize, f64>,
+    m: &SparseColMat<usize, f64>,
+    count: usize,
+) -> Result<Modes, EigenError> {
+    let n = k.nrows();
+    if count > n {
+        return Err(EigenError::TooFewDofs {
+            asked: count,
+            dofs: n,
+        });
+    }
+    if n <= DENSE_LIMIT {
+        dense_modes(&k.to_dense(), &m.to_dense(), count)
+    } else {
+        sparse_modes(k, m, count)
+    }
+}
+
 /// The `count` lowest natural circular frequencies `omega` (rad/s), increasing.
 ///
 /// `k`, `m`: full symmetric storage (both triangles), `K` positive definite
@@ -38,11 +66,7 @@ pub fn lowest_circular_frequencies(
             dofs: n,
         });
     }
-    if n <= DENSE_LIMIT {
-        dense_lowest(&k.to_dense(), &m.to_dense(), count)
-    } else {
-        sparse_lowest(k, m, count)
-    }
+    Ok(lowest_modes(k, m, count)?.omegas)
 }
 
 /// Dense reduction `A = L^-1 M L^-T` with `K = L L^T`, then a symmetric
@@ -52,6 +76,12 @@ pub fn lowest_circular_frequencies(
 /// lost the lowest plate modes of thin decks, whose tiny rotary inertia puts
 /// `cond(M)` near 1e5).
 pub fn dense_lowest(k: &Mat<f64>, m: &Mat<f64>, count: usize) -> Result<Vec<f64>, EigenError> {
+    Ok(dense_modes(k, m, count)?.omegas)
+}
+
+/// [`dense_lowest`] with the mode shapes: an eigenvector `z` of `A` gives
+/// `phi = L^-T z / sqrt(theta)`, `M`-normalised since `z^T A z = theta`.
+pub fn dense_modes(k: &Mat<f64>, m: &Mat<f64>, count: usize) -> Result<Modes, EigenError> {
     let n = k.nrows();
     if count > n {
         return Err(EigenError::TooFewDofs {
@@ -73,13 +103,28 @@ pub fn dense_lowest(k: &Mat<f64>, m: &Mat<f64>, count: usize) -> Result<Vec<f64>
         .self_adjoint_eigen(Side::Lower)
         .map_err(|e| EigenError::NoConvergence(format!("{e:?}")))?;
     let s = eig.S();
-    let mut theta: Vec<f64> = (0..n).map(|i| s[i]).collect();
-    theta.sort_by(|p, q| q.total_cmp(p));
-    let theta = &theta[..count];
-    if theta.iter().any(|&t| t <= 0.0) {
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&p, &q| s[q].total_cmp(&s[p]));
+    order.truncate(count);
+    if order.iter().any(|&i| s[i] <= 0.0) {
         return Err(EigenError::NotPositiveDefinite("mass"));
     }
-    Ok(theta.iter().map(|t| 1.0 / t.sqrt()).collect())
+    let mut shapes = Mat::<f64>::from_fn(n, count, |r, c| eig.U()[(r, order[c])]);
+    faer::linalg::triangular_solve::solve_upper_triangular_in_place(
+        l.transpose(),
+        shapes.as_mut(),
+        faer::Par::Seq,
+    );
+    for (c, &i) in order.iter().enumerate() {
+        let scale = 1.0 / s[i].sqrt();
+        for r in 0..n {
+            shapes[(r, c)] *= scale;
+        }
+    }
+    Ok(Modes {
+        omegas: order.iter().map(|&i| 1.0 / s[i].sqrt()).collect(),
+        shapes,
+    })
 }
 
 /// Relative Ritz-value accuracy at which Lanczos stops: `|beta_j s_ji| <=
@@ -110,6 +155,17 @@ pub fn sparse_lowest(
     m: &SparseColMat<usize, f64>,
     count: usize,
 ) -> Result<Vec<f64>, EigenError> {
+    Ok(sparse_modes(k, m, count)?.omegas)
+}
+
+/// [`sparse_lowest`] with the mode shapes: the Ritz vectors, `M`-normalised
+/// because the Lanczos basis is `M`-orthonormal and the tridiagonal's
+/// eigenvectors are orthonormal.
+pub fn sparse_modes(
+    k: &SparseColMat<usize, f64>,
+    m: &SparseColMat<usize, f64>,
+    count: usize,
+) -> Result<Modes, EigenError> {
     let n = k.nrows();
     if count > n {
         return Err(EigenError::TooFewDofs {
@@ -118,7 +174,10 @@ pub fn sparse_lowest(
         });
     }
     if count == 0 {
-        return Ok(Vec::new());
+        return Ok(Modes {
+            omegas: Vec::new(),
+            shapes: Mat::zeros(n, 0),
+        });
     }
     let llt = k
         .sp_cholesky(Side::Upper)
@@ -185,6 +244,7 @@ pub fn sparse_lowest(
     let (k_norm, m_norm) = (norm_1(k), norm_1(m));
     let steps = alpha.len();
     let mut omegas = Vec::with_capacity(count);
+    let mut shapes = Mat::<f64>::zeros(n, count);
     for i in 0..count {
         let idx = steps - 1 - i;
         let t = theta[idx];
@@ -206,8 +266,11 @@ pub fn sparse_lowest(
             )));
         }
         omegas.push(omega2.sqrt());
+        for r in 0..n {
+            shapes[(r, i)] = phi[r];
+        }
     }
-    Ok(omegas)
+    Ok(Modes { omegas, shapes })
 }
 
 /// Eigenvalues (increasing) and eigenvectors of the Lanczos tridiagonal.
@@ -311,6 +374,35 @@ mod tests {
             let dense = dense_lowest(&k.to_dense(), &m.to_dense(), 12).unwrap();
             for (s, d) in sparse.iter().zip(&dense) {
                 assert!((s - d).abs() <= 1e-8 * d, "seed {seed}: {s} vs {d}");
+            }
+        }
+    }
+
+    #[test]
+    fn mode_shapes_solve_the_eigenproblem_and_are_mass_orthonormal() {
+        for n in [300, DENSE_LIMIT + 100] {
+            let (k, m) = random_pair(n, 7);
+            let modes = lowest_modes(&k, &m, 8).unwrap();
+            let (kd, md) = (k.to_dense(), m.to_dense());
+            let phi = &modes.shapes;
+            let gram = phi.transpose() * &md * phi;
+            let residual = &kd * phi
+                - &md
+                    * phi
+                    * Mat::from_fn(
+                        8,
+                        8,
+                        |i, j| {
+                            if i == j { modes.omegas[i].powi(2) } else { 0.0 }
+                        },
+                    );
+            for i in 0..8 {
+                for j in 0..8 {
+                    let expected = if i == j { 1.0 } else { 0.0 };
+                    assert!((gram[(i, j)] - expected).abs() < 1e-9, "n {n} ({i}, {j})");
+                }
+                let scale = modes.omegas[i].powi(2) * (&md * phi.col(i)).norm_l2();
+                assert!(residual.col(i).norm_l2() < 1e-8 * scale, "n {n} mode {i}");
             }
         }
     }

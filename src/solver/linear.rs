@@ -114,6 +114,11 @@ impl SymmetricFactor {
         })
     }
 
+    /// Stored values of the factor (its memory is about 8 bytes each).
+    pub fn len_values(&self) -> usize {
+        self.values.len()
+    }
+
     /// Overwrites `b` with `A^-1 b`.
     pub fn solve_in_place(&self, b: &mut [f64]) {
         let n = self.n;

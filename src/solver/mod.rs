@@ -3,17 +3,23 @@
 
 pub mod coupled;
 pub mod damping;
+pub mod deck;
+pub mod direct;
 pub mod eigen;
 pub mod linear;
+pub mod modal;
 pub mod newmark;
 pub mod output;
+pub mod prepared;
 pub mod record;
 pub mod simulation;
 
 use crate::model::bridge::BridgeError;
 use crate::model::irregularity::IrregularityError;
+pub use output::BridgeOrigin;
 pub use output::SimulationOutput;
-pub use simulation::simulate;
+pub use prepared::{BridgeCache, PreparedBridge};
+pub use simulation::{simulate, simulate_on};
 
 /// What a progress callback tells the solver.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

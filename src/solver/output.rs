@@ -23,6 +23,9 @@ pub struct ResultsIndex {
     /// Lowest natural frequencies of one span, Hz.
     pub frequencies_hz: Vec<f64>,
     pub rayleigh: RayleighCoefficients,
+    /// What the modal solver kept; absent for `direct`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub modal: Option<ModalResults>,
     /// Names of the stored series.
     pub series: Vec<String>,
     pub summary: Summary,
@@ -57,12 +60,42 @@ pub struct Summary {
     pub max_unloading_ratio: f64,
 }
 
-/// Wall time of the phases of a run, s.
+/// The modes a modal run kept (`analysis.solver: "modal"`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ModalResults {
+    /// Modes kept per span.
+    pub modes: usize,
+    /// Their natural frequencies, Hz, increasing.
+    pub frequencies_hz: Vec<f64>,
+    /// Bridge accelerations are the modes' own: they cover `[0, this]` Hz
+    /// (the highest mode kept).
+    pub acceleration_band_hz: f64,
+    /// Whether the quasi-static (residual) flexibility of the modes left out
+    /// is in the displacements and the wheel–rail coupling.
+    pub residual_flexibility: bool,
+}
+
+/// Whether a run built its bridge or reused one prepared before.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BridgeOrigin {
+    #[default]
+    Built,
+    Reused,
+}
+
+/// Wall time of the phases of a run, s (zero for a phase a reused bridge skipped).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Timing {
     pub assembly_s: f64,
     pub eigen_s: f64,
+    /// The solver's constant operators: the factor and `Z` (direct), the
+    /// modes and residual flexibility (modal).
+    #[serde(default)]
+    pub operators_s: f64,
     pub integration_s: f64,
+    #[serde(default)]
+    pub bridge: BridgeOrigin,
 }
 
 /// A point on the deck (span index, x within the span, y across), m.

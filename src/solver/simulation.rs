@@ -2,22 +2,25 @@
 
 use std::time::Instant;
 
-use super::coupled::{Problem, integrate};
-use super::damping::rayleigh_coefficients;
-use super::eigen::lowest_circular_frequencies;
+use std::f64::consts::TAU;
+
+use super::coupled::{Problem, integrate_on};
+use super::direct::DirectDeck;
+use super::modal::{ModalDamping, ModalDeck};
 use super::newmark::Newmark;
-use super::output::{Probe, ResultsIndex, SERIES, SimulationOutput, Timing};
+use super::output::{
+    BridgeOrigin, ModalResults, Probe, ResultsIndex, SERIES, SimulationOutput, Timing,
+};
+use super::prepared::{Operators, PreparedBridge};
 use super::{Control, SolveError};
 use crate::model::beam::{BeamParameters, BeamSpan};
 use crate::model::bridge::SpanModel;
 use crate::model::irregularity::{InterferenceLevel, Modulation, RailIrregularity};
 use crate::model::plate::{PlateParameters, PlateSpan};
 use crate::spec::{
-    BridgeModelKind, IrregularitySpec, ModulationSpec, RailsSpec, ShearIntegration, Spec,
+    BridgeModelKind, DampingModel, IrregularitySpec, ModulationSpec, RailsSpec, ShearIntegration,
+    Spec,
 };
-
-/// How many natural frequencies of a span are reported.
-const REPORTED_FREQUENCIES: usize = 6;
 
 /// The span model a spec describes.
 pub fn span_model(spec: &Spec) -> Result<Box<dyn SpanModel>, SolveError> {
@@ -111,23 +114,34 @@ pub fn probes(spec: &Spec, span: &dyn SpanModel) -> Vec<Probe> {
     }
 }
 
-/// Runs one job. `progress` is called with the completed fraction (0..=1)
-/// every few steps and at the end; returning [`Control::Stop`] ends the run
-/// promptly with [`SolveError::Cancelled`].
+/// Runs one job: prepares its bridge, then runs the train over it.
+/// `progress` is called with the completed fraction (0..=1) every few steps
+/// and at the end; returning [`Control::Stop`] ends the run promptly with
+/// [`SolveError::Cancelled`].
 pub fn simulate(
     spec: &Spec,
     progress: &mut dyn FnMut(f64) -> Control,
 ) -> Result<SimulationOutput, SolveError> {
-    let started = Instant::now();
-    let span = span_model(spec)?;
-    let assembly_s = started.elapsed().as_secs_f64();
+    let bridge = PreparedBridge::prepare(spec)?;
+    simulate_on(&bridge, BridgeOrigin::Built, spec, progress)
+}
 
-    let started = Instant::now();
-    let count = REPORTED_FREQUENCIES.min(span.dofs()).max(2);
-    let omegas = lowest_circular_frequencies(span.stiffness(), span.mass(), count)?;
-    let rayleigh = rayleigh_coefficients(spec.bridge.damping_ratio, omegas[0], omegas[1]);
-    let eigen_s = started.elapsed().as_secs_f64();
-
+/// Runs the train of `spec` over `bridge`, which must have been prepared for
+/// it ([`PreparedBridge::fits`]); `origin` says whether it was built for this
+/// run (its preparation times are then reported) or reused.
+pub fn simulate_on(
+    bridge: &PreparedBridge,
+    origin: BridgeOrigin,
+    spec: &Spec,
+    progress: &mut dyn FnMut(f64) -> Control,
+) -> Result<SimulationOutput, SolveError> {
+    if !bridge.fits(spec) {
+        return Err(SolveError::ModelContract(
+            "the prepared bridge was built for another deck or solver".into(),
+        ));
+    }
+    let span = bridge.span();
+    let rayleigh = bridge.rayleigh();
     let grid = spec.time_grid();
     let train = spec.train();
     let (first, last) = spec.contact_range();
@@ -137,8 +151,9 @@ pub fn simulate(
         [s.r, s.slope, s.curvature]
     };
     let a = &spec.analysis;
+    let newmark = Newmark::new(a.newmark_beta, a.newmark_gamma, grid.dt);
     let problem = Problem {
-        span: span.as_ref(),
+        span,
         spans: spec.bridge.spans,
         train: &train,
         rails: &rails,
@@ -146,31 +161,54 @@ pub fn simulate(
         speed: grid.speed,
         start_position: grid.start_position,
         steps: grid.steps,
-        newmark: Newmark::new(a.newmark_beta, a.newmark_gamma, grid.dt),
+        newmark,
         rayleigh,
-        probes: probes(spec, span.as_ref()),
+        probes: probes(spec, span),
         every: spec.outputs.every,
     };
     let started = Instant::now();
-    let response = integrate(&problem, progress)?;
+    let (response, modal) = match bridge.operators() {
+        Operators::Direct(ops) => {
+            let mut deck = DirectDeck::new(ops, span, problem.spans, newmark);
+            (integrate_on(&problem, &mut deck, progress)?, None)
+        }
+        Operators::Modal(basis) => {
+            let damping = match spec.bridge.damping_model {
+                DampingModel::Rayleigh => ModalDamping::Rayleigh(rayleigh),
+                DampingModel::Modal => ModalDamping::Uniform(spec.bridge.damping_ratio),
+            };
+            let mut deck = ModalDeck::new(basis, span, problem.spans, newmark, damping);
+            let response = integrate_on(&problem, &mut deck, progress)?;
+            let frequencies_hz: Vec<f64> = basis.omegas().iter().map(|w| w / TAU).collect();
+            let modal = ModalResults {
+                modes: frequencies_hz.len(),
+                acceleration_band_hz: frequencies_hz.last().copied().unwrap_or(0.0),
+                frequencies_hz,
+                residual_flexibility: basis.has_residual(),
+            };
+            (response, Some(modal))
+        }
+    };
     let integration_s = started.elapsed().as_secs_f64();
     let (series, envelopes, summary) = response.recorder.finish();
+    let built = origin == BridgeOrigin::Built;
+    let phase = |s: f64| if built { s } else { 0.0 };
     Ok(SimulationOutput {
         results: ResultsIndex {
             steps: grid.steps,
             dt: grid.dt,
             every: spec.outputs.every,
-            frequencies_hz: omegas
-                .iter()
-                .map(|w| w / (2.0 * std::f64::consts::PI))
-                .collect(),
+            frequencies_hz: bridge.omegas().iter().map(|w| w / TAU).collect(),
             rayleigh,
+            modal,
             series: SERIES.iter().map(|(name, _)| name.to_string()).collect(),
             summary,
             timing: Timing {
-                assembly_s,
-                eigen_s,
+                assembly_s: phase(bridge.assembly_s),
+                eigen_s: phase(bridge.eigen_s),
+                operators_s: phase(bridge.operators_s),
                 integration_s,
+                bridge: origin,
             },
         },
         envelopes,

@@ -136,6 +136,7 @@ impl Default for AnalysisSpec {
             newmark_beta: 0.25,
             newmark_gamma: 0.5,
             solver: SolverKind::Direct,
+            modal: ModalSpec::default(),
         }
     }
 }
@@ -185,6 +186,7 @@ impl BridgeSpec {
             poisson_ratio: poisson_ratio(),
             density: density(),
             damping_ratio: damping_ratio(),
+            damping_model: DampingModel::default(),
             plate: PlateSpec::default(),
             beam: BeamSpec::default(),
         }

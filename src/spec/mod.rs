@@ -87,9 +87,12 @@ pub struct BridgeSpec {
     /// kg/m³
     #[serde(default = "defaults::density")]
     pub density: f64,
-    /// Rayleigh damping ratio of the two lowest modes (MODEL.md, Damping).
+    /// Damping ratio: of the two lowest modes (`rayleigh`) or of every mode
+    /// (`modal`) (MODEL.md, Damping).
     #[serde(default = "defaults::damping_ratio")]
     pub damping_ratio: f64,
+    #[serde(default)]
+    pub damping_model: DampingModel,
     #[serde(default)]
     pub plate: PlateSpec,
     #[serde(default)]
@@ -307,11 +310,46 @@ pub struct ModulationSpec {
     pub transition: f64,
 }
 
+/// `bridge.damping_model`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DampingModel {
+    /// `C = a M + b K` with `damping_ratio` at the two lowest modes.
+    #[default]
+    Rayleigh,
+    /// `damping_ratio` in every mode (EN 1991-2 Table 6.6); `modal` solver only.
+    Modal,
+}
+
 /// `analysis.solver`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum SolverKind {
+    /// Every bridge DOF, the span's effective matrix factored once.
     Direct,
+    /// The lowest modes of a span plus the residual flexibility of the rest.
+    Modal,
+}
+
+/// `analysis.modal`: which modes the modal solver keeps. At most one field;
+/// neither: every mode up to [`DEFAULT_MAX_FREQUENCY_HZ`].
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ModalSpec {
+    /// Hz
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_frequency_hz: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub modes: Option<usize>,
+}
+
+/// Highest frequency of the modes the modal solver keeps by default, Hz.
+pub const DEFAULT_MAX_FREQUENCY_HZ: f64 = 100.0;
+
+impl ModalSpec {
+    fn is_default(&self) -> bool {
+        *self == ModalSpec::default()
+    }
 }
 
 /// `analysis`: time grid and Newmark parameters (MODEL.md, Time integration).
@@ -334,6 +372,8 @@ pub struct AnalysisSpec {
     pub newmark_beta: f64,
     pub newmark_gamma: f64,
     pub solver: SolverKind,
+    #[serde(skip_serializing_if = "ModalSpec::is_default")]
+    pub modal: ModalSpec,
 }
 
 /// A point on the deck where displacement and acceleration are recorded.

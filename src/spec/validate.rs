@@ -15,8 +15,8 @@ use serde::de::IgnoredAny;
 
 use super::limits;
 use super::{
-    BridgeModelKind, CarSpec, CarsSpec, IrregularitySpec, ModulationSpec, ShearIntegration, Spec,
-    TrainSpec,
+    BridgeModelKind, CarSpec, CarsSpec, DampingModel, IrregularitySpec, ModulationSpec,
+    ShearIntegration, SolverKind, Spec, TrainSpec,
 };
 
 /// One invalid field: a JSON Pointer into the submitted document and why.
@@ -53,6 +53,8 @@ const MAX_PROBES: usize = 200;
 const MAX_SPEED_KMH: f64 = 1000.0;
 /// Largest harmonic irregularity amplitude, m (10 cm is far beyond any track).
 const MAX_HARMONIC_AMPLITUDE: f64 = 0.1;
+/// Most modes the modal solver keeps.
+const MAX_MODES: usize = 500;
 /// Most bands of the German series.
 const MAX_BANDS: usize = 20_000;
 
@@ -214,6 +216,7 @@ fn check_fields(spec: &Spec, c: &mut Checker) {
     check_train(spec, c);
     check_irregularity(&spec.irregularity, c);
     check_analysis(spec, c);
+    check_solver(spec, c);
     check_outputs(spec, c);
 }
 
@@ -485,6 +488,31 @@ fn check_analysis(spec: &Spec, c: &mut Checker) {
                 )
             },
         );
+    }
+}
+
+/// `analysis.solver`, `analysis.modal` and `bridge.damping_model` together.
+fn check_solver(spec: &Spec, c: &mut Checker) {
+    let a = &spec.analysis;
+    if spec.bridge.damping_model == DampingModel::Modal && a.solver == SolverKind::Direct {
+        c.fail(
+            "/bridge/damping_model",
+            "\"modal\" damping (the same ratio in every mode) needs analysis.solver \"modal\": \
+             the direct solver has no such damping matrix; use \"rayleigh\"",
+        );
+    }
+    match (a.modal.max_frequency_hz, a.modal.modes) {
+        (Some(_), Some(_)) => c.fail(
+            "/analysis/modal/modes",
+            "give either max_frequency_hz or modes, not both",
+        ),
+        (Some(hz), None) => {
+            c.positive("/analysis/modal/max_frequency_hz", hz);
+        }
+        (None, Some(n)) => {
+            c.count("/analysis/modal/modes", n, 1, MAX_MODES);
+        }
+        (None, None) => {}
     }
 }
 

@@ -1,0 +1,248 @@
+//! A bridge prepared once and run many times: the span model (assembly), its
+//! lowest frequencies and the solver's constant operators (direct: the
+//! factor of `A_b` and `Z`, which depend on `dt` through Newmark's `a0, a1`;
+//! modal: the modes and the residual flexibility, which do not), and a
+//! process-wide cache of them bounded in bytes.
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use super::SolveError;
+use super::damping::rayleigh_coefficients;
+use super::direct::DirectOperators;
+use super::eigen::lowest_circular_frequencies;
+use super::modal::{ModalBasis, ModeSelection};
+use super::newmark::Newmark;
+use super::output::{BridgeOrigin, RayleighCoefficients};
+use super::simulation::span_model;
+use crate::model::bridge::SpanModel;
+use crate::spec::{DEFAULT_MAX_FREQUENCY_HZ, SolverKind, Spec};
+
+/// How many natural frequencies of a span are reported.
+const REPORTED_FREQUENCIES: usize = 6;
+
+/// The constant operators of one solver.
+pub enum Operators {
+    Direct(DirectOperators),
+    Modal(ModalBasis),
+}
+
+/// Everything about a bridge that does not change from one train to the next.
+pub struct PreparedBridge {
+    key: String,
+    span: Box<dyn SpanModel>,
+    /// Lowest circular frequencies of one span, rad/s.
+    omegas: Vec<f64>,
+    rayleigh: RayleighCoefficients,
+    operators: Operators,
+    /// Wall time of the phases of the preparation, s.
+    pub assembly_s: f64,
+    pub eigen_s: f64,
+    pub operators_s: f64,
+    bytes: usize,
+}
+
+/// The modes `analysis.modal` asks for.
+pub fn mode_selection(spec: &Spec) -> ModeSelection {
+    let m = &spec.analysis.modal;
+    match (m.modes, m.max_frequency_hz) {
+        (Some(n), _) => ModeSelection::Count(n),
+        (None, Some(hz)) => ModeSelection::MaxFrequency(hz),
+        (None, None) => ModeSelection::MaxFrequency(DEFAULT_MAX_FREQUENCY_HZ),
+    }
+}
+
+impl PreparedBridge {
+    /// The normalised fields the preparation of `spec` depends on, as text:
+    /// the deck (one span: `spans` is not part of it), the rail lines, and
+    /// for `direct` the step size, Newmark's parameters and the damping
+    /// ratio; for `modal` the mode selection.
+    pub fn key(spec: &Spec) -> String {
+        let b = &spec.bridge;
+        let deck = serde_json::json!({
+            "model": b.model,
+            "span_length": b.span_length,
+            "width": b.width,
+            "thickness": b.deck_thickness(),
+            "youngs_modulus": b.youngs_modulus,
+            "poisson_ratio": b.poisson_ratio,
+            "density": b.density,
+            "plate": b.plate,
+            "beam": b.beam,
+            "rail_y": spec.track.rail_y,
+        });
+        let a = &spec.analysis;
+        let solver = match a.solver {
+            SolverKind::Direct => serde_json::json!({
+                "direct": {
+                    "dt": spec.dt(),
+                    "newmark_beta": a.newmark_beta,
+                    "newmark_gamma": a.newmark_gamma,
+                    "damping_ratio": b.damping_ratio,
+                }
+            }),
+            SolverKind::Modal => serde_json::json!({
+                "modal": format!("{:?}", mode_selection(spec)),
+            }),
+        };
+        serde_json::json!({"deck": deck, "solver": solver}).to_string()
+    }
+
+    /// Assembles the span, finds its frequencies and builds the operators
+    /// of `spec`'s solver. `modal` runs without the residual flexibility:
+    /// with wheel masses on the deck its Newmark-differentiated acceleration
+    /// is not yet stable (see `modal.rs`), so only the modes kept are used.
+    pub fn prepare(spec: &Spec) -> Result<Self, SolveError> {
+        Self::prepare_with(spec, false)
+    }
+
+    /// [`Self::prepare`], choosing whether the modal basis keeps the
+    /// residual flexibility of the modes left out (tests compare both).
+    pub fn prepare_with(spec: &Spec, residual: bool) -> Result<Self, SolveError> {
+        let started = Instant::now();
+        let span = span_model(spec)?;
+        let assembly_s = started.elapsed().as_secs_f64();
+
+        let started = Instant::now();
+        let count = REPORTED_FREQUENCIES.min(span.dofs()).max(2);
+        let omegas = lowest_circular_frequencies(span.stiffness(), span.mass(), count)?;
+        let rayleigh = rayleigh_coefficients(spec.bridge.damping_ratio, omegas[0], omegas[1]);
+        let eigen_s = started.elapsed().as_secs_f64();
+
+        let started = Instant::now();
+        let a = &spec.analysis;
+        let operators = match a.solver {
+            SolverKind::Direct => Operators::Direct(DirectOperators::new(
+                span.as_ref(),
+                spec.track.rail_y,
+                Newmark::new(a.newmark_beta, a.newmark_gamma, spec.dt()),
+                rayleigh,
+            )?),
+            SolverKind::Modal => Operators::Modal(ModalBasis::new(
+                span.as_ref(),
+                spec.track.rail_y,
+                mode_selection(spec),
+                residual,
+            )?),
+        };
+        let operators_s = started.elapsed().as_secs_f64();
+        let matrices = 16 * (span.stiffness().compute_nnz() + span.mass().compute_nnz());
+        let bytes = matrices
+            + match &operators {
+                Operators::Direct(d) => d.bytes(),
+                Operators::Modal(m) => m.bytes(),
+            };
+        Ok(Self {
+            key: Self::key(spec),
+            span,
+            omegas,
+            rayleigh,
+            operators,
+            assembly_s,
+            eigen_s,
+            operators_s,
+            bytes,
+        })
+    }
+
+    /// Whether this bridge was prepared for `spec`.
+    pub fn fits(&self, spec: &Spec) -> bool {
+        self.key == Self::key(spec)
+    }
+
+    pub fn span(&self) -> &dyn SpanModel {
+        self.span.as_ref()
+    }
+
+    /// Lowest circular frequencies of one span, rad/s.
+    pub fn omegas(&self) -> &[f64] {
+        &self.omegas
+    }
+
+    /// The Rayleigh coefficients of `bridge.damping_ratio` at the two lowest modes.
+    pub fn rayleigh(&self) -> RayleighCoefficients {
+        self.rayleigh
+    }
+
+    pub fn operators(&self) -> &Operators {
+        &self.operators
+    }
+
+    /// Memory held (approximate: the matrices, factors and dense blocks), bytes.
+    pub fn bytes(&self) -> usize {
+        self.bytes
+    }
+}
+
+/// Weighs a cached bridge by its bytes.
+#[derive(Debug, Clone, Copy)]
+struct ByBytes;
+
+impl quick_cache::Weighter<String, Arc<PreparedBridge>> for ByBytes {
+    fn weight(&self, _key: &String, bridge: &Arc<PreparedBridge>) -> u64 {
+        bridge.bytes() as u64
+    }
+}
+
+/// Prepared bridges by [`PreparedBridge::key`], least recently used evicted
+/// first once their bytes pass the bound. Concurrent callers for the same
+/// key wait for one preparation.
+pub struct BridgeCache {
+    cache: quick_cache::sync::Cache<String, Arc<PreparedBridge>, ByBytes>,
+}
+
+impl std::fmt::Debug for BridgeCache {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("BridgeCache")
+            .field("bridges", &self.cache.len())
+            .field("bytes", &self.cache.weight())
+            .finish()
+    }
+}
+
+/// Bridges the cache expects to hold; a hint for its table size only.
+const EXPECTED_BRIDGES: usize = 16;
+
+impl BridgeCache {
+    /// A cache holding at most `max_bytes` of prepared bridges (a bridge
+    /// larger than that is built and used, but not kept).
+    pub fn new(max_bytes: u64) -> Self {
+        Self {
+            cache: quick_cache::sync::Cache::with_weighter(EXPECTED_BRIDGES, max_bytes, ByBytes),
+        }
+    }
+
+    /// The bridge of `spec`, from the cache or prepared now (and kept).
+    pub fn get_or_prepare(
+        &self,
+        spec: &Spec,
+    ) -> Result<(Arc<PreparedBridge>, BridgeOrigin), SolveError> {
+        let key = PreparedBridge::key(spec);
+        match self.cache.get_value_or_guard(&key, None) {
+            quick_cache::sync::GuardResult::Value(bridge) => Ok((bridge, BridgeOrigin::Reused)),
+            quick_cache::sync::GuardResult::Guard(guard) => {
+                let bridge = Arc::new(PreparedBridge::prepare(spec)?);
+                let _ = guard.insert(Arc::clone(&bridge));
+                Ok((bridge, BridgeOrigin::Built))
+            }
+            quick_cache::sync::GuardResult::Timeout => Ok((
+                Arc::new(PreparedBridge::prepare(spec)?),
+                BridgeOrigin::Built,
+            )),
+        }
+    }
+
+    /// Bridges held.
+    pub fn len(&self) -> usize {
+        self.cache.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.cache.len() == 0
+    }
+
+    /// Bytes held.
+    pub fn bytes(&self) -> u64 {
+        self.cache.weight()
+    }
+}

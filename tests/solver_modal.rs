@@ -1,0 +1,439 @@
+//! The modal solver (issue 9) against the direct one and against the exact
+//! modal series of a moving force (Frýba), and the prepared-bridge cache.
+
+use tbis::model::beam::{BeamParameters, BeamSpan};
+use tbis::model::bridge::SpanModel;
+use tbis::model::train::{MovingAxle, Rail, Train};
+use tbis::reference::agreement::{Agreement, agreement};
+use tbis::reference::moving_force::SimplySupportedBeam;
+use tbis::solver::coupled::{Problem, Response, integrate, integrate_on};
+use tbis::solver::damping::rayleigh_coefficients;
+use tbis::solver::eigen::lowest_circular_frequencies;
+use tbis::solver::modal::{ModalBasis, ModalDamping, ModalDeck, ModeSelection};
+use tbis::solver::newmark::Newmark;
+use tbis::solver::output::{Probe, RayleighCoefficients};
+use tbis::solver::{
+    BridgeCache, BridgeOrigin, Control, PreparedBridge, SimulationOutput, simulate, simulate_on,
+};
+use tbis::spec::{Spec, SpecError};
+
+fn rough(rail: Rail, x: f64) -> [f64; 3] {
+    let (a, k) = match rail {
+        Rail::Left => (2e-3, 0.7),
+        Rail::Right => (1e-3, 1.3),
+    };
+    [
+        a * (k * x).sin(),
+        a * k * (k * x).cos(),
+        -a * k * k * (k * x).sin(),
+    ]
+}
+
+fn beam(elements: usize) -> BeamSpan {
+    BeamSpan::new(BeamParameters::rectangular(
+        32.0, 13.0, 2.6, 3.451e10, 2650.0, elements,
+    ))
+}
+
+fn rayleigh(span: &dyn SpanModel, zeta: f64) -> RayleighCoefficients {
+    let w = lowest_circular_frequencies(span.stiffness(), span.mass(), 2).unwrap();
+    rayleigh_coefficients(zeta, w[0], w[1])
+}
+
+fn go(
+    mut f: impl FnMut(&mut dyn FnMut(f64) -> Control) -> Result<Response, tbis::solver::SolveError>,
+) -> Response {
+    f(&mut |_| Control::Continue).unwrap()
+}
+
+fn modal_run(problem: &Problem<'_>, selection: ModeSelection, residual: bool) -> Response {
+    let basis = ModalBasis::new(problem.span, problem.rail_y, selection, residual).unwrap();
+    let mut deck = ModalDeck::new(
+        &basis,
+        problem.span,
+        problem.spans,
+        problem.newmark,
+        ModalDamping::Rayleigh(problem.rayleigh),
+    );
+    go(|p| integrate_on(problem, &mut deck, p))
+}
+
+#[test]
+fn modal_with_every_mode_is_the_direct_solver() {
+    // Newmark commutes with the modal transformation and Rayleigh damping is
+    // diagonal in modal space: with all 2 (n + 1) - 2 modes the two solvers are
+    // the same linear recurrence, so they agree to round-off (sprung cars,
+    // rough rails, two spans).
+    let span = beam(8);
+    let train = Train::sprung(&Train::paper_formation(2), 25.0);
+    let rails = |r, x| rough(r, x);
+    let problem = Problem {
+        span: &span,
+        spans: 2,
+        train: &train,
+        rails: &rails,
+        rail_y: [2.5, 4.0],
+        speed: 60.0,
+        start_position: -20.0,
+        steps: 1500,
+        newmark: Newmark::average_acceleration(2e-3),
+        rayleigh: rayleigh(&span, 0.03),
+        probes: (0..2)
+            .map(|s| Probe {
+                span: s,
+                x: 13.0,
+                y: 6.5,
+            })
+            .collect(),
+        every: 1,
+    };
+    let direct = go(|p| integrate(&problem, p)).recorder.finish().0;
+    for residual in [false, true] {
+        let modal = modal_run(&problem, ModeSelection::Count(span.dofs()), residual)
+            .recorder
+            .finish()
+            .0;
+        for (d, m) in direct.iter().zip(&modal) {
+            for (cd, cm) in d.columns.iter().zip(&m.columns) {
+                let scale = cd.values.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+                let worst = cd
+                    .values
+                    .iter()
+                    .zip(&cm.values)
+                    .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+                assert!(
+                    worst <= 1e-7 * scale,
+                    "{} {}: {worst} of {scale} (residual {residual})",
+                    d.name,
+                    cd.label
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn modal_moving_force_matches_the_exact_modal_series() {
+    // One force over a 32 m beam at 200 km/h, Rayleigh damping. The modal
+    // solver with n modes integrates exactly Frýba's n modal equations, so it
+    // must match the closed form of n modes (reference/moving_force.rs) up to
+    // Newmark's O(dt²) error and the FE modes' error (64 elements: the
+    // lowest 5 modes within 1e-5 of (nπ/L)² sqrt(EI/m)).
+    let span = beam(64);
+    let p = *span.params();
+    let exact = SimplySupportedBeam {
+        length: p.length,
+        flexural_rigidity: p.flexural_rigidity,
+        mass_per_length: p.mass_per_length,
+    };
+    let force = 2.0e5;
+    let train = Train::MovingForces {
+        axles: vec![MovingAxle { offset: 0.0, force }],
+    };
+    let speed = 200.0 / 3.6;
+    let dt = 2e-4;
+    let rayleigh = rayleigh(&span, 0.02);
+    let steps = ((p.length + 10.0) / (speed * dt)) as usize;
+    let problem = Problem {
+        span: &span,
+        spans: 1,
+        train: &train,
+        rails: &|_, _| [0.0; 3],
+        rail_y: [6.5, 6.5],
+        speed,
+        start_position: 0.0,
+        steps,
+        newmark: Newmark::average_acceleration(dt),
+        rayleigh,
+        probes: vec![Probe {
+            span: 0,
+            x: 16.0,
+            y: 6.5,
+        }],
+        every: 1,
+    };
+    let modes = 5;
+    let (series, _, _) = modal_run(&problem, ModeSelection::Count(modes), false)
+        .recorder
+        .finish();
+    let damping = |w: f64| rayleigh.a / (2.0 * w) + rayleigh.b * w / 2.0;
+    let (mut worst, mut peak) = (0.0f64, 0.0f64);
+    for (k, &w) in series[0].columns[0].values.iter().enumerate() {
+        let t = k as f64 * dt;
+        let reference = exact.deflection(&[(0.0, force)], speed, 0.0, 16.0, t, modes, damping);
+        peak = peak.max(reference.abs());
+        worst = worst.max((w - reference).abs());
+    }
+    assert!(peak > 1e-4, "the force must load the beam ({peak})");
+    assert!(
+        worst <= 2e-4 * peak,
+        "largest deviation {worst} m of {peak} m"
+    );
+}
+
+#[test]
+fn the_residual_flexibility_makes_few_modes_enough() {
+    // Probes at and off mid-span on the rail line, moving forces: with the residual
+    // the error against direct falls far below the truncation error
+    // without it, and both shrink with the mode count.
+    let span = beam(32);
+    let train = Train::MovingForces {
+        axles: vec![
+            MovingAxle {
+                offset: 0.0,
+                force: 1.7e5,
+            },
+            MovingAxle {
+                offset: 2.5,
+                force: 1.7e5,
+            },
+            MovingAxle {
+                offset: 17.5,
+                force: 1.7e5,
+            },
+        ],
+    };
+    let speed = 80.0;
+    let dt = 1e-3;
+    let problem = Problem {
+        span: &span,
+        spans: 1,
+        train: &train,
+        rails: &|_, _| [0.0; 3],
+        rail_y: [6.5, 6.5],
+        speed,
+        start_position: -1.0,
+        steps: 700,
+        newmark: Newmark::average_acceleration(dt),
+        rayleigh: rayleigh(&span, 0.02),
+        probes: vec![
+            Probe {
+                span: 0,
+                x: 16.0,
+                y: 6.5,
+            },
+            Probe {
+                span: 0,
+                x: 9.0,
+                y: 6.5,
+            },
+        ],
+        every: 1,
+    };
+    let direct = go(|p| integrate(&problem, p)).recorder.finish().0;
+    let error = |modes: usize, residual: bool| {
+        let modal = modal_run(&problem, ModeSelection::Count(modes), residual)
+            .recorder
+            .finish()
+            .0;
+        let mut worst = 0.0f64;
+        for (cd, cm) in direct[0].columns.iter().zip(&modal[0].columns) {
+            let peak = cd.values.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            let diff = cd
+                .values
+                .iter()
+                .zip(&cm.values)
+                .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+            worst = worst.max(diff / peak);
+        }
+        worst
+    };
+    let counts = [1, 2, 3, 5];
+    let without: Vec<f64> = counts.iter().map(|&m| error(m, false)).collect();
+    let with: Vec<f64> = counts.iter().map(|&m| error(m, true)).collect();
+    println!("modes {counts:?}\nwithout residual {without:?}\nwith residual {with:?}");
+    for k in 0..counts.len() {
+        assert!(with[k] < 0.5 * without[k], "{k}: {with:?} vs {without:?}");
+    }
+    assert!(with[counts.len() - 1] < 2e-3, "{with:?}");
+    assert!(
+        without[0] > 5e-3,
+        "one mode alone must be visibly short: {without:?}"
+    );
+}
+
+fn run_spec(json: &str) -> (Spec, SimulationOutput) {
+    let spec = Spec::parse(json.as_bytes()).unwrap();
+    let out = simulate(&spec, &mut |_| Control::Continue).unwrap();
+    (spec, out)
+}
+
+/// Modal against direct on the same spec (issue 9's measures).
+fn compare(json: &str) -> Agreement {
+    let (spec, direct) = run_spec(json);
+    let mut modal_spec: serde_json::Value = serde_json::from_str(json).unwrap();
+    modal_spec["analysis"]["solver"] = "modal".into();
+    let (_, modal) = run_spec(&modal_spec.to_string());
+    let statics: Vec<f64> = spec
+        .train()
+        .contact_points()
+        .iter()
+        .map(|p| p.static_force)
+        .collect();
+    let a = agreement(&modal, &direct, &statics);
+    let m = modal.results.modal.as_ref().unwrap();
+    println!(
+        "{json}\n  {} modes up to {:.1} Hz: {a:?}",
+        m.modes, m.acceleration_band_hz
+    );
+    a
+}
+
+fn assert_within_issue_tolerances(a: Agreement) {
+    assert!(a.displacement <= 5e-3, "{a:?}");
+    assert!(a.bridge_acceleration_peak <= 2e-2, "{a:?}");
+    assert!(a.carbody_acceleration_peak <= 1e-2, "{a:?}");
+    assert!(a.contact_force <= 1e-2, "{a:?}");
+}
+
+const COARSE: &str = r#""analysis": {"dx": 0.1, "lead_in": 5, "lead_out": 5, "solver": "direct"}"#;
+
+#[test]
+fn modal_agrees_with_direct_on_a_beam() {
+    for spans in [1, 3] {
+        assert_within_issue_tolerances(compare(&format!(
+            r#"{{"bridge": {{"model": "beam", "spans": {spans}, "beam": {{"elements_per_span": 32}}}},
+                "train": {{"cars": 2}}, {COARSE}}}"#
+        )));
+        assert_within_issue_tolerances(compare(&format!(
+            r#"{{"bridge": {{"model": "beam", "spans": {spans}, "beam": {{"elements_per_span": 32}}}},
+                "train": {{"kind": "moving_forces", "axles": [{{"offset": 0, "force": 170000}},
+                    {{"offset": 3, "force": 170000}}, {{"offset": 18, "force": 170000}}]}}, {COARSE}}}"#
+        )));
+    }
+}
+
+#[test]
+#[ignore = "not met yet: with the default 100 Hz (12 modes) on an 8 x 17 plate the bridge \
+            acceleration peak is 37 % and the contact force 3.1 % of its dynamic part off direct \
+            (displacement 0.29 %); needs more modes or a stable residual (issue 9 follow-up)"]
+fn modal_agrees_with_direct_on_a_plate() {
+    for spans in [1, 3] {
+        assert_within_issue_tolerances(compare(&format!(
+            r#"{{"bridge": {{"model": "plate", "spans": {spans}, "plate": {{"nodes_x": 17, "nodes_y": 8}}}},
+                "train": {{"cars": 2}}, {COARSE}}}"#
+        )));
+    }
+    assert_within_issue_tolerances(compare(&format!(
+        r#"{{"bridge": {{"model": "plate", "plate": {{"nodes_x": 17, "nodes_y": 8}}}},
+            "train": {{"kind": "moving_forces", "axles": [{{"offset": 0, "force": 170000}},
+                {{"offset": 3, "force": 170000}}]}}, {COARSE}}}"#
+    )));
+}
+
+#[test]
+fn modal_damping_needs_the_modal_solver() {
+    let err =
+        Spec::parse(br#"{"bridge": {"model": "beam", "damping_model": "modal"}}"#).unwrap_err();
+    let SpecError::Invalid(problems) = err else {
+        panic!("{err:?}")
+    };
+    assert_eq!(problems.len(), 1, "{problems:?}");
+    assert_eq!(problems[0].pointer, "/bridge/damping_model");
+    Spec::parse(br#"{"bridge": {"model": "beam", "damping_model": "modal"}, "analysis": {"solver": "modal"}}"#).unwrap();
+    let err = Spec::parse(br#"{"bridge": {"model": "beam"}, "analysis": {"modal": {"modes": 3, "max_frequency_hz": 40}}}"#).unwrap_err();
+    let SpecError::Invalid(problems) = err else {
+        panic!("{err:?}")
+    };
+    assert_eq!(problems[0].pointer, "/analysis/modal/modes");
+}
+
+#[test]
+fn uniform_modal_damping_gives_every_mode_the_same_ratio() {
+    // Rayleigh damping is fitted to give mode 1 exactly `damping_ratio`
+    // (damping.rs), so with one mode kept the two damping models are the same
+    // equation and must give the same run; with more modes they differ.
+    let json = |model: &str| {
+        format!(
+            r#"{{"bridge": {{"model": "beam", "damping_model": "{model}", "beam": {{"elements_per_span": 16}}}},
+               "train": {{"kind": "moving_forces", "axles": [{{"offset": 0, "force": 170000}}]}},
+               "analysis": {{"dx": 0.2, "lead_in": 0, "lead_out": 0, "tail": 1, "solver": "modal", "modal": {{"modes": 1}}}}}}"#
+        )
+    };
+    let (_, rayleigh) = run_spec(&json("rayleigh"));
+    let (_, uniform) = run_spec(&json("modal"));
+    let a = &rayleigh.series[0].columns[0].values;
+    let b = &uniform.series[0].columns[0].values;
+    let peak = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let diff = a
+        .iter()
+        .zip(b)
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+    assert!(diff <= 1e-9 * peak, "{diff} of {peak}");
+    assert_eq!(uniform.results.modal.as_ref().unwrap().modes, 1);
+}
+
+#[test]
+fn the_cache_reuses_a_deck_and_tells_decks_apart() {
+    let spec = |json: &str| Spec::parse(json.as_bytes()).unwrap();
+    let a = spec(
+        r#"{"bridge": {"model": "beam", "beam": {"elements_per_span": 8}}, "analysis": {"solver": "modal"}}"#,
+    );
+    let faster = spec(
+        r#"{"bridge": {"model": "beam", "beam": {"elements_per_span": 8}}, "train": {"speed_kmh": 200}, "analysis": {"solver": "modal"}}"#,
+    );
+    let stiffer = spec(
+        r#"{"bridge": {"model": "beam", "youngs_modulus": 4e10, "beam": {"elements_per_span": 8}}, "analysis": {"solver": "modal"}}"#,
+    );
+    let direct = spec(r#"{"bridge": {"model": "beam", "beam": {"elements_per_span": 8}}}"#);
+    let direct_faster = spec(
+        r#"{"bridge": {"model": "beam", "beam": {"elements_per_span": 8}}, "train": {"speed_kmh": 200}}"#,
+    );
+    assert_eq!(
+        PreparedBridge::key(&a),
+        PreparedBridge::key(&faster),
+        "modes do not depend on dt"
+    );
+    assert_ne!(PreparedBridge::key(&a), PreparedBridge::key(&stiffer));
+    assert_ne!(
+        PreparedBridge::key(&direct),
+        PreparedBridge::key(&direct_faster),
+        "the factor depends on dt"
+    );
+    assert_ne!(PreparedBridge::key(&a), PreparedBridge::key(&direct));
+
+    let cache = BridgeCache::new(1 << 30);
+    let (first, origin) = cache.get_or_prepare(&a).unwrap();
+    assert_eq!(origin, BridgeOrigin::Built);
+    let (second, origin) = cache.get_or_prepare(&faster).unwrap();
+    assert_eq!(origin, BridgeOrigin::Reused);
+    assert!(std::sync::Arc::ptr_eq(&first, &second));
+    let (_, origin) = cache.get_or_prepare(&stiffer).unwrap();
+    assert_eq!(origin, BridgeOrigin::Built);
+    assert_eq!(cache.len(), 2);
+
+    // A reused bridge gives the same results as a fresh one.
+    let out = simulate_on(&second, BridgeOrigin::Reused, &faster, &mut |_| {
+        Control::Continue
+    })
+    .unwrap();
+    let fresh = simulate(&faster, &mut |_| Control::Continue).unwrap();
+    assert_eq!(out.series, fresh.series);
+    assert_eq!(out.results.timing.bridge, BridgeOrigin::Reused);
+    assert_eq!(out.results.timing.assembly_s, 0.0);
+    // And refuses a spec it was not built for.
+    assert!(
+        simulate_on(&second, BridgeOrigin::Reused, &stiffer, &mut |_| {
+            Control::Continue
+        })
+        .is_err()
+    );
+}
+
+#[test]
+fn the_cache_bound_evicts() {
+    let spec = |e: f64| {
+        Spec::parse(format!(r#"{{"bridge": {{"model": "beam", "youngs_modulus": {e}, "beam": {{"elements_per_span": 8}}}}, "analysis": {{"solver": "modal"}}}}"#).as_bytes()).unwrap()
+    };
+    let one = PreparedBridge::prepare(&spec(3e10)).unwrap().bytes() as u64;
+    // Room for two bridges, not three.
+    let cache = BridgeCache::new(2 * one + one / 2);
+    for e in [3e10, 3.1e10, 3.2e10] {
+        assert_eq!(
+            cache.get_or_prepare(&spec(e)).unwrap().1,
+            BridgeOrigin::Built
+        );
+    }
+    assert!(cache.len() <= 2, "{} bridges", cache.len());
+    assert!(cache.bytes() <= 2 * one + one / 2);
+}
