@@ -224,15 +224,14 @@ impl DeckResponse for DirectDeck<'_> {
 
     /// `x_b = x_b0 + Z N^T net`, span by span.
     fn apply(&mut self, net: &[f64]) {
-        let n = self.bound.len();
-        for i in 0..n {
+        for (i, &net_i) in net.iter().enumerate().take(self.bound.len()) {
             let span = self.bound[i].span;
             for &(dof, value) in &self.bound[i].row {
                 let b = self.ops.band.column(dof).expect("checked by bind");
                 if self.band_load[b] == 0.0 {
                     self.touched.push(b);
                 }
-                self.band_load[b] += value * net[i];
+                self.band_load[b] += value * net_i;
             }
             if self.bound[i + 1..].iter().all(|d| d.span != span) {
                 let range = self.span_range(span);

@@ -6,8 +6,8 @@
 //! `q_i'' + c_i q_i' + ω_i² q_i = φ_i^T f`, with `c_i = a + b ω_i²` for
 //! Rayleigh damping `C = a M + b K` (diagonal in modal space) or `c_i = 2 ζ
 //! ω_i` for the same ratio in every mode (EN 1991-2 Table 6.6). The same
-//! Newmark rule per mode gives `q_new = q_0 + h_i φ_i^T f`, `h_i = 1 / (ω_i²
-//! + a0 + a1 c_i)`, `q_0 = h_i (p_i + c_i r_i)` from the inertia and damping
+//! Newmark rule per mode gives `q_new = q_0 + h_i φ_i^T f`,
+//! `h_i = 1 / (ω_i² + a0 + a1 c_i)`, `q_0 = h_i (p_i + c_i r_i)` from the inertia and damping
 //! histories `p, r` of the mode: with every mode kept this is the direct
 //! solver exactly (Newmark commutes with the modal transformation).
 //!
