@@ -7,13 +7,14 @@ info:
     progress, read its results. All quantities are SI except `speed_kmh`.
     Errors are `application/problem+json` (RFC 9457); a spec that fails
     validation carries an `errors` list of JSON Pointers into the submitted
-    document. Human-readable contract: API.md.
+    document. The model behind the numbers: docs/MODEL.md.
 servers:
   - url: http://127.0.0.1:8080
 tags:
   - name: jobs
   - name: results
   - name: plots
+  - name: trains
   - name: page
   - name: service
 paths:
@@ -25,7 +26,10 @@ paths:
       description: |
         The spec is validated at once; every default is filled in and the
         normalised spec is what the job runs (see `spec` in the response).
-        Unknown fields are an error.
+        Unknown fields are an error. The body must be sent as
+        `application/json` (any other type, `+json` types included, is a
+        415): a web page cannot send that cross-origin without a CORS
+        preflight, so no page a user visits can queue jobs.
       requestBody:
         required: true
         content:
@@ -46,6 +50,7 @@ paths:
               schema: { $ref: '#/components/schemas/Job' }
         '400': { $ref: '#/components/responses/BadRequest' }
         '413': { $ref: '#/components/responses/PayloadTooLarge' }
+        '415': { $ref: '#/components/responses/UnsupportedMediaType' }
         '422': { $ref: '#/components/responses/Unprocessable' }
         '500': { $ref: '#/components/responses/Internal' }
     get:
@@ -70,6 +75,7 @@ paths:
           content:
             application/json:
               schema: { $ref: '#/components/schemas/JobList' }
+        '400': { $ref: '#/components/responses/BadRequest' }
         '422': { $ref: '#/components/responses/Unprocessable' }
         '500': { $ref: '#/components/responses/Internal' }
   /v1/jobs/{id}:
@@ -123,6 +129,47 @@ paths:
         '404': { $ref: '#/components/responses/NotFound' }
         '409': { $ref: '#/components/responses/Conflict' }
         '500': { $ref: '#/components/responses/Internal' }
+  /v1/jobs/{id}/events:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    get:
+      tags: [jobs]
+      operationId: jobEvents
+      summary: The job's status and progress, live (server-sent events)
+      description: |
+        A `text/event-stream`. Each event's `data` is the JSON object
+        `{"status": ..., "progress": ...}` (as in the job resource).
+
+        - `progress`: sent whenever the status or progress changed, at most
+          four times a second; the first one is the state at connection.
+        - `status`: sent once the job has succeeded, failed or been
+          cancelled; then the stream ends.
+        - Comment lines (`:`) keep an idle connection open (every 15 s).
+        - Event ids rise with every change of the job. A client that
+          reconnects with `Last-Event-ID` gets only what changed since; if it
+          already saw the final state the stream ends at once.
+
+        It works whichever process runs the job (the API process reads the
+        database), on SQLite and on PostgreSQL.
+      parameters:
+        - name: Last-Event-ID
+          in: header
+          required: false
+          description: The id of the last event received (a reconnecting client).
+          schema: { type: string }
+      responses:
+        '200':
+          description: The event stream.
+          content:
+            text/event-stream:
+              schema:
+                type: string
+                description: |
+                  Server-sent events, for example
+                  `event: progress`, `id: 7`, `data: {"status":"running","progress":0.42}`.
+        '400': { $ref: '#/components/responses/BadRequest' }
+        '404': { $ref: '#/components/responses/NotFound' }
+        '500': { $ref: '#/components/responses/Internal' }
   /v1/jobs/{id}/results:
     parameters:
       - $ref: '#/components/parameters/JobId'
@@ -160,6 +207,7 @@ paths:
       parameters:
         - name: format
           in: query
+          description: In any case (`CSV` is `csv`).
           schema: { type: string, enum: [json, csv], default: json }
         - name: every
           in: query
@@ -208,12 +256,14 @@ paths:
     get:
       tags: [plots]
       operationId: plotEnvelope
-      summary: Envelopes across the width at mid-span, as SVG
+      summary: Envelopes of span 0 (across the width of a plate, along a beam), as SVG
       description: |
         Two panels, displacement above acceleration: the maximum and the
-        minimum over time of each probe on the fullest line across the
-        width of span 0 (the mid-span line for the default probes),
-        against the probe's `y`. Titled with the job's name (or id).
+        minimum over time of each probe of span 0. A plate: the probes on
+        the fullest line across the width (the mid-span line for the
+        default probes), against the probe's `y`. A beam, which has no
+        width: the probes along the span against `x`, through zero at both
+        supports. Titled with the job's name (or id).
       responses:
         '200': { $ref: '#/components/responses/Svg' }
         '400': { $ref: '#/components/responses/BadRequest' }
@@ -264,6 +314,8 @@ paths:
         One curve (`<path class="series">`) per chosen column against time,
         the vertical axis titled with the series' quantity and unit, a
         legend of the column labels, titled with the job's name (or id).
+        A series without columns (`carbody_acceleration` of a moving-force
+        train) has nothing to draw: a 422 `unplottable` problem.
       parameters:
         - name: columns
           in: query
@@ -279,11 +331,45 @@ paths:
         '409': { $ref: '#/components/responses/Conflict' }
         '422': { $ref: '#/components/responses/Unprocessable' }
         '500': { $ref: '#/components/responses/Internal' }
+  /v1/trains:
+    get:
+      tags: [trains]
+      operationId: listTrains
+      summary: The train presets
+      responses:
+        '200':
+          description: Every preset, in order.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [trains]
+                properties:
+                  trains:
+                    type: array
+                    items: { $ref: '#/components/schemas/TrainPresetSummary' }
+  /v1/trains/{name}:
+    parameters:
+      - name: name
+        in: path
+        required: true
+        schema: { type: string }
+    get:
+      tags: [trains]
+      operationId: getTrain
+      summary: One train preset in full
+      responses:
+        '200':
+          description: The preset.
+          content:
+            application/json:
+              schema: { $ref: '#/components/schemas/TrainPreset' }
+        '404': { $ref: '#/components/responses/NotFound' }
   /healthz:
     get:
       tags: [service]
       operationId: health
-      summary: 200 when the store answers
+      summary: 200 when the store answers, with its size and the queue's depth
       responses:
         '200':
           description: Healthy.
@@ -291,9 +377,29 @@ paths:
             application/json:
               schema:
                 type: object
-                required: [status]
+                required: [status, database, queue]
                 properties:
                   status: { type: string, enum: [ok] }
+                  database:
+                    type: object
+                    required: [backend, size_bytes]
+                    properties:
+                      backend: { type: string, enum: [sqlite, postgres] }
+                      size_bytes:
+                        type: integer
+                        minimum: 0
+                        description: |
+                          Bytes the database takes: SQLite `page_count *
+                          page_size` (free pages included: SQLite reuses them,
+                          the file does not shrink), PostgreSQL
+                          `pg_database_size`. Finished jobs can be deleted
+                          after some days with `--retention-days`.
+                  queue:
+                    type: object
+                    required: [queued, running]
+                    properties:
+                      queued: { type: integer, minimum: 0, description: Jobs waiting for a worker. }
+                      running: { type: integer, minimum: 0, description: Jobs held by a worker (under a lease). }
         '503': { $ref: '#/components/responses/Unavailable' }
   /openapi.yaml:
     get:
@@ -367,7 +473,10 @@ components:
         image/svg+xml:
           schema: { type: string }
     BadRequest:
-      description: Malformed JSON body or malformed path parameter.
+      description: |
+        Malformed JSON body, malformed path parameter, or a query parameter
+        the operation does not take or given twice (unknown parameters are
+        refused, not ignored).
       content:
         application/problem+json:
           schema: { $ref: '#/components/schemas/Problem' }
@@ -384,6 +493,11 @@ components:
       content:
         application/problem+json:
           schema: { $ref: '#/components/schemas/Problem' }
+    UnsupportedMediaType:
+      description: A body not sent as `application/json`.
+      content:
+        application/problem+json:
+          schema: { $ref: '#/components/schemas/Problem' }
     PayloadTooLarge:
       description: Body larger than the server's limit (8 MiB by default).
       content:
@@ -391,8 +505,8 @@ components:
           schema: { $ref: '#/components/schemas/Problem' }
     Unprocessable:
       description: |
-        A well-formed spec that fails validation (with `errors`), a bad
-        query parameter (an unknown plot column, a time window that is not
+        A well-formed spec that fails validation (with `errors`), a query
+        parameter value that does not parse or is out of range (an unknown plot column, a time window that is not
         an interval or holds no samples), or a plot the job's results
         cannot give (an acceleration map of a beam job).
       content:
@@ -439,7 +553,7 @@ components:
         detail: { type: string }
     Job:
       type: object
-      required: [id, status, progress, created_at, started_at, finished_at, attempts, cancel_requested, error, spec]
+      required: [id, status, progress, created_at, started_at, finished_at, attempts, cancel_requested, error, spec, warnings]
       properties:
         id: { type: string, format: uuid }
         name: { type: string, description: 'spec.name, when given' }
@@ -451,13 +565,14 @@ components:
         attempts:
           type: integer
           minimum: 0
-          description: Claims so far (more than one after a restart interrupted a run; 3 interrupted runs fail the job).
+          description: Claims so far (more than one after a worker died while running it and its lease expired; 3 such claims fail the job).
         cancel_requested: { type: boolean }
         error: { $ref: '#/components/schemas/JobError' }
-        spec:
-          type: object
-          description: The spec as run, every default filled in.
-          additionalProperties: true
+        spec: { $ref: '#/components/schemas/SpecAsRun' }
+        warnings:
+          type: array
+          description: Values of the spec that run but are outside engineering ranges (the same list as the results').
+          items: { $ref: '#/components/schemas/Warning' }
     JobSummary:
       type: object
       description: A job in a list (the job resource without `spec`).
@@ -483,177 +598,431 @@ components:
         next_cursor: { type: string, nullable: true }
     JobSpec:
       type: object
-      description: The job document (API.md, "Job spec"). Everything but `bridge.model` has a default.
+      description: |
+        The job document (API.md, "Job spec"). Everything but `bridge.model`
+        has a default (`default` of each field: the paper's numerical
+        example); `x-unit` is each quantity's unit, `minimum`/`maximum` the
+        range validation accepts (a value outside is a 422 with a pointer).
+        Values inside the range but outside engineering practice run with
+        `warnings` on the job. Objects only: an array in place of an object
+        is a 422.
       required: [bridge]
       additionalProperties: false
       properties:
-        name: { type: string }
-        bridge:
+        name: { type: string, maxLength: 200, description: A label for the job. }
+        bridge: { $ref: '#/components/schemas/Bridge' }
+        track: { $ref: '#/components/schemas/Track' }
+        train: { $ref: '#/components/schemas/Train' }
+        irregularity: { $ref: '#/components/schemas/Irregularity' }
+        analysis: { $ref: '#/components/schemas/Analysis' }
+        outputs: { $ref: '#/components/schemas/Outputs' }
+        sweep: { $ref: '#/components/schemas/Sweep' }
+        design: { $ref: '#/components/schemas/Design' }
+    SpecAsRun:
+      description: |
+        The spec a job runs: its JobSpec with every default filled in and
+        normalised (`bridge.thickness` set and `width_thickness_ratio`
+        absent, `train.cars` an explicit list of cars with every parameter,
+        `analysis.dt` set and `dx` absent (a sweep keeps `dx`), moving-force
+        axles sorted by offset, a preset expanded). Submitting it again runs
+        the same job.
+      allOf:
+        - $ref: '#/components/schemas/JobSpec'
+    Bridge:
+      type: object
+      description: '`spans` identical simply supported spans.'
+      required: [model]
+      additionalProperties: false
+      properties:
+        model: { type: string, enum: [plate, beam], description: 'Reissner–Mindlin RPIM plate or Euler–Bernoulli beam.' }
+        spans: { type: integer, minimum: 1, maximum: 10, default: 1 }
+        span_length: { type: number, exclusiveMinimum: true, minimum: 0, default: 32, x-unit: m }
+        width: { type: number, exclusiveMinimum: true, minimum: 0, default: 13, x-unit: m }
+        thickness:
+          type: number
+          exclusiveMinimum: true
+          minimum: 0
+          default: 2.6
+          x-unit: m
+          description: Deck thickness; give it or `width_thickness_ratio`, not both.
+        width_thickness_ratio:
+          type: number
+          exclusiveMinimum: true
+          minimum: 0
+          description: '`width / thickness`, instead of `thickness`.'
+        youngs_modulus:
+          type: number
+          minimum: 1000000
+          default: 34510000000
+          x-unit: Pa
+          description: Below 1e6 Pa is refused as a modulus in GPa or MPa typed as Pa.
+        poisson_ratio: { type: number, minimum: 0, maximum: 0.5, exclusiveMaximum: true, default: 0.2 }
+        density:
+          type: number
+          minimum: 10
+          default: 2650
+          x-unit: kg/m^3
+          description: Below 10 kg/m^3 is refused as a density in t/m^3 typed as kg/m^3.
+        damping_ratio:
+          type: number
+          minimum: 0
+          maximum: 1
+          exclusiveMaximum: true
+          default: 0.05
+          description: Damping ratio; where it applies is `damping_model`.
+        damping_model:
+          type: string
+          enum: [rayleigh, modal]
+          default: rayleigh
+          description: '`rayleigh`: `C = a M + b K` with `damping_ratio` at the two lowest modes (both solvers). `modal`: `damping_ratio` in every mode, as EN 1991-2 Table 6.6 prescribes; only with `analysis.solver: modal` (422 with `direct`, which has no such damping matrix).'
+        plate: { $ref: '#/components/schemas/PlateDiscretisation' }
+        beam: { $ref: '#/components/schemas/BeamDiscretisation' }
+    PlateDiscretisation:
+      type: object
+      description: 'The RPIM plate: nodes_x * nodes_y <= 10000 nodes per span.'
+      additionalProperties: false
+      properties:
+        nodes_x: { type: integer, minimum: 4, default: 65, description: Nodes along the span. }
+        nodes_y: { type: integer, minimum: 3, default: 27, description: Nodes across the width. }
+        support_factor: { type: number, minimum: 1.5, maximum: 4, default: 2.4, description: Support half-size in nodal spacings. }
+        rbf_alpha: { type: number, exclusiveMinimum: true, minimum: 0, default: 1 }
+        rbf_q: { type: number, exclusiveMinimum: true, minimum: 0, default: 1.03, description: Not an integer. }
+        gauss_points: { type: integer, minimum: 1, maximum: 8, default: 4, description: Per direction per background cell. }
+        shear_integration:
+          type: string
+          enum: [full, reduced]
+          default: full
+          description: '`reduced`: the shear term with one Gauss point per background cell (bending keeps gauss_points, which must then be >= 2), against shear locking of thin decks.'
+    BeamDiscretisation:
+      type: object
+      additionalProperties: false
+      properties:
+        elements_per_span: { type: integer, minimum: 2, maximum: 2000, default: 64, description: Hermite elements. }
+    Track:
+      type: object
+      additionalProperties: false
+      properties:
+        rail_y:
+          type: array
+          description: Lateral positions of the left and right contact lines, each in [0, width].
+          minItems: 2
+          maxItems: 2
+          items: { type: number, minimum: 0 }
+          default: [2.5, 4]
+          x-unit: m
+    Train:
+      description: >-
+        `kind`: sprung (the default when absent), moving_forces or preset, with that kind's
+        fields. The spec as run holds a preset expanded into its axles or cars. Not allowed
+        with `sweep`.
+      oneOf:
+        - $ref: '#/components/schemas/SprungTrain'
+        - $ref: '#/components/schemas/MovingForcesTrain'
+        - $ref: '#/components/schemas/PresetTrain'
+    SprungTrain:
+      type: object
+      description: The paper's 6-DOF cars.
+      additionalProperties: false
+      properties:
+        kind: { type: string, enum: [sprung], default: sprung }
+        cars:
+          description: A paper formation by count (motor + trailers + motor; one motor car for 1), or a list of cars.
+          default: 4
+          oneOf:
+            - type: integer
+              minimum: 1
+              maximum: 30
+            - type: array
+              minItems: 1
+              maxItems: 30
+              items: { $ref: '#/components/schemas/Car' }
+        car_length:
+          type: number
+          exclusiveMinimum: true
+          minimum: 0
+          default: 25
+          x-unit: m
+          description: Between the same points of consecutive cars; at least 2 (l_c + l_t) of every car.
+        speed_kmh: { type: number, exclusiveMinimum: true, minimum: 0, maximum: 1000, default: 300, x-unit: km/h }
+    Car:
+      type: object
+      description: A preset (`type`, trailer when absent) with any of its parameters overridden (paper Table 2).
+      additionalProperties: false
+      properties:
+        type: { type: string, enum: [motor, trailer] }
+        m_c: { type: number, exclusiveMinimum: true, minimum: 0, x-unit: kg, description: Carbody mass. }
+        j_c: { type: number, exclusiveMinimum: true, minimum: 0, x-unit: kg m^2, description: Carbody pitch inertia. }
+        m_t: { type: number, exclusiveMinimum: true, minimum: 0, x-unit: kg, description: Bogie mass. }
+        j_t: { type: number, exclusiveMinimum: true, minimum: 0, x-unit: kg m^2, description: Bogie pitch inertia. }
+        m_w: { type: number, exclusiveMinimum: true, minimum: 0, x-unit: kg, description: Wheelset mass. }
+        k_s: { type: number, exclusiveMinimum: true, minimum: 0, x-unit: N/m, description: Secondary suspension stiffness. }
+        c_s: { type: number, minimum: 0, x-unit: N s/m, description: Secondary suspension damping. }
+        k_p: { type: number, exclusiveMinimum: true, minimum: 0, x-unit: N/m, description: Primary suspension stiffness. }
+        c_p: { type: number, minimum: 0, x-unit: N s/m, description: Primary suspension damping. }
+        l_c: { type: number, exclusiveMinimum: true, minimum: 0, x-unit: m, description: Half the bogie spacing. }
+        l_t: { type: number, exclusiveMinimum: true, minimum: 0, x-unit: m, description: Half the wheelbase (< l_c). }
+    MovingForcesTrain:
+      type: object
+      description: Constant axle forces.
+      required: [kind, axles]
+      additionalProperties: false
+      properties:
+        kind: { type: string, enum: [moving_forces] }
+        speed_kmh: { type: number, exclusiveMinimum: true, minimum: 0, maximum: 1000, default: 300, x-unit: km/h }
+        axles:
+          type: array
+          minItems: 1
+          maxItems: 200
+          items: { $ref: '#/components/schemas/Axle' }
+    PresetTrain:
+      type: object
+      description: A train preset (`GET /v1/trains`).
+      required: [kind, name]
+      additionalProperties: false
+      properties:
+        kind: { type: string, enum: [preset] }
+        name:
+          type: string
+          enum: [HSLM-A1, HSLM-A2, HSLM-A3, HSLM-A4, HSLM-A5, HSLM-A6, HSLM-A7, HSLM-A8, HSLM-A9, HSLM-A10, ICE2, Talgo-350, ICE3, Shinkansen-300]
+        speed_kmh: { type: number, exclusiveMinimum: true, minimum: 0, maximum: 1000, default: 300, x-unit: km/h }
+    Axle:
+      type: object
+      required: [offset, force]
+      additionalProperties: false
+      properties:
+        offset: { type: number, minimum: 0, x-unit: m, description: Behind the first axle (the smallest offset is 0). }
+        force: { type: number, x-unit: N, description: Downward. }
+    Irregularity:
+      description: |
+        `kind`: german (the default when absent), none, harmonic or profile,
+        with that kind's fields. Every kind's profile must cover every wheel
+        for the whole run.
+      oneOf:
+        - $ref: '#/components/schemas/GermanIrregularity'
+        - $ref: '#/components/schemas/NoIrregularity'
+        - $ref: '#/components/schemas/HarmonicIrregularity'
+        - $ref: '#/components/schemas/ProfileIrregularity'
+    GermanIrregularity:
+      type: object
+      description: >-
+        The German vertical spectrum S(O) = A_v O_c^2 / ((O^2 + O_r^2)(O^2 + O_c^2))
+        (the published form, with the O_c^2 factor the paper's Eq. 61 omits), low A_v = 4.032e-7,
+        high 1.080e-6, O_r = 0.0206, O_c = 0.8246 rad/m, by the trigonometric series over `bands`
+        equal bands of [omega_min, omega_max]; phases from ChaCha20 (seed_from_u64(seed); stream 0
+        for the left or both rails, 1 for an independent right rail), stable across releases.
+        The profile of `length` m is centred on the bridge.
+      additionalProperties: false
+      properties:
+        kind: { type: string, enum: [german], default: german }
+        level: { type: string, enum: [low, high], default: low }
+        seed: { type: integer, minimum: 0, default: 1 }
+        length: { type: number, exclusiveMinimum: true, minimum: 0, default: 1000, x-unit: m }
+        omega_min: { type: number, exclusiveMinimum: true, minimum: 0, default: 0.05, x-unit: rad/m }
+        omega_max: { type: number, exclusiveMinimum: true, minimum: 0, default: 0.3, x-unit: rad/m, description: Greater than omega_min. }
+        bands: { type: integer, minimum: 1, maximum: 20000, default: 1000 }
+        rails: { type: string, enum: [identical, independent], default: identical }
+        modulation:
+          allOf:
+            - $ref: '#/components/schemas/Modulation'
+          nullable: true
+          description: 'Absent: {c: 0.7, transition: 20} (the fields'' defaults); `null` for none.'
+    NoIrregularity:
+      type: object
+      description: A smooth track.
+      required: [kind]
+      additionalProperties: false
+      properties:
+        kind: { type: string, enum: [none] }
+    HarmonicIrregularity:
+      type: object
+      description: amplitude cos(2 pi x / wavelength + phase) on both rails.
+      required: [kind]
+      additionalProperties: false
+      properties:
+        kind: { type: string, enum: [harmonic] }
+        amplitude: { type: number, minimum: 0, maximum: 0.1, default: 0.001, x-unit: m }
+        wavelength: { type: number, exclusiveMinimum: true, minimum: 0, default: 20, x-unit: m }
+        phase: { type: number, default: 0, x-unit: rad }
+        modulation:
+          allOf:
+            - $ref: '#/components/schemas/Modulation'
+          nullable: true
+          default: null
+    ProfileIrregularity:
+      type: object
+      description: Measured samples values[i] at start + i spacing on both rails, a natural cubic spline between them.
+      required: [kind, values]
+      additionalProperties: false
+      properties:
+        kind: { type: string, enum: [profile] }
+        start: { type: number, default: -200, x-unit: m }
+        spacing: { type: number, exclusiveMinimum: true, minimum: 0, default: 0.25, x-unit: m }
+        values:
+          type: array
+          minItems: 4
+          items: { type: number }
+          x-unit: m
+        modulation:
+          allOf:
+            - $ref: '#/components/schemas/Modulation'
+          nullable: true
+          default: null
+    Modulation:
+      type: object
+      description: 'Paper Eq. (63): sqrt(c) on the bridge, half-sine transitions of `transition` m.'
+      additionalProperties: false
+      properties:
+        c: { type: number, minimum: 0, maximum: 1, default: 0.7 }
+        transition: { type: number, exclusiveMinimum: true, minimum: 0, default: 20, x-unit: m }
+    Analysis:
+      type: object
+      description: The time grid and Newmark's parameters.
+      additionalProperties: false
+      properties:
+        dx:
+          type: number
+          exclusiveMinimum: true
+          minimum: 0
+          default: 0.05
+          x-unit: m
+          description: Distance travelled per step; give it or `dt`, not both.
+        dt: { type: number, exclusiveMinimum: true, minimum: 0, x-unit: s, description: Time step, instead of `dx`. }
+        lead_in: { type: number, minimum: 0, default: 150, x-unit: m, description: Before the bridge, where the first axle starts. }
+        lead_out: { type: number, minimum: 0, default: 150, x-unit: m, description: Past the bridge, where the last axle ends. }
+        tail: { type: number, minimum: 0, default: 0, x-unit: s, description: Free vibration after the lead-out. }
+        newmark_beta:
+          type: number
+          minimum: 0.25
+          maximum: 0.5
+          default: 0.25
+          description: 'In [(gamma + 1/2)^2 / 4, 1/2] (unconditional stability); the minimum is that of gamma = 1/2.'
+        newmark_gamma: { type: number, minimum: 0.5, default: 0.5 }
+        solver:
+          type: string
+          enum: [direct, modal]
+          default: direct
+          description: '`direct`: every bridge DOF integrated, the span''s effective matrix factored once per run (the reference). `modal`: the lowest modes of a span (see `modal`), the modes above dropped (`results.modal.residual_flexibility` says whether their quasi-static flexibility was added; not yet in jobs); bridge accelerations come from the modes kept only (`results.modal.acceleration_band_hz`). Much faster, and its deck is reused across speeds; choose `direct` to check a modal result or when accelerations above the kept band matter.'
+        modal:
           type: object
-          required: [model]
           additionalProperties: false
+          description: Which modes `modal` keeps; at most one field. Neither keeps every mode up to 100 Hz.
           properties:
-            model: { type: string, enum: [plate, beam] }
-            spans: { type: integer, minimum: 1 }
-            span_length: { type: number, description: m }
-            width: { type: number, description: m }
-            thickness: { type: number, description: m; or width_thickness_ratio }
-            width_thickness_ratio: { type: number }
-            youngs_modulus: { type: number, description: Pa }
-            poisson_ratio: { type: number }
-            density: { type: number, description: kg/m^3 }
-            damping_ratio: { type: number }
-            damping_model:
-              type: string
-              enum: [rayleigh, modal]
-              default: rayleigh
-              description: '`rayleigh`: `C = a M + b K` with `damping_ratio` at the two lowest modes (both solvers). `modal`: `damping_ratio` in every mode, as EN 1991-2 Table 6.6 prescribes; only with `analysis.solver: modal` (422 with `direct`, which has no such damping matrix).'
-            plate:
-              type: object
-              additionalProperties: false
-              properties:
-                nodes_x: { type: integer }
-                nodes_y: { type: integer }
-                support_factor: { type: number }
-                rbf_alpha: { type: number }
-                rbf_q: { type: number }
-                gauss_points: { type: integer }
-                shear_integration:
-                  type: string
-                  enum: [full, reduced]
-                  description: '`reduced`: the shear term with one Gauss point per background cell (bending keeps gauss_points), against shear locking of thin decks.'
-            beam:
-              type: object
-              additionalProperties: false
-              properties:
-                elements_per_span: { type: integer }
-        track:
-          type: object
-          additionalProperties: false
-          properties:
-            rail_y:
-              type: array
-              description: Lateral positions of the left and right contact lines, m.
-              minItems: 2
-              maxItems: 2
+            max_frequency_hz: { type: number, exclusiveMinimum: true, minimum: 0, description: 'Every mode up to this frequency (at least the lowest).' }
+            modes: { type: integer, minimum: 1, maximum: 500, description: The lowest this many modes. }
+    Outputs:
+      type: object
+      additionalProperties: false
+      properties:
+        probes:
+          type: array
+          description: Where displacement and acceleration are recorded; absent for the mid-span line of every span.
+          minItems: 1
+          maxItems: 200
+          items: { $ref: '#/components/schemas/Probe' }
+        every: { type: integer, minimum: 1, default: 1, description: Keep every k-th step. }
+    Warning:
+      type: object
+      description: A value that runs but is outside engineering ranges, or a time step too coarse for the deck accelerations.
+      required: [pointer, detail]
+      properties:
+        pointer: { type: string, description: 'JSON Pointer into the spec as run.', example: /bridge/youngs_modulus }
+        detail: { type: string }
+    Sweep:
+      type: object
+      description: >-
+        Every train of `trains` at every speed of `speeds_kmh` (docs/design-check-api.md).
+        Each run is a single-run spec validated as one; size limits count every run
+        (at most 30 trains, 400 speeds, 2,000 runs, 1e11 bridge DOFs x steps in all).
+        Normalised: `speeds_kmh` a list, every train expanded and labelled, `analysis.dx` kept.
+      required: [trains]
+      additionalProperties: false
+      properties:
+        trains:
+          type: array
+          minItems: 1
+          items:
+            type: object
+            description: A train of any kind without `speed_kmh`, and an optional `label` (default the preset name, else `train N`).
+            properties:
+              kind: { type: string, enum: [sprung, moving_forces, preset] }
+              label: { type: string }
+        speeds_kmh:
+          description: km/h; absent with `design`, 144 km/h to 1.2 x line speed in 5 km/h steps.
+          oneOf:
+            - type: array
               items: { type: number }
-        train:
-          type: object
-          description: '`kind: sprung` (default; `cars`, `car_length`, `speed_kmh`) or `kind: moving_forces` (`speed_kmh`, `axles`).'
+            - type: object
+              required: [from, to, step]
+              additionalProperties: false
+              properties:
+                from: { type: number }
+                to: { type: number }
+                step: { type: number }
+    Design:
+      type: object
+      description: >-
+        Inputs of the design check's verdicts (needs `sweep`). Rules and sources:
+        docs/DESIGN-CHECKS.md; a rule set names its edition.
+      required: [line_speed_kmh]
+      additionalProperties: false
+      properties:
+        track:
+          type: string
+          enum: [ballasted, direct_fastening]
+          description: 'Deck acceleration limit 3.5 m/s^2 (ballasted) or 5 m/s^2 (direct fastening, unverified).'
+        line_speed_kmh: { type: number }
+        bridge_type:
+          type: string
+          enum: [steel_composite, prestressed_concrete, reinforced_concrete]
+          description: EN 1991-2 Table 6.6 damping lower bound (reinforced_concrete includes filler beams).
+        edition: { type: string, enum: ['EN 1991-2:2003'] }
+    TrainPresetSummary:
+      type: object
+      required: [name, kind, axle_count, length, total_load, source]
+      properties:
+        name: { type: string }
+        kind: { type: string, enum: [moving_forces, sprung] }
+        axle_count: { type: integer }
+        length: { type: number, description: m, first to last axle }
+        total_load: { type: number, description: N, sum of the static axle loads }
+        source: { type: string }
+    TrainPreset:
+      allOf:
+        - $ref: '#/components/schemas/TrainPresetSummary'
+        - type: object
+          required: [axles]
           properties:
-            kind: { type: string, enum: [sprung, moving_forces] }
-            cars:
-              description: A paper formation by count, or a list of cars.
-              oneOf:
-                - type: integer
-                  minimum: 1
-                - type: array
-                  items:
-                    type: object
-                    additionalProperties: false
-                    properties:
-                      type: { type: string, enum: [motor, trailer] }
-                      m_c: { type: number }
-                      j_c: { type: number }
-                      m_t: { type: number }
-                      j_t: { type: number }
-                      m_w: { type: number }
-                      k_s: { type: number }
-                      c_s: { type: number }
-                      k_p: { type: number }
-                      c_p: { type: number }
-                      l_c: { type: number }
-                      l_t: { type: number }
-            car_length: { type: number }
-            speed_kmh: { type: number }
             axles:
               type: array
+              description: Moving forces as a spec gives them; for sprung presets the derived axle positions and static axle loads.
               items:
                 type: object
                 required: [offset, force]
-                additionalProperties: false
                 properties:
                   offset: { type: number, description: m behind the first axle }
-                  force: { type: number, description: 'N, downward' }
-        irregularity:
-          type: object
-          description: >-
-            `kind`: german (default), none, harmonic or profile, with that kind's fields.
-            `german`: the German vertical spectrum S(O) = A_v O_c^2 / ((O^2 + O_r^2)(O^2 + O_c^2))
-            (the published form, with the O_c^2 factor the paper's Eq. 61 omits), low A_v = 4.032e-7,
-            high 1.080e-6, O_r = 0.0206, O_c = 0.8246 rad/m, by the trigonometric series over `bands`
-            equal bands of [omega_min, omega_max]; phases from ChaCha20 (seed_from_u64(seed); stream 0
-            for the left or both rails, 1 for an independent right rail), stable across releases.
-            The profile of `length` m is centred on the bridge and must cover every wheel for the whole run.
-            `harmonic`: amplitude cos(2 pi x / wavelength + phase). `profile`: samples at start + i spacing,
-            natural cubic spline. `modulation` (Eq. 63): sqrt(c) on the bridge with half-sine transitions
-            of `transition` m; default for german {c: 0.7, transition: 20}, none for the others.
-          properties:
-            kind: { type: string, enum: [german, none, harmonic, profile] }
-            level: { type: string, enum: [low, high] }
-            seed: { type: integer, minimum: 0 }
-            length: { type: number }
-            omega_min: { type: number }
-            omega_max: { type: number }
-            bands: { type: integer }
-            rails: { type: string, enum: [identical, independent] }
-            amplitude: { type: number }
-            wavelength: { type: number }
-            phase: { type: number }
-            start: { type: number }
-            spacing: { type: number }
-            values:
+                  force: { type: number, description: N }
+            coach_length: { type: number, description: 'HSLM-A only: D, m (resonance speeds n0 D / i)' }
+            car_length: { type: number, description: 'sprung only, m' }
+            cars:
               type: array
-              items: { type: number }
-            modulation:
-              type: object
-              nullable: true
-              additionalProperties: false
-              properties:
-                c: { type: number }
-                transition: { type: number }
-        analysis:
-          type: object
-          additionalProperties: false
-          properties:
-            dx: { type: number, description: m per step; or dt }
-            dt: { type: number, description: s }
-            lead_in: { type: number }
-            lead_out: { type: number }
-            tail: { type: number }
-            newmark_beta: { type: number }
-            newmark_gamma: { type: number }
-            solver:
-              type: string
-              enum: [direct, modal]
-              default: direct
-              description: '`direct`: every bridge DOF integrated, the span''s effective matrix factored once per run (the reference). `modal`: the lowest modes of a span (see `modal`), the modes above dropped (`results.modal.residual_flexibility` says whether their quasi-static flexibility was added; not yet in jobs); bridge accelerations come from the modes kept only (`results.modal.acceleration_band_hz`). Much faster, and its deck is reused across speeds; choose `direct` to check a modal result or when accelerations above the kept band matter.'
-            modal:
-              type: object
-              additionalProperties: false
-              description: Which modes `modal` keeps; at most one field. Neither keeps every mode up to 100 Hz.
-              properties:
-                max_frequency_hz: { type: number, exclusiveMinimum: 0, description: 'Every mode up to this frequency (at least the lowest).' }
-                modes: { type: integer, minimum: 1, maximum: 500, description: The lowest this many modes. }
-        outputs:
-          type: object
-          additionalProperties: false
-          properties:
-            probes:
-              type: array
-              items: { $ref: '#/components/schemas/Probe' }
-            every: { type: integer, minimum: 1 }
+              description: sprung only; every parameter of each car, as a spec takes them.
+              items: { type: object }
     Probe:
       type: object
       required: [span, x, y]
+      additionalProperties: false
       properties:
-        span: { type: integer, minimum: 0 }
-        x: { type: number }
-        y: { type: number }
+        span: { type: integer, minimum: 0, description: 'From 0; less than `spans`.' }
+        x: { type: number, minimum: 0, x-unit: m, description: From the start of the span; at most span_length. }
+        y: { type: number, minimum: 0, x-unit: m, description: Across the deck; at most width. }
     ResultsIndex:
       type: object
-      required: [steps, dt, every, frequencies_hz, rayleigh, series, summary, timing]
+      required: [steps, dt, every, frequencies_hz, rayleigh, series, summary, timing, warnings]
       properties:
+        warnings:
+          type: array
+          description: The job's warnings.
+          items: { $ref: '#/components/schemas/Warning' }
         steps: { type: integer }
         dt: { type: number }
         every: { type: integer }
@@ -682,15 +1051,61 @@ components:
           items: { type: string }
         summary:
           type: object
+          description: |
+            Peak values over every step (not only the kept ones). The contact
+            values describe the crossing: a contact point counts while it is
+            on a span; the `_whole_run` values include the lead-in and
+            lead-out.
           additionalProperties: true
           properties:
             min_bridge_displacement: { type: number }
             max_bridge_displacement: { type: number }
             max_abs_bridge_acceleration: { type: number }
             max_abs_carbody_acceleration: { type: number, nullable: true }
-            min_contact_force: { type: number }
-            max_contact_force: { type: number }
-            max_unloading_ratio: { type: number }
+            min_contact_force:
+              type: number
+              description: Smallest contact force (static plus dynamic) of a wheel on the bridge, N.
+            max_contact_force:
+              type: number
+              description: Largest contact force of a wheel on the bridge, N.
+            max_unloading_ratio:
+              type: number
+              description: Largest wheel load reduction (P - Q) / P of a wheel on the bridge.
+            min_contact_force_whole_run:
+              type: number
+              description: Smallest contact force over the whole run, on the bridge or off, N.
+            max_contact_force_whole_run:
+              type: number
+              description: Largest contact force over the whole run, N.
+            max_unloading_ratio_whole_run:
+              type: number
+              description: Largest (P - Q) / P over the whole run.
+            contact_loss:
+              type: object
+              nullable: true
+              description: |
+                Wheel lift-off: some contact force was <= 0 (the linear contact
+                spring then holds the wheel to the rail, so the results past
+                `first_t` overstate the contact). `null` when every wheel
+                stayed on the rail.
+              required: [steps, contacts, first_t, first_contact, first_on_bridge]
+              properties:
+                steps:
+                  type: integer
+                  description: Steps at which at least one contact force was <= 0.
+                contacts:
+                  type: integer
+                  description: Contact points whose force was <= 0 at least once.
+                first_t:
+                  type: number
+                  description: First time a contact force was <= 0, s.
+                first_contact:
+                  type: string
+                  description: That contact point, as labelled in the `contact_force` series.
+                  example: car0 axle3 left
+                first_on_bridge:
+                  type: boolean
+                  description: Whether that contact point was on the bridge then.
         timing:
           type: object
           additionalProperties: true
@@ -754,6 +1169,7 @@ components:
               max_abs_acceleration: { type: number }
         contact:
           type: object
+          description: The contact forces of the wheels on the bridge, as in the summary.
           required: [min_force, max_unloading_ratio]
           properties:
             min_force: { type: number }

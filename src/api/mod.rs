@@ -1,4 +1,4 @@
-//! HTTP only (`API.md`): one router per resource, wire types, and one
+//! HTTP only (`openapi.yaml`): one router per resource, wire types, and one
 //! [`ApiError`] mapped to `application/problem+json`. Handlers are thin:
 //! extract, call [`crate::jobs`], shape the response.
 //!
@@ -6,12 +6,15 @@
 //! that list and the OpenAPI contract test reads it through [`route_table`].
 
 mod error;
+mod events;
 mod extract;
 mod jobs;
 mod meta;
 mod page;
 mod plots;
+mod query;
 mod results;
+mod trains;
 
 use std::time::Duration;
 
@@ -118,10 +121,12 @@ where
 fn routes() -> Vec<Route> {
     [
         jobs::routes(),
+        events::routes(),
         results::routes(),
         plots::routes(),
         meta::routes(),
         page::routes(),
+        trains::routes(),
     ]
     .into_iter()
     .flatten()

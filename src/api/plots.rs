@@ -50,7 +50,8 @@ struct HistoryQuery {
 }
 
 /// `GET /v1/jobs/{id}/plots/{series}.svg?columns=0,2&from=t0&to=t1`: a time
-/// history of one series; a file name without `.svg` is a 404.
+/// history of one series; a file name without `.svg` is a 404, a series
+/// without columns a 422.
 async fn time_history(
     State(state): State<AppState>,
     ApiPath((id, file)): ApiPath<(Uuid, String)>,
@@ -65,6 +66,18 @@ async fn time_history(
         .map(plots::parse_columns)
         .transpose()?;
     let input = state.jobs.plot_series(id, name).await?;
+    // The carbody series of a moving-force train: nothing to draw (422, as
+    // for a map of a beam job), not a failure.
+    if input.data.columns.is_empty() {
+        return Err(ApiError::Unplottable(format!(
+            "series `{name}` of this job has no columns to plot{}",
+            if name == "carbody_acceleration" {
+                " (a moving-force train has no carbodies)"
+            } else {
+                ""
+            }
+        )));
+    }
     let request = HistoryRequest {
         columns: columns.as_deref(),
         window: Window {
@@ -77,14 +90,28 @@ async fn time_history(
 }
 
 /// `GET /v1/jobs/{id}/plots/envelope.svg`: displacement and acceleration
-/// envelopes across the width at mid-span of the first span.
+/// envelopes of the first span, across the width at mid-span (a plate) or
+/// along the span (a beam).
 async fn envelope(
     State(state): State<AppState>,
     ApiPath(id): ApiPath<Uuid>,
 ) -> Result<Response, ApiError> {
     let input = state.jobs.plot_envelopes(id).await?;
-    let request = EnvelopeRequest::new(&input.label);
+    let request = EnvelopeRequest {
+        beam_span_length: beam_span_length(&state.jobs.get(id).await?.spec),
+        ..EnvelopeRequest::new(&input.label)
+    };
     Ok(svg(plots::envelope(&input.data, &request)?))
+}
+
+/// The span length of a beam job's spec as run (stored normalised, so every
+/// field is present); `None` for a plate.
+fn beam_span_length(spec: &str) -> Option<f64> {
+    let spec: serde_json::Value = serde_json::from_str(spec).ok()?;
+    let bridge = spec.get("bridge")?;
+    (bridge.get("model")?.as_str()? == "beam")
+        .then(|| bridge.get("span_length")?.as_f64())
+        .flatten()
 }
 
 /// `GET /v1/jobs/{id}/plots/acceleration_map.svg?from=t0&to=t1`: mid-span

@@ -27,7 +27,7 @@
 //!
 //! Known limit: with sprung cars (wheel masses on the deck) the residual's
 //! Newmark acceleration, fed back through the wheel inertia, grows at the
-//! paper's step sizes when few modes are kept (tests/solver_modal.rs shows
+//! paper's step sizes when few modes are kept (tests/it/solver_modal.rs shows
 //! it on moving forces, where it converges as intended). `PreparedBridge`
 //! therefore builds modal decks without it until the residual's kinematics
 //! are treated quasi-statically (issue 9 follow-up).

@@ -1,4 +1,4 @@
-//! The job document (`API.md`, "Job spec"): serde types with the paper's
+//! The job document (openapi.yaml, `JobSpec`): serde types with the paper's
 //! defaults, parsed and validated once at the edge (`Spec::parse`).
 //!
 //! A `Spec` that `parse` returned is *normalised*: every default is filled in
@@ -12,14 +12,19 @@
 //! Deserialisation alone (`serde_json::from_*`) fills defaults and rejects
 //! unknown fields everywhere but neither normalises nor validates; use
 //! [`Spec::parse`] for a document, [`Spec::validated`] for a spec built in code.
-//! (serde's derived structs also accept a complete positional array in place
-//! of an object; harmless, since every field must then be given in order.)
+//! [`Spec::parse`] takes objects only: serde's positional form of a derived
+//! struct (an array of its fields in order) is refused where it appears.
+//!
+//! A valid spec may still be implausible: [`Spec::warnings`] lists the values
+//! outside engineering ranges (`plausible.rs`).
 
 mod de;
 mod defaults;
 mod derived;
 mod limits;
 mod normalise;
+mod plausible;
+mod sweep;
 mod validate;
 
 #[cfg(test)]
@@ -28,12 +33,17 @@ mod tests;
 pub use defaults::{DEFAULT_DX, DEFAULT_THICKNESS};
 pub use derived::JobSize;
 pub use limits::{MAX_BRIDGE_WORK, MAX_PLATE_NODES_PER_SPAN, MAX_STEPS, MAX_STORED_VALUES};
+pub use plausible::{MIN_DENSITY, MIN_YOUNGS_MODULUS, Warning};
+pub use sweep::{
+    DesignSpec, MAX_SWEEP_RUNS, MAX_SWEEP_WORK, SpeedsSpec, SweepRun, SweepSpec, SweepTrain,
+};
 pub use validate::{Problem, SpecError};
 
 use serde::{Deserialize, Serialize};
 
-/// A whole simulation job (API.md, "Job spec").
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// A whole simulation job (openapi.yaml, `JobSpec`). `Serialize` is written by
+/// hand (`sweep.rs`): a sweep job has no top-level `train`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Spec {
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -49,6 +59,12 @@ pub struct Spec {
     pub analysis: AnalysisSpec,
     #[serde(default)]
     pub outputs: OutputsSpec,
+    /// Every train of a list at every speed of a list (`sweep.rs`).
+    #[serde(default)]
+    pub sweep: Option<SweepSpec>,
+    /// The inputs of a design check's verdicts (`sweep.rs`, `design`).
+    #[serde(default)]
+    pub design: Option<DesignSpec>,
 }
 
 /// `bridge.model`, the one field without a default.
@@ -397,6 +413,16 @@ pub struct OutputsSpec {
     pub probes: Option<Vec<ProbeSpec>>,
     /// Keep every k-th step.
     pub every: usize,
+}
+
+impl Spec {
+    /// The values of a valid spec that run but are outside engineering
+    /// ranges, and a time step too coarse for the deck accelerations
+    /// (`plausible.rs`). Derived from the spec alone, so the job resource
+    /// and the results of a job give the same list.
+    pub fn warnings(&self) -> Vec<Warning> {
+        plausible::warnings(self)
+    }
 }
 
 /// The time grid of a run, derived from the spec (MODEL.md, Time integration).

@@ -1,4 +1,4 @@
-//! Parsing and validation of the job document (API.md, "Job spec" and the
+//! Parsing and validation of the job document (openapi.yaml, `JobSpec`, and the
 //! problem+json errors).
 //!
 //! Three stages, each reporting with JSON Pointers (RFC 6901) into the
@@ -13,11 +13,12 @@
 
 use serde::de::IgnoredAny;
 
-use super::limits;
+use super::de::ObjectsOnly;
 use super::{
     BridgeModelKind, CarSpec, CarsSpec, DampingModel, IrregularitySpec, ModulationSpec,
     ShearIntegration, SolverKind, Spec, TrainSpec,
 };
+use super::{limits, plausible};
 
 /// One invalid field: a JSON Pointer into the submitted document and why.
 #[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -50,7 +51,7 @@ const MAX_AXLES: usize = 200;
 /// Most probes (each is two series).
 const MAX_PROBES: usize = 200;
 /// Fastest accepted train, km/h.
-const MAX_SPEED_KMH: f64 = 1000.0;
+pub(super) const MAX_SPEED_KMH: f64 = 1000.0;
 /// Largest harmonic irregularity amplitude, m (10 cm is far beyond any track).
 const MAX_HARMONIC_AMPLITUDE: f64 = 0.1;
 /// Most modes the modal solver keeps.
@@ -68,8 +69,16 @@ impl Spec {
         // From the bytes, not a `Value`: keys then come in document order,
         // which the tagged objects' errors rely on (`de.rs`).
         let mut deserializer = serde_json::Deserializer::from_slice(bytes);
-        let spec: Spec = serde_path_to_error::deserialize(&mut deserializer)
+        let spec: Spec = serde_path_to_error::deserialize(ObjectsOnly(&mut deserializer))
             .map_err(|e| SpecError::Invalid(vec![shape_problem(&e)]))?;
+        if spec.sweep.is_some() && given_train(bytes) {
+            return Err(SpecError::Invalid(vec![Problem {
+                pointer: "/train".to_owned(),
+                detail: "a sweep takes its trains from /sweep/trains and its speeds from \
+                         /sweep/speeds_kmh: remove `train`"
+                    .to_owned(),
+            }]));
+        }
         spec.validated()
     }
 
@@ -77,6 +86,9 @@ impl Spec {
     /// [`Spec::paper`]. Pointers name the fields as serialised. A normalised
     /// spec is returned unchanged.
     pub fn validated(self) -> Result<Spec, SpecError> {
+        if self.sweep.is_some() || self.design.is_some() {
+            return self.validated_sweep();
+        }
         let mut check = Checker::default();
         check_fields(&self, &mut check);
         if !check.problems.is_empty() {
@@ -100,9 +112,20 @@ impl Spec {
     }
 }
 
+/// Whether the document has a top-level `train` (the parsed spec cannot
+/// tell: an absent train is the default).
+fn given_train(bytes: &[u8]) -> bool {
+    #[derive(serde::Deserialize)]
+    struct TopLevel {
+        train: Option<IgnoredAny>,
+    }
+    serde_json::from_slice::<TopLevel>(bytes).is_ok_and(|t| t.train.is_some())
+}
+
 /// A serde error as a problem: its path as a pointer, its message without
-/// serde_json's "at line L column C" (the pointer says where). A missing field
-/// points at the field itself, so a form can highlight what to fill in.
+/// serde_json's "at line L column C" (the pointer says where) and in the
+/// words of the document ([`field_words`]). A missing field points at the
+/// field itself, so a form can highlight what to fill in.
 fn shape_problem(e: &serde_path_to_error::Error<serde_json::Error>) -> Problem {
     let mut pointer = String::new();
     for segment in e.path() {
@@ -133,8 +156,73 @@ fn shape_problem(e: &serde_path_to_error::Error<serde_json::Error>) -> Problem {
         }
         None => Problem {
             pointer,
-            detail: message,
+            detail: field_words(&message),
         },
+    }
+}
+
+/// serde's messages (the formats of the default methods of
+/// `serde::de::Error`: "invalid type: string \"x\", expected f64") said as
+/// what the field needs and what it got ("must be a number, got \"x\"").
+/// Any other message (the hand-written ones of `de.rs`) is kept.
+fn field_words(message: &str) -> String {
+    let invalid = message
+        .strip_prefix("invalid type: ")
+        .or_else(|| message.strip_prefix("invalid value: "));
+    if let Some((got, expected)) = invalid.and_then(|rest| rest.split_once(", expected ")) {
+        return format!("must be {}, got {}", needs(expected), given(got));
+    }
+    if let Some((got, expected)) = message
+        .strip_prefix("invalid length ")
+        .and_then(|rest| rest.split_once(", expected "))
+    {
+        return format!("must be {}, got {got} items", needs(expected));
+    }
+    if let Some((got, expected)) = message
+        .strip_prefix("unknown variant ")
+        .and_then(|rest| rest.split_once(", expected "))
+    {
+        let expected = expected.strip_prefix("one of ").unwrap_or(expected);
+        return format!("must be {}, got {}", expected, got).replace('`', "\"");
+    }
+    if let Some((field, expected)) = message
+        .strip_prefix("unknown field ")
+        .and_then(|rest| rest.split_once(", expected "))
+    {
+        let expected = expected.strip_prefix("one of ").unwrap_or(expected);
+        return format!("unknown field {field}; the fields here are {expected}");
+    }
+    if let Some(field) = message.strip_prefix("duplicate field ") {
+        return format!("the field {field} is given more than once");
+    }
+    message.to_owned()
+}
+
+/// A serde `expected` (a Rust type or a visitor's `expecting`) in the
+/// document's words.
+fn needs(expected: &str) -> &str {
+    match expected {
+        "f64" | "f32" => "a number",
+        "usize" | "u64" | "u32" | "u16" | "u8" => "a whole number >= 0",
+        "isize" | "i64" | "i32" | "i16" | "i8" => "a whole number",
+        "a boolean" => "true or false",
+        "a sequence" => "an array",
+        "struct Spec" => r#"a job spec object, e.g. {"bridge": {"model": "beam"}}"#,
+        e if e.starts_with("struct ") => "an object",
+        e => e,
+    }
+}
+
+/// A serde `Unexpected` as the JSON it came from.
+fn given(got: &str) -> &str {
+    let literal = ["integer `", "floating point `", "boolean `"]
+        .iter()
+        .find_map(|prefix| got.strip_prefix(prefix)?.strip_suffix('`'));
+    match got {
+        "unit value" => "null",
+        "sequence" => "an array",
+        "map" => "an object",
+        g => literal.or_else(|| g.strip_prefix("string ")).unwrap_or(g),
     }
 }
 
@@ -193,7 +281,7 @@ impl Checker {
         })
     }
 
-    fn count(&mut self, pointer: &str, n: usize, lo: usize, hi: usize) -> bool {
+    pub(super) fn count(&mut self, pointer: &str, n: usize, lo: usize, hi: usize) -> bool {
         self.require((lo..=hi).contains(&n), pointer, || {
             format!("must be between {lo} and {hi}, got {n}")
         })
@@ -204,7 +292,7 @@ impl Checker {
     }
 }
 
-/// Every rule on one field or a few neighbouring ones (API.md, "Job spec").
+/// Every rule on one field or a few neighbouring ones (openapi.yaml, `JobSpec`).
 fn check_fields(spec: &Spec, c: &mut Checker) {
     if let Some(name) = &spec.name {
         let chars = name.chars().count();
@@ -218,6 +306,7 @@ fn check_fields(spec: &Spec, c: &mut Checker) {
     check_analysis(spec, c);
     check_solver(spec, c);
     check_outputs(spec, c);
+    plausible::refuse_unmeant(spec, c);
 }
 
 fn check_bridge(spec: &Spec, c: &mut Checker) {
@@ -558,6 +647,10 @@ fn check_outputs(spec: &Spec, c: &mut Checker) {
 /// irregularity): the German profile is generated over `length` centred on
 /// the bridge, a measured one covers `[start, start + spacing (n - 1)]`.
 fn check_coverage(spec: &Spec, c: &mut Checker) {
+    // Constant moving forces never read the rails (MODEL.md, Moving forces).
+    if matches!(spec.train, TrainSpec::MovingForces(_)) {
+        return;
+    }
     let (from, to) = spec.contact_range();
     match &spec.irregularity {
         IrregularitySpec::German(g) => {

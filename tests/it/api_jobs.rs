@@ -1,12 +1,10 @@
 //! The life of a job over real HTTP: submit, run, results; the pool bound;
 //! cancellation; listing.
 
-mod common;
-
 use std::collections::HashSet;
 
+use crate::common::{TestApp, expect_problem, fast_spec, long_spec};
 use chrono::{DateTime, Utc};
-use common::{TestApp, expect_problem, fast_spec, long_spec};
 use serde_json::Value;
 
 /// Equal up to a few ulps (JSON floats parsed by serde_json).
@@ -191,7 +189,7 @@ async fn never_more_jobs_run_than_workers() {
     }
     // Sample the running set through the API while the queue drains...
     let mut max_seen = 0;
-    let deadline = std::time::Instant::now() + common::PATIENCE;
+    let deadline = std::time::Instant::now() + crate::common::PATIENCE;
     loop {
         let list: Value = app
             .get("/v1/jobs?status=running&limit=100")
@@ -289,7 +287,7 @@ async fn a_running_job_stops_within_a_second_of_cancel() {
     assert_eq!(cancelled["cancel_requested"], false);
 
     // The worker lives on: the next job runs.
-    let next = id_of(&app.submit(&common::fast_spec()).await);
+    let next = id_of(&app.submit(&crate::common::fast_spec()).await);
     app.wait_status(&next, "succeeded").await;
     // A cancelled job can be deleted.
     assert_eq!(app.delete(&format!("/v1/jobs/{id}")).await.status(), 204);
@@ -351,5 +349,47 @@ async fn lists_are_newest_first_and_paginate_with_a_cursor() {
         .unwrap();
     assert_eq!(only["jobs"][0]["id"], cancelled.as_str());
     assert_eq!(only["jobs"][0]["name"], "job 2");
+    app.shutdown().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn implausible_values_run_with_warnings_the_job_and_results_share() {
+    let app = TestApp::spawn().await;
+    // A deck of steel-and-a-half stiffness (1e12 Pa) and a 0.5 m step at
+    // 300 km/h (dt = 6e-3 s), coarser than a tenth of the period of the
+    // deck's 30 Hz acceleration band.
+    let mut spec = fast_spec();
+    spec["bridge"]["youngs_modulus"] = 1e12.into();
+    let submitted = app.submit(&spec).await;
+    let id = id_of(&submitted);
+    let pointers: Vec<&str> = submitted["warnings"]
+        .as_array()
+        .expect("warnings")
+        .iter()
+        .map(|w| w["pointer"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        pointers,
+        ["/bridge/youngs_modulus", "/analysis/dt"],
+        "{submitted}"
+    );
+    let done = app.wait_status(&id, "succeeded").await;
+    assert_eq!(done["warnings"], submitted["warnings"]);
+    let index: Value = app
+        .get(&format!("/v1/jobs/{id}/results"))
+        .await
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(index["warnings"], submitted["warnings"], "{index}");
+    // List items leave them out, like the spec.
+    let list: Value = app.get("/v1/jobs").await.json().await.unwrap();
+    assert!(list["jobs"][0].get("warnings").is_none(), "{list}");
+
+    // The paper's step on a plausible deck: none.
+    let mut fine = fast_spec();
+    fine["analysis"]["dx"] = 0.05.into();
+    let job = app.submit(&fine).await;
+    assert_eq!(job["warnings"], serde_json::json!([]), "{job}");
     app.shutdown().await;
 }

@@ -2,9 +2,7 @@
 //! SVG with the expected axes and one data path per requested column, its
 //! errors are problems, and the page's files are served with their types.
 
-mod common;
-
-use common::{TestApp, expect_problem, fast_spec};
+use crate::common::{TestApp, expect_problem, fast_spec};
 use reqwest::Response;
 use serde_json::{Value, json};
 
@@ -140,16 +138,20 @@ async fn every_plot_of_finished_jobs_is_well_formed_svg() {
         );
     }
 
-    // Envelopes: two panels, y against displacement and acceleration.
-    for id in [&beam, &plate] {
+    // Envelopes: two panels, displacement and acceleration against y
+    // across the plate, and against x along the beam (which has no width).
+    for (id, position) in [
+        (&beam, "Position along the span x (m)"),
+        (&plate, "Width coordinate y (m)"),
+    ] {
         let text = svg(&app, &format!("/v1/jobs/{id}/plots/envelope.svg")).await;
         let doc = parse(&text);
         assert_eq!(
             texts(&doc, "axis-label"),
             [
-                "Width coordinate y (m)",
+                position,
                 "Vertical displacement (m)",
-                "Width coordinate y (m)",
+                position,
                 "Vertical acceleration (m/s²)"
             ]
         );
@@ -233,6 +235,50 @@ async fn bad_plot_requests_are_problems() {
         )
         .await;
         assert_eq!(problem["type"], "urn:tbis:problem:invalid-query", "{query}");
+    }
+    app.shutdown().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_empty_carbody_series_of_a_moving_force_job_is_unplottable() {
+    let app = TestApp::spawn().await;
+    let mut spec = fast_spec();
+    spec["train"] = json!({
+        "kind": "moving_forces",
+        "speed_kmh": 300,
+        "axles": [{"offset": 0, "force": 170000}, {"offset": 3, "force": 170000}]
+    });
+    let id = id_of(&app.submit(&spec).await);
+    app.wait_status(&id, "succeeded").await;
+    let series: Value = app
+        .get(&format!("/v1/jobs/{id}/results/carbody_acceleration"))
+        .await
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(series["columns"], json!([]), "{series}");
+    for query in ["", "?from=0.1&to=0.2"] {
+        let problem = expect_problem(
+            app.get(&format!(
+                "/v1/jobs/{id}/plots/carbody_acceleration.svg{query}"
+            ))
+            .await,
+            422,
+        )
+        .await;
+        assert_eq!(problem["type"], "urn:tbis:problem:unplottable", "{problem}");
+        assert!(
+            problem["detail"]
+                .as_str()
+                .unwrap()
+                .contains("moving-force train has no carbodies"),
+            "{problem}"
+        );
+    }
+    // The series that have data still plot.
+    for name in ["bridge_displacement", "contact_force"] {
+        let text = svg(&app, &format!("/v1/jobs/{id}/plots/{name}.svg")).await;
+        assert!(!series_paths(&parse(&text)).is_empty(), "{name}");
     }
     app.shutdown().await;
 }
