@@ -3,11 +3,13 @@
 
 use std::net::SocketAddr;
 use std::path::PathBuf;
+use std::sync::Arc;
 use std::time::Duration;
 
 use clap::{Args, Parser, Subcommand};
 
 use crate::jobs::{LeaseTerms, WorkerSettings};
+use crate::solver::BridgeCache;
 
 /// `tbis`: train–bridge interaction simulation.
 #[derive(Debug, Parser)]
@@ -61,6 +63,11 @@ pub struct ServeConfig {
           value_parser = clap::value_parser!(u32).range(1..))]
     pub max_attempts: u32,
 
+    /// Memory for prepared bridges (assembled decks, modes, factors) that
+    /// later jobs on the same deck reuse, MiB (0: keep none).
+    #[arg(long, env = "TBIS_BRIDGE_CACHE_MIB", default_value_t = DEFAULT_BRIDGE_CACHE_MIB)]
+    pub bridge_cache_mib: u64,
+
     /// How long a claim holds a job without a heartbeat, s: a dead worker's
     /// job runs again this long after it died.
     #[arg(long, env = "TBIS_LEASE_SECONDS", default_value_t = 30,
@@ -105,21 +112,28 @@ pub struct WorkerConfig {
     #[arg(long, env = "TBIS_RETENTION_DAYS",
           value_parser = clap::value_parser!(u32).range(1..))]
     pub retention_days: Option<u32>,
+
+    /// Memory for prepared bridges (assembled decks, modes, factors) that
+    /// later jobs on the same deck reuse, MiB (0: keep none).
+    #[arg(long, env = "TBIS_BRIDGE_CACHE_MIB", default_value_t = DEFAULT_BRIDGE_CACHE_MIB)]
+    pub bridge_cache_mib: u64,
 }
 
 impl WorkerConfig {
     /// The pool's settings.
     pub fn worker_settings(&self) -> WorkerSettings {
-        WorkerSettings {
-            workers: usize::from(self.workers),
-            poll_interval: Duration::from_millis(self.poll_interval_ms),
-            lease: LeaseTerms {
-                lease: Duration::from_secs(self.lease_seconds),
-                max_attempts: self.max_attempts,
-            },
-        }
+        worker_settings(
+            self.workers,
+            self.poll_interval_ms,
+            self.lease_seconds,
+            self.max_attempts,
+            self.bridge_cache_mib,
+        )
     }
 }
+
+/// Default of `--bridge-cache-mib`: a few paper plate decks.
+pub const DEFAULT_BRIDGE_CACHE_MIB: u64 = 512;
 
 impl ServeConfig {
     /// The defaults of `tbis serve` with another address and database:
@@ -135,19 +149,40 @@ impl ServeConfig {
             max_attempts: 3,
             lease_seconds: 30,
             retention_days: None,
+            bridge_cache_mib: DEFAULT_BRIDGE_CACHE_MIB,
         }
     }
 
     /// The pool's settings.
     pub fn worker_settings(&self) -> WorkerSettings {
-        WorkerSettings {
-            workers: usize::from(self.workers),
-            poll_interval: Duration::from_millis(self.poll_interval_ms),
-            lease: LeaseTerms {
-                lease: Duration::from_secs(self.lease_seconds),
-                max_attempts: self.max_attempts,
-            },
-        }
+        worker_settings(
+            self.workers,
+            self.poll_interval_ms,
+            self.lease_seconds,
+            self.max_attempts,
+            self.bridge_cache_mib,
+        )
+    }
+}
+
+/// The pool's settings from the flags `serve` and `worker` share.
+fn worker_settings(
+    workers: u16,
+    poll_interval_ms: u64,
+    lease_seconds: u64,
+    max_attempts: u32,
+    bridge_cache_mib: u64,
+) -> WorkerSettings {
+    WorkerSettings {
+        workers: usize::from(workers),
+        poll_interval: Duration::from_millis(poll_interval_ms),
+        lease: LeaseTerms {
+            lease: Duration::from_secs(lease_seconds),
+            max_attempts,
+        },
+        bridges: Arc::new(BridgeCache::new(
+            bridge_cache_mib.saturating_mul(1024 * 1024),
+        )),
     }
 }
 
@@ -175,6 +210,7 @@ mod tests {
         assert_eq!(cfg.database_url, "sqlite://tbis.db");
         assert_eq!(cfg.workers, 2);
         assert!(cfg.cors_origin.is_empty());
+        assert_eq!(cfg.bridge_cache_mib, DEFAULT_BRIDGE_CACHE_MIB);
         assert_eq!(cfg.lease_seconds, 30);
         assert_eq!(cfg.retention_days, None);
     }

@@ -26,7 +26,7 @@ use uuid::Uuid;
 
 use super::blocking::spawn_blocking_in_span;
 use super::{JobFailure, Jobs, RunControl};
-use crate::solver::{self, Control, SimulationOutput, SolveError};
+use crate::solver::{self, BridgeCache, Control, SimulationOutput, SolveError};
 use crate::spec::Spec;
 use crate::store::{ClaimedJob, LeaseTerms, StoreError, StoredColumn, StoredSeries};
 
@@ -38,12 +38,14 @@ pub const PROGRESS_PERIOD: Duration = Duration::from_millis(250);
 const SHUTDOWN_GRACE: Duration = Duration::from_secs(5);
 
 /// Settings of the pool.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct WorkerSettings {
     /// Jobs run at once.
     pub workers: usize,
     /// How often idle workers look for work besides being woken.
     pub poll_interval: Duration,
+    /// Prepared bridges shared by every worker.
+    pub bridges: Arc<BridgeCache>,
     /// How long a claim holds a job without a heartbeat, and how many
     /// claims a job gets.
     pub lease: LeaseTerms,
@@ -72,6 +74,7 @@ impl WorkerPool {
                 let worker = Worker {
                     jobs: jobs.clone(),
                     poll_interval: settings.poll_interval,
+                    bridges: Arc::clone(&settings.bridges),
                     terms: settings.lease,
                     shutdown: shutdown.clone(),
                 };
@@ -101,6 +104,7 @@ impl WorkerPool {
 struct Worker {
     jobs: Jobs,
     poll_interval: Duration,
+    bridges: Arc<BridgeCache>,
     terms: LeaseTerms,
     shutdown: watch::Receiver<bool>,
 }
@@ -192,6 +196,7 @@ impl Worker {
         };
 
         let callback_control = Arc::clone(&control);
+        let bridges = Arc::clone(&self.bridges);
         let solve = spawn_blocking_in_span(tracing::Span::current(), move || {
             let mut progress = |fraction: f64| {
                 callback_control.set_progress(fraction);
@@ -201,7 +206,8 @@ impl Worker {
                     Control::Continue
                 }
             };
-            solver::simulate(&spec, &mut progress)
+            let (bridge, origin) = bridges.get_or_prepare(&spec)?;
+            solver::simulate_on(&bridge, origin, &spec, &mut progress)
         });
         tokio::pin!(solve);
 

@@ -353,7 +353,7 @@ fn type_errors_point_at_the_value() {
         (
             beam_with(r#""analysis":{"solver":true}"#),
             "/analysis/solver",
-            r#"must be "direct", got true"#,
+            r#"must be one of "direct", "modal", got true"#,
         ),
         (
             r#"{"bridge":{"model":"beam","plate":{"rbf_q":[1]}}}"#.to_owned(),

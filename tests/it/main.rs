@@ -16,6 +16,7 @@ mod plate;
 mod plate_coupled;
 mod scale_out;
 mod solver_beam;
+mod solver_modal;
 mod solver_naive;
 mod solver_references;
 mod solver_robustness;
