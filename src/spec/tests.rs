@@ -1144,3 +1144,18 @@ fn a_sweeps_step_is_checked_at_its_slowest_speed() {
     assert_eq!(w.len(), 1, "{w:#?}");
     assert_warning(&w, "/analysis/dx", "dt = 3.6000e-3 s");
 }
+
+#[test]
+fn the_modal_solver_on_a_plate_is_warned_about_and_on_a_beam_is_not() {
+    let plate = warnings_of(r#"{"bridge": {"model": "plate"}, "analysis": {"solver": "modal"}}"#);
+    assert_warning(
+        &plate,
+        "/analysis/solver",
+        "validated against direct on beams only",
+    );
+    let beam = warnings_of(r#"{"bridge": {"model": "beam"}, "analysis": {"solver": "modal"}}"#);
+    assert!(
+        beam.iter().all(|w| w.pointer != "/analysis/solver"),
+        "{beam:?}"
+    );
+}
