@@ -5,9 +5,11 @@
 //! shift-invert Lanczos on the sparse Cholesky factor of `K` (FAER-NOTES:
 //! a dense eigendecomposition at 27 x 65 takes 15–60 s).
 
-use faer::linalg::solvers::Solve;
+use faer::linalg::matmul::matmul;
 use faer::sparse::SparseColMat;
-use faer::{Col, Mat, Side};
+use faer::{Accum, Col, Mat, MatMut, MatRef, Par, Side};
+
+use super::linear::{Ordering, SymmetricFactor, symmetric_spmv_add};
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum EigenError {
@@ -82,10 +84,14 @@ pub fn dense_lowest(k: &Mat<f64>, m: &Mat<f64>, count: usize) -> Result<Vec<f64>
 /// [`dense_lowest`] with the mode shapes: an eigenvector `z` of `A` gives
 /// `phi = L^-T z / sqrt(theta)`, `M`-normalised since `z^T A z = theta`.
 pub fn dense_modes(k: &Mat<f64>, m: &Mat<f64>, count: usize) -> Result<Modes, EigenError> {
+    dense_modes_wanted(k, m, Wanted { count, limit: None })
+}
+
+fn dense_modes_wanted(k: &Mat<f64>, m: &Mat<f64>, wanted: Wanted) -> Result<Modes, EigenError> {
     let n = k.nrows();
-    if count > n {
+    if wanted.count > n {
         return Err(EigenError::TooFewDofs {
-            asked: count,
+            asked: wanted.count,
             dofs: n,
         });
     }
@@ -105,6 +111,16 @@ pub fn dense_modes(k: &Mat<f64>, m: &Mat<f64>, count: usize) -> Result<Modes, Ei
     let s = eig.S();
     let mut order: Vec<usize> = (0..n).collect();
     order.sort_by(|&p, &q| s[q].total_cmp(&s[p]));
+    let count = wanted.needed(
+        order.iter().map(|&i| {
+            if s[i] > 0.0 {
+                1.0 / s[i].sqrt()
+            } else {
+                f64::INFINITY
+            }
+        }),
+        n,
+    );
     order.truncate(count);
     if order.iter().any(|&i| s[i] <= 0.0) {
         return Err(EigenError::NotPositiveDefinite("mass"));
@@ -142,14 +158,16 @@ const BACKWARD_ERROR_LIMIT: f64 = 1e-10;
 ///
 /// The operator `A = K^-1 M` is self-adjoint in the `M` inner product and
 /// its largest eigenvalues `theta = 1 / omega^2` are the lowest modes, so
-/// Lanczos converges to them first. `K = L L^T` by faer's sparse Cholesky
-/// with AMD ordering (the upper triangle is read: FAER-NOTES pitfall 2);
-/// zero shift, since `K` is positive definite once the supports are removed.
-/// Every Lanczos vector is re-orthogonalised twice against all previous ones
-/// in the `M` inner product (full re-orthogonalisation: cheap next to the
-/// solves for the Krylov sizes used here, and it prevents ghost copies).
-/// The start vector is a fixed smooth-plus-oscillating sequence, so results
-/// are deterministic. Each returned mode is checked by its backward error.
+/// Lanczos converges to them first. `K = L L^T` by the sparse Cholesky of
+/// `linear.rs` (reverse Cuthill–McKee ordering: less fill than AMD on a
+/// deck, FAER-NOTES); zero shift, since `K` is positive definite once the
+/// supports are removed. Every Lanczos vector is re-orthogonalised twice
+/// against all previous ones in the `M` inner product (full
+/// re-orthogonalisation, classical Gram–Schmidt as two matrix–vector
+/// products per pass: cheap next to the solves for the Krylov sizes used
+/// here, and it prevents ghost copies). The start vector is a fixed
+/// smooth-plus-oscillating sequence, so results are deterministic. Each
+/// returned mode is checked by its backward error.
 pub fn sparse_lowest(
     k: &SparseColMat<usize, f64>,
     m: &SparseColMat<usize, f64>,
@@ -166,109 +184,205 @@ pub fn sparse_modes(
     m: &SparseColMat<usize, f64>,
     count: usize,
 ) -> Result<Modes, EigenError> {
+    sparse_modes_wanted(k, m, Wanted { count, limit: None })
+}
+
+/// Extra modes above `limit` that must converge too, so that a mode just
+/// below it that Lanczos finds late is not missed.
+const MODES_PAST_LIMIT: usize = 2;
+
+/// Which of the lowest modes a search needs: at least `count`, and with a
+/// `limit` (rad/s) every mode up to it and [`MODES_PAST_LIMIT`] beyond.
+#[derive(Debug, Clone, Copy)]
+struct Wanted {
+    count: usize,
+    limit: Option<f64>,
+}
+
+impl Wanted {
+    /// How many of the lowest modes are needed, given estimates of the
+    /// circular frequencies (increasing), capped at the system size `n`.
+    fn needed(&self, omegas: impl Iterator<Item = f64>, n: usize) -> usize {
+        let past = match self.limit {
+            Some(limit) => omegas.take_while(|&w| w <= limit).count() + MODES_PAST_LIMIT,
+            None => 0,
+        };
+        self.count.max(past).min(n)
+    }
+}
+
+/// The lowest `min_count` modes and every mode up to `max_omega` (rad/s),
+/// with at least one mode above `max_omega` unless the system has no more
+/// (so that a caller sees the limit was passed): one eigensolve, where
+/// asking [`lowest_modes`] for more and more modes would repeat the work.
+pub fn modes_through(
+    k: &SparseColMat<usize, f64>,
+    m: &SparseColMat<usize, f64>,
+    min_count: usize,
+    max_omega: f64,
+) -> Result<Modes, EigenError> {
     let n = k.nrows();
-    if count > n {
+    let wanted = Wanted {
+        count: min_count,
+        limit: Some(max_omega),
+    };
+    if n <= DENSE_LIMIT {
+        dense_modes_wanted(&k.to_dense(), &m.to_dense(), wanted)
+    } else {
+        sparse_modes_wanted(k, m, wanted)
+    }
+}
+
+fn sparse_modes_wanted(
+    k: &SparseColMat<usize, f64>,
+    m: &SparseColMat<usize, f64>,
+    wanted: Wanted,
+) -> Result<Modes, EigenError> {
+    let n = k.nrows();
+    if wanted.count > n {
         return Err(EigenError::TooFewDofs {
-            asked: count,
+            asked: wanted.count,
             dofs: n,
         });
     }
-    if count == 0 {
+    if wanted.needed(std::iter::empty(), n) == 0 {
         return Ok(Modes {
             omegas: Vec::new(),
             shapes: Mat::zeros(n, 0),
         });
     }
-    let llt = k
-        .sp_cholesky(Side::Upper)
+    let factor = SymmetricFactor::new(k, Ordering::ReverseCuthillMckee)
         .map_err(|_| EigenError::NotPositiveDefinite("stiffness"))?;
-    let max_steps = n.min((20 * count).max(200));
     let check_every = 5;
 
-    let mut q: Vec<Col<f64>> = Vec::new();
-    let mut mq: Vec<Col<f64>> = Vec::new();
+    // The Lanczos basis Q and M Q, column after column.
+    let mut q: Vec<f64> = Vec::new();
+    let mut mq: Vec<f64> = Vec::new();
     let mut alpha: Vec<f64> = Vec::new();
     let mut beta: Vec<f64> = Vec::new();
+    let mut z = vec![0.0; n];
+    let mut mz = vec![0.0; n];
+    let mut c = Col::<f64>::zeros(0);
 
-    let start = Col::<f64>::from_fn(n, |i| 1.0 + 0.5 * (0.7 * i as f64 + 0.3).sin());
-    let m_start = spmv(m, &start);
-    let norm = dot(&start, &m_start);
+    let start: Vec<f64> = (0..n)
+        .map(|i| 1.0 + 0.5 * (0.7 * i as f64 + 0.3).sin())
+        .collect();
+    symmetric_spmv_add(m, &start, 1.0, &mut mz);
+    let norm = dot(&start, &mz);
     if norm <= 0.0 {
         return Err(EigenError::NotPositiveDefinite("mass"));
     }
     let s = 1.0 / norm.sqrt();
-    q.push(&start * s);
-    mq.push(&m_start * s);
+    q.extend(start.iter().map(|v| v * s));
+    mq.extend(mz.iter().map(|v| v * s));
 
+    // The modes needed, as far as the Ritz values so far tell.
+    let mut need = wanted.needed(std::iter::empty(), n);
     let (theta, s) = loop {
-        let j = q.len() - 1;
-        let mut z = llt.solve(&mq[j]);
-        let a = dot(&mq[j], &z);
+        let j = alpha.len();
+        z.copy_from_slice(&mq[j * n..]);
+        factor.solve_in_place(&mut z);
+        let a = dot(&mq[j * n..], &z);
         alpha.push(a);
-        // Two passes of classical Gram–Schmidt in the M inner product.
-        for _ in 0..2 {
-            for (qi, mqi) in q.iter().zip(&mq) {
-                let c = dot(mqi, &z);
-                z -= qi * c;
+        let steps = j + 1;
+        // Two passes of classical Gram–Schmidt in the M inner product:
+        // c = (M Q)^T z, z -= Q c.
+        {
+            let qm = MatRef::from_column_major_slice(&q, n, steps);
+            let mqm = MatRef::from_column_major_slice(&mq, n, steps);
+            c.resize_with(steps, |_| 0.0);
+            for _ in 0..2 {
+                let zc = MatMut::from_column_major_slice_mut(&mut z, n, 1);
+                matmul(
+                    c.as_mat_mut(),
+                    Accum::Replace,
+                    mqm.transpose(),
+                    zc.as_ref(),
+                    1.0,
+                    Par::Seq,
+                );
+                matmul(zc, Accum::Add, qm, c.as_mat(), -1.0, Par::Seq);
             }
         }
-        let mz = spmv(m, &z);
+        mz.fill(0.0);
+        symmetric_spmv_add(m, &z, 1.0, &mut mz);
         let b2 = dot(&z, &mz);
         let b = b2.max(0.0).sqrt();
-        let steps = alpha.len();
         // An invariant subspace (or the whole space) makes the Ritz values exact.
         let invariant = b <= 1e-14 * a.abs() || steps == n;
-        let last = invariant || steps == max_steps;
-        if steps >= count && (steps.is_multiple_of(check_every) || last) {
+        let max_steps = n.min((20 * need).max(200));
+        let last = invariant || steps >= max_steps;
+        if steps >= need && (steps.is_multiple_of(check_every) || last) {
             let (theta, s) = tridiagonal_eigen(&alpha, &beta);
             // Ritz values increase with the index: the largest theta are last.
-            let converged = invariant
-                || (0..count).all(|i| {
-                    let idx = steps - 1 - i;
-                    (b * s[(steps - 1, idx)]).abs() <= LANCZOS_TOLERANCE * theta[idx].abs()
-                });
+            let ritz_omegas = theta.iter().rev().map(|&t| {
+                if t > 0.0 {
+                    1.0 / t.sqrt()
+                } else {
+                    f64::INFINITY
+                }
+            });
+            need = wanted.needed(ritz_omegas, n);
+            let converged = need <= steps
+                && (invariant
+                    || (0..need).all(|i| {
+                        let idx = steps - 1 - i;
+                        (b * s[(steps - 1, idx)]).abs() <= LANCZOS_TOLERANCE * theta[idx].abs()
+                    }));
             if converged {
                 break (theta, s);
             }
         }
         if last {
             return Err(EigenError::NoConvergence(format!(
-                "Lanczos did not converge to {count} modes in {steps} steps"
+                "Lanczos did not converge to {need} modes in {steps} steps"
             )));
         }
         beta.push(b);
         let inv = 1.0 / b;
-        q.push(&z * inv);
-        mq.push(&mz * inv);
+        q.extend(z.iter().map(|v| v * inv));
+        mq.extend(mz.iter().map(|v| v * inv));
     };
+    let count = need;
     let (k_norm, m_norm) = (norm_1(k), norm_1(m));
     let steps = alpha.len();
-    let mut omegas = Vec::with_capacity(count);
+    // Ritz vectors Q S of the `count` largest theta, largest first.
+    let selected = Mat::<f64>::from_fn(steps, count, |r, i| s[(r, steps - 1 - i)]);
     let mut shapes = Mat::<f64>::zeros(n, count);
+    matmul(
+        shapes.as_mut(),
+        Accum::Replace,
+        MatRef::from_column_major_slice(&q[..n * steps], n, steps),
+        selected.as_ref(),
+        1.0,
+        Par::Seq,
+    );
+    let mut omegas = Vec::with_capacity(count);
+    let (mut kphi, mut mphi) = (vec![0.0; n], vec![0.0; n]);
     for i in 0..count {
-        let idx = steps - 1 - i;
-        let t = theta[idx];
+        let t = theta[steps - 1 - i];
         if t <= 0.0 {
             return Err(EigenError::NotPositiveDefinite("stiffness"));
         }
         let omega2 = 1.0 / t;
-        let mut phi = Col::<f64>::zeros(n);
-        for (r, qr) in q.iter().take(steps).enumerate() {
-            phi += qr * s[(r, idx)];
-        }
-        let kphi = spmv(k, &phi);
-        let mphi = spmv(m, &phi);
-        let residual =
-            (&kphi - &mphi * omega2).norm_l2() / ((k_norm + omega2 * m_norm) * phi.norm_l2());
+        let phi = shapes.col(i).try_as_col_major().expect("a column of a Mat");
+        let phi = phi.as_slice();
+        kphi.fill(0.0);
+        mphi.fill(0.0);
+        symmetric_spmv_add(k, phi, 1.0, &mut kphi);
+        symmetric_spmv_add(m, phi, 1.0, &mut mphi);
+        let r2: f64 = kphi
+            .iter()
+            .zip(&mphi)
+            .map(|(kp, mp)| (kp - mp * omega2).powi(2))
+            .sum();
+        let residual = r2.sqrt() / ((k_norm + omega2 * m_norm) * dot(phi, phi).sqrt());
         if residual.is_nan() || residual > BACKWARD_ERROR_LIMIT {
             return Err(EigenError::NoConvergence(format!(
                 "mode {i}: backward error {residual:e} after {steps} Lanczos steps"
             )));
         }
         omegas.push(omega2.sqrt());
-        for r in 0..n {
-            shapes[(r, i)] = phi[r];
-        }
     }
     Ok(Modes { omegas, shapes })
 }
@@ -295,20 +409,6 @@ fn tridiagonal_eigen(alpha: &[f64], beta: &[f64]) -> (Vec<f64>, nalgebra::DMatri
     (values, vectors)
 }
 
-/// `y = A x` for a CSC matrix in full storage.
-fn spmv(a: &SparseColMat<usize, f64>, x: &Col<f64>) -> Col<f64> {
-    let mut y = Col::<f64>::zeros(a.nrows());
-    let sym = a.symbolic();
-    let (col_ptr, row_idx, val) = (sym.col_ptr(), sym.row_idx(), a.val());
-    for j in 0..a.ncols() {
-        let xj = x[j];
-        for p in col_ptr[j]..col_ptr[j + 1] {
-            y[row_idx[p]] += val[p] * xj;
-        }
-    }
-    y
-}
-
 /// Largest absolute column sum.
 fn norm_1(a: &SparseColMat<usize, f64>) -> f64 {
     let col_ptr = a.symbolic().col_ptr();
@@ -322,8 +422,8 @@ fn norm_1(a: &SparseColMat<usize, f64>) -> f64 {
         .fold(0.0, f64::max)
 }
 
-fn dot(a: &Col<f64>, b: &Col<f64>) -> f64 {
-    a.iter().zip(b.iter()).map(|(x, y)| x * y).sum()
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 #[cfg(test)]
@@ -404,6 +504,25 @@ mod tests {
                 let scale = modes.omegas[i].powi(2) * (&md * phi.col(i)).norm_l2();
                 assert!(residual.col(i).norm_l2() < 1e-8 * scale, "n {n} mode {i}");
             }
+        }
+    }
+
+    #[test]
+    fn modes_through_a_limit_are_the_lowest_modes_up_to_it_and_past_it() {
+        for n in [300, DENSE_LIMIT + 100] {
+            let (k, m) = random_pair(n, 5);
+            let reference = dense_lowest(&k.to_dense(), &m.to_dense(), 40).unwrap();
+            let limit = 0.5 * (reference[11] + reference[12]);
+            let modes = modes_through(&k, &m, 3, limit).unwrap();
+            let below = modes.omegas.iter().filter(|&&w| w <= limit).count();
+            assert_eq!(below, 12, "n {n}");
+            assert!(modes.omegas.len() > below, "n {n}: a mode past the limit");
+            for (w, r) in modes.omegas.iter().zip(&reference) {
+                assert!((w - r).abs() <= 1e-9 * r, "n {n}: {w} vs {r}");
+            }
+            // A minimum count above the modes under the limit wins.
+            let modes = modes_through(&k, &m, 20, limit).unwrap();
+            assert!(modes.omegas.len() >= 20, "n {n}");
         }
     }
 

@@ -39,7 +39,7 @@ use faer::Mat;
 
 use super::SolveError;
 use super::deck::{Band, BoundRow, DeckResponse, dot_row};
-use super::eigen::{EigenError, Modes, lowest_modes};
+use super::eigen::{EigenError, Modes, lowest_modes, modes_through};
 use super::linear::{Ordering, SymmetricFactor, symmetric_spmv_add};
 use super::newmark::Newmark;
 use super::output::RayleighCoefficients;
@@ -73,9 +73,35 @@ impl ModalDamping {
     }
 }
 
-/// First Lanczos request when modes are selected by frequency; doubled until
-/// a mode above the limit is found.
-const FIRST_REQUEST: usize = 12;
+impl ModeSelection {
+    /// The lowest modes of `span` this selection needs, and at least
+    /// `min_count` (one eigensolve; [`Self::keep`] then picks).
+    pub fn solve(&self, span: &dyn SpanModel, min_count: usize) -> Result<Modes, EigenError> {
+        let n = span.dofs();
+        let (k, m) = (span.stiffness(), span.mass());
+        match *self {
+            ModeSelection::Count(count) => lowest_modes(k, m, count.clamp(1, n).max(min_count)),
+            ModeSelection::MaxFrequency(hz) => {
+                modes_through(k, m, min_count.max(1), 2.0 * std::f64::consts::PI * hz)
+            }
+        }
+    }
+
+    /// The modes of `all` (the lowest of a span, increasing) this selection keeps.
+    pub fn keep(&self, all: &Modes) -> Modes {
+        let keep = match *self {
+            ModeSelection::Count(count) => count.clamp(1, all.omegas.len()),
+            ModeSelection::MaxFrequency(hz) => {
+                let limit = 2.0 * std::f64::consts::PI * hz;
+                all.omegas.iter().filter(|&&w| w <= limit).count().max(1)
+            }
+        };
+        Modes {
+            omegas: all.omegas[..keep].to_vec(),
+            shapes: all.shapes.subcols(0, keep).to_owned(),
+        }
+    }
+}
 
 /// The constant modal data of one span: its modes, their values on the rail
 /// lines, and the residual flexibility there.
@@ -100,27 +126,20 @@ impl ModalBasis {
         selection: ModeSelection,
         residual: bool,
     ) -> Result<Self, SolveError> {
+        let modes = selection.keep(&selection.solve(span, 1)?);
+        Self::with_modes(span, rail_y, modes, residual)
+    }
+
+    /// The basis of `modes` (the lowest of the span, increasing) and, with
+    /// `residual`, the residual flexibility of the rest on the rail lines.
+    pub fn with_modes(
+        span: &dyn SpanModel,
+        rail_y: [f64; 2],
+        modes: Modes,
+        residual: bool,
+    ) -> Result<Self, SolveError> {
         let n = span.dofs();
-        let (k, m) = (span.stiffness(), span.mass());
-        let modes = match selection {
-            ModeSelection::Count(count) => lowest_modes(k, m, count.clamp(1, n))?,
-            ModeSelection::MaxFrequency(hz) => {
-                let limit = 2.0 * std::f64::consts::PI * hz;
-                let mut count = FIRST_REQUEST.min(n);
-                loop {
-                    let modes = lowest_modes(k, m, count)?;
-                    let last = *modes.omegas.last().expect("count >= 1");
-                    if last > limit || count == n {
-                        let keep = modes.omegas.iter().filter(|&&w| w <= limit).count().max(1);
-                        break Modes {
-                            omegas: modes.omegas[..keep].to_vec(),
-                            shapes: modes.shapes.subcols(0, keep).to_owned(),
-                        };
-                    }
-                    count = (2 * count).min(n);
-                }
-            }
-        };
+        let k = span.stiffness();
         let band = Band::new(span, rail_y);
         let nm = modes.omegas.len();
         let phi_band: Vec<f64> = band

@@ -103,25 +103,35 @@ impl PreparedBridge {
         let span = span_model(spec)?;
         let assembly_s = started.elapsed().as_secs_f64();
 
+        // The modal solver's eigensolve also gives the reported frequencies.
         let started = Instant::now();
         let count = REPORTED_FREQUENCIES.min(span.dofs()).max(2);
-        let omegas = lowest_circular_frequencies(span.stiffness(), span.mass(), count)?;
+        let a = &spec.analysis;
+        let (omegas, modes) = match a.solver {
+            SolverKind::Direct => (
+                lowest_circular_frequencies(span.stiffness(), span.mass(), count)?,
+                None,
+            ),
+            SolverKind::Modal => {
+                let all = mode_selection(spec).solve(span.as_ref(), count)?;
+                (all.omegas[..count].to_vec(), Some(all))
+            }
+        };
         let rayleigh = rayleigh_coefficients(spec.bridge.damping_ratio, omegas[0], omegas[1]);
         let eigen_s = started.elapsed().as_secs_f64();
 
         let started = Instant::now();
-        let a = &spec.analysis;
-        let operators = match a.solver {
-            SolverKind::Direct => Operators::Direct(DirectOperators::new(
+        let operators = match modes {
+            None => Operators::Direct(DirectOperators::new(
                 span.as_ref(),
                 spec.track.rail_y,
                 Newmark::new(a.newmark_beta, a.newmark_gamma, spec.dt()),
                 rayleigh,
             )?),
-            SolverKind::Modal => Operators::Modal(ModalBasis::new(
+            Some(all) => Operators::Modal(ModalBasis::with_modes(
                 span.as_ref(),
                 spec.track.rail_y,
-                mode_selection(spec),
+                mode_selection(spec).keep(&all),
                 residual,
             )?),
         };
