@@ -2,7 +2,8 @@
 //!
 //!     cargo bench --bench paper_cases            # every case
 //!     cargo bench --bench paper_cases -- beam    # cases whose name contains "beam"
-//!     cargo bench --bench paper_cases -- ratios  # issue 9's rows, as ratios to B
+//!     cargo bench --bench paper_cases -- ratios  # issue 9's rows, as ratios to B,
+//!                                                 # and one run of a beam sweep
 //!
 //! Prints the median over repeated runs (a benchmark, not a test: nothing here
 //! fails on a time) and the process's peak resident memory after each case.
@@ -20,7 +21,7 @@ use std::time::Instant;
 use tbis::solver::prepared::Operators;
 use tbis::solver::{BridgeOrigin, Control, PreparedBridge, simulate, simulate_on};
 use tbis::spec::Spec;
-use tbis::sweep::{run_row, static_peak};
+use tbis::sweep::{run_row, run_spec, static_peak};
 
 struct Case {
     name: &'static str,
@@ -280,6 +281,21 @@ fn ratios() {
     let modal_rss = peak_rss_mib();
     let b = median(11, || run(&beam_direct));
     let beam = median(11, || run(&beam_modal));
+    // One run of a design-check sweep on the paper's beam: HSLM-A1 at
+    // 300 km/h, modal, on the prepared bridge the sweep reuses.
+    let sweep = parse(
+        r#"{"bridge":{"model":"beam"},"analysis":{"solver":"modal"},
+            "irregularity":{"kind":"none"},
+            "sweep":{"trains":[{"kind":"preset","name":"HSLM-A1"}],"speeds_kmh":[300]}}"#,
+    );
+    let sweep_run = run_spec(&sweep, &sweep.sweep_runs()[0]);
+    let sweep_bridge = PreparedBridge::prepare(&sweep_run).expect("prepares");
+    let per_sweep_run = median(21, || {
+        simulate_on(&sweep_bridge, BridgeOrigin::Reused, &sweep_run, &mut |_| {
+            Control::Continue
+        })
+        .expect("runs");
+    });
     let mut integration = 0.0;
     let direct = median(1, || {
         let out = simulate(&plate_direct, &mut |_| Control::Continue).expect("runs");
@@ -308,8 +324,13 @@ fn ratios() {
         ("plate modal, deck reused", reused, "<= 1 B"),
         ("beam modal", beam, "<= 0.3 B"),
         ("plate direct", direct, "<= 120 B"),
+        (
+            "one sweep run: beam modal, HSLM-A1 at 300 km/h, bridge reused",
+            per_sweep_run,
+            "<= 0.005 B",
+        ),
     ] {
-        println!("| {row} | {t:.3} | {:.2} B | {target} |", t / b);
+        println!("| {row} | {t:.4} | {:.3} B | {target} |", t / b);
     }
     println!(
         "\nplate direct: integration {integration:.3} s over {moving_steps} moving steps; one \

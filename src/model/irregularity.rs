@@ -297,7 +297,47 @@ impl TrigonometricSeries {
         }
         out
     }
+
+    /// [`Self::sample`] at [`LANES`] points at once: per point the same
+    /// operations in the same order, so the same values bit for bit, but
+    /// interleaved, so that no point's chain of rotations waits on itself
+    /// (what tabulating a run's profile spends its time on).
+    pub fn sample_lanes(&self, xs: [f64; LANES]) -> [RailSample; LANES] {
+        let (mut step_re, mut step_im) = ([0.0; LANES], [0.0; LANES]);
+        for (l, &x) in xs.iter().enumerate() {
+            (step_im[l], step_re[l]) = (self.d_omega * x).sin_cos();
+        }
+        let (mut r, mut slope, mut curvature) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
+        for (run, coefficients) in self.coefficients.chunks(ROTATION_RUN).enumerate() {
+            let omega_run = self.bands[run * ROTATION_RUN][1];
+            let (mut rot_re, mut rot_im) = ([0.0; LANES], [0.0; LANES]);
+            for (l, &x) in xs.iter().enumerate() {
+                (rot_im[l], rot_re[l]) = (omega_run * x).sin_cos();
+            }
+            for &(c_k, omega, omega2) in coefficients {
+                for l in 0..LANES {
+                    // `c_k * rotation` and `rotation *= step` as `Complex` computes them.
+                    let term_re = c_k.re * rot_re[l] - c_k.im * rot_im[l];
+                    let term_im = c_k.re * rot_im[l] + c_k.im * rot_re[l];
+                    r[l] += term_re;
+                    slope[l] -= omega * term_im;
+                    curvature[l] -= omega2 * term_re;
+                    let re = rot_re[l] * step_re[l] - rot_im[l] * step_im[l];
+                    rot_im[l] = rot_im[l] * step_re[l] + rot_re[l] * step_im[l];
+                    rot_re[l] = re;
+                }
+            }
+        }
+        std::array::from_fn(|l| RailSample {
+            r: r[l],
+            slope: slope[l],
+            curvature: curvature[l],
+        })
+    }
 }
+
+/// Points [`TrigonometricSeries::sample_lanes`] evaluates together.
+pub const LANES: usize = 8;
 
 /// A single harmonic `r(x) = amplitude cos(2πx/wavelength + phase)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -593,6 +633,24 @@ impl QuinticTable {
         }
     }
 
+    /// [`Self::new`] of a series, its nodes evaluated [`LANES`] at a time
+    /// (the same nodes and values).
+    pub fn of_series(series: &TrigonometricSeries, start: f64, end: f64, spacing: f64) -> Self {
+        let cells = ((end - start) / spacing).ceil().max(1.0) as usize;
+        let spacing = (end - start).max(spacing) / cells as f64;
+        let mut nodes = Vec::with_capacity(cells + LANES);
+        for first in (0..=cells).step_by(LANES) {
+            let xs = std::array::from_fn(|l| start + (first + l) as f64 * spacing);
+            nodes.extend(series.sample_lanes(xs));
+        }
+        nodes.truncate(cells + 1);
+        Self {
+            start,
+            spacing,
+            nodes,
+        }
+    }
+
     /// Value, slope and curvature at `x`; outside the table the end cell's
     /// polynomial continues (validation keeps every wheel inside).
     pub fn sample(&self, x: f64) -> RailSample {
@@ -740,8 +798,8 @@ impl RailIrregularity {
         let table = |profile: &Profile| match profile {
             Profile::Series(series) => {
                 let omega_max = series.wavenumbers().fold(0.0, f64::max);
-                Profile::Tabulated(QuinticTable::new(
-                    |x| series.sample(x),
+                Profile::Tabulated(QuinticTable::of_series(
+                    series,
                     start,
                     end,
                     QuinticTable::spacing_for(omega_max),
@@ -773,6 +831,16 @@ mod tests {
     fn finite_differences(f: impl Fn(f64) -> f64, x: f64, h: f64) -> (f64, f64) {
         let (fm, f0, fp) = (f(x - h), f(x), f(x + h));
         ((fp - fm) / (2.0 * h), (fp - 2.0 * f0 + fm) / (h * h))
+    }
+
+    #[test]
+    fn series_sampled_in_lanes_is_the_series_bit_for_bit() {
+        let series =
+            TrigonometricSeries::german(InterferenceLevel::Low, 3, 0, 0.05, 0.3, 1000).unwrap();
+        let by_lanes = QuinticTable::of_series(&series, -250.0, 280.0, 0.17);
+        let one_by_one = QuinticTable::new(|x| series.sample(x), -250.0, 280.0, 0.17);
+        assert_eq!(by_lanes, one_by_one);
+        assert!(by_lanes.nodes.iter().any(|n| n.r != 0.0));
     }
 
     #[test]

@@ -359,10 +359,17 @@ impl<'a> CoupledSystem<'a> {
             }
         }
         rhs += &h * &g_ex;
-        let y = (DMatrix::identity(na, na) + &h * &d_minus_w)
-            .lu()
-            .solve(&rhs)
-            .ok_or_else(|| SolveError::Factorization("contact-space system is singular".into()))?;
+        // Moving forces (no wheel mass, spring or damper): D = W = 0, y = rhs.
+        let y = if d_minus_w.iter().all(|&v| v == 0.0) {
+            rhs
+        } else {
+            (DMatrix::identity(na, na) + &h * &d_minus_w)
+                .lu()
+                .solve(&rhs)
+                .ok_or_else(|| {
+                    SolveError::Factorization("contact-space system is singular".into())
+                })?
+        };
 
         // x_v = x_v0 + A_v^-1 E^T G y.
         let mut x_v = x_v0;
@@ -482,6 +489,7 @@ pub fn integrate_on(
             .map(|c| c.point.static_force)
             .collect(),
     );
+    recorder.reserve(problem.steps);
     let mut set = ContactSet {
         kinematics: vec![Kinematics::default(); n_contacts],
         rows: vec![InterpolationRow::new(); n_contacts],

@@ -62,30 +62,48 @@ pub struct Sample<'a> {
 }
 
 /// Extremes of the contact forces and the largest unloading ratio `(P - Q) / P`
-/// (MODEL.md, Results a user expects) over some of the samples.
-#[derive(Debug, Clone, Copy)]
+/// (MODEL.md, Results a user expects) over some of the samples, kept per
+/// contact point: `P` is constant per point, so its largest ratio is that
+/// of its smallest force, and a step costs no division.
+#[derive(Debug, Clone)]
 struct ContactTracker {
-    force: Tracker,
-    max_unloading: f64,
+    min: Vec<f64>,
+    max: Vec<f64>,
 }
 
 impl ContactTracker {
-    fn new() -> Self {
+    fn new(contacts: usize) -> Self {
         Self {
-            force: Tracker::new(),
-            max_unloading: f64::NEG_INFINITY,
+            min: vec![f64::INFINITY; contacts],
+            max: vec![f64::NEG_INFINITY; contacts],
         }
     }
 
-    fn push(&mut self, t: f64, q: f64, p: f64) {
-        self.force.push(t, q);
-        if p > 0.0 {
-            self.max_unloading = self.max_unloading.max((p - q) / p);
-        }
+    fn push(&mut self, c: usize, q: f64) {
+        self.min[c] = self.min[c].min(q);
+        self.max[c] = self.max[c].max(q);
     }
 
     fn is_empty(&self) -> bool {
-        self.force.min > self.force.max
+        self.min() > self.max()
+    }
+
+    fn min(&self) -> f64 {
+        self.min.iter().copied().fold(f64::INFINITY, f64::min)
+    }
+
+    fn max(&self) -> f64 {
+        self.max.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// Largest `(P - Q) / P` over the points with `P > 0`.
+    fn max_unloading(&self, static_forces: &[f64]) -> f64 {
+        self.min
+            .iter()
+            .zip(static_forces)
+            .filter(|&(q, &p)| p > 0.0 && q.is_finite())
+            .map(|(&q, &p)| (p - q) / p)
+            .fold(f64::NEG_INFINITY, f64::max)
     }
 }
 
@@ -154,8 +172,8 @@ impl Recorder {
             displacement: vec![Tracker::new(); probes.len()],
             acceleration: vec![Tracker::new(); probes.len()],
             carbody: vec![Tracker::new(); cars],
-            on_bridge: ContactTracker::new(),
-            whole_run: ContactTracker::new(),
+            on_bridge: ContactTracker::new(contact_labels.len()),
+            whole_run: ContactTracker::new(contact_labels.len()),
             loss: LossTracker {
                 lost: vec![false; contact_labels.len()],
                 steps: 0,
@@ -183,11 +201,11 @@ impl Recorder {
             tracker.push(s.t, v);
         }
         let mut lift_off = false;
-        for (c, (&q, &p)) in s.contact_force.iter().zip(&self.static_forces).enumerate() {
+        for (c, &q) in s.contact_force.iter().enumerate() {
             let on_bridge = s.contact_on_bridge[c];
-            self.whole_run.push(s.t, q, p);
+            self.whole_run.push(c, q);
             if on_bridge {
-                self.on_bridge.push(s.t, q, p);
+                self.on_bridge.push(c, q);
             }
             if q <= 0.0 {
                 lift_off = true;
@@ -214,12 +232,23 @@ impl Recorder {
         }
     }
 
+    /// Makes room for `steps` steps after the initial state, so that the
+    /// series never move while they grow.
+    pub fn reserve(&mut self, steps: usize) {
+        let samples = steps / self.every + 1;
+        self.t.reserve(samples);
+        for column in self.columns.iter_mut().flatten() {
+            column.reserve(samples);
+        }
+    }
+
     /// The four series of `SERIES`, the envelopes and the summary.
     pub fn finish(self) -> (Vec<Series>, Envelopes, Summary) {
         let Recorder {
             probes,
             probe_labels,
             contact_labels,
+            static_forces,
             t,
             columns,
             displacement,
@@ -234,9 +263,9 @@ impl Recorder {
         // bridge (a valid spec always carries the train across): then the
         // crossing is the whole run.
         let crossing = if on_bridge.is_empty() {
-            whole_run
+            &whole_run
         } else {
-            on_bridge
+            &on_bridge
         };
         let car_labels: Vec<String> = (0..carbody.len()).map(|c| format!("car{c}")).collect();
         let labels = [&probe_labels, &probe_labels, &car_labels, &contact_labels];
@@ -271,12 +300,12 @@ impl Recorder {
             max_abs_bridge_acceleration: fold(&acceleration, Tracker::max_abs, f64::max, 0.0),
             max_abs_carbody_acceleration: (!carbody.is_empty())
                 .then(|| fold(&carbody, Tracker::max_abs, f64::max, 0.0)),
-            min_contact_force: crossing.force.min,
-            max_contact_force: crossing.force.max,
-            max_unloading_ratio: crossing.max_unloading,
-            min_contact_force_whole_run: whole_run.force.min,
-            max_contact_force_whole_run: whole_run.force.max,
-            max_unloading_ratio_whole_run: whole_run.max_unloading,
+            min_contact_force: crossing.min(),
+            max_contact_force: crossing.max(),
+            max_unloading_ratio: crossing.max_unloading(&static_forces),
+            min_contact_force_whole_run: whole_run.min(),
+            max_contact_force_whole_run: whole_run.max(),
+            max_unloading_ratio_whole_run: whole_run.max_unloading(&static_forces),
             contact_loss: loss.first.map(|(t, c, on_bridge)| ContactLoss {
                 steps: loss.steps,
                 contacts: loss.lost.iter().filter(|&&l| l).count(),
@@ -304,8 +333,8 @@ impl Recorder {
                 })
                 .collect(),
             contact: ContactEnvelope {
-                min_force: crossing.force.min,
-                max_unloading_ratio: crossing.max_unloading,
+                min_force: crossing.min(),
+                max_unloading_ratio: crossing.max_unloading(&static_forces),
             },
         };
         (series, envelopes, summary)
