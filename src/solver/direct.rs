@@ -13,7 +13,7 @@ use super::output::RayleighCoefficients;
 use crate::model::bridge::{InterpolationRow, SpanModel};
 
 /// Fill-reducing ordering of the span factor (see `Ordering`).
-const ORDERING: Ordering = Ordering::ReverseCuthillMckee;
+const ORDERING: Ordering = Ordering::Banded;
 
 /// The constant operators of one span for one step size and damping.
 pub struct DirectOperators {

@@ -159,8 +159,7 @@ const BACKWARD_ERROR_LIMIT: f64 = 1e-10;
 /// The operator `A = K^-1 M` is self-adjoint in the `M` inner product and
 /// its largest eigenvalues `theta = 1 / omega^2` are the lowest modes, so
 /// Lanczos converges to them first. `K = L L^T` by the sparse Cholesky of
-/// `linear.rs` (reverse Cuthill–McKee ordering: less fill than AMD on a
-/// deck, FAER-NOTES); zero shift, since `K` is positive definite once the
+/// `linear.rs` (a banded ordering: less fill than AMD on a deck); zero shift, since `K` is positive definite once the
 /// supports are removed. Every Lanczos vector is re-orthogonalised twice
 /// against all previous ones in the `M` inner product (full
 /// re-orthogonalisation, classical Gram–Schmidt as two matrix–vector
@@ -251,7 +250,7 @@ fn sparse_modes_wanted(
             shapes: Mat::zeros(n, 0),
         });
     }
-    let factor = SymmetricFactor::new(k, Ordering::ReverseCuthillMckee)
+    let factor = SymmetricFactor::new(k, Ordering::Banded)
         .map_err(|_| EigenError::NotPositiveDefinite("stiffness"))?;
     let check_every = 5;
 
