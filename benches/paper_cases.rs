@@ -18,9 +18,9 @@
 use std::time::Instant;
 
 use tbis::solver::prepared::Operators;
-use tbis::solver::{BridgeOrigin, Control, PreparedBridge, simulate, simulate_on};
+use tbis::solver::{BridgeCache, BridgeOrigin, Control, PreparedBridge, simulate, simulate_on};
 use tbis::spec::Spec;
-use tbis::sweep::{run_row, static_peak};
+use tbis::sweep;
 
 struct Case {
     name: &'static str,
@@ -146,25 +146,17 @@ fn run_sweeps(filter: &[String]) {
     println!("|---|---|---|---|---|---|");
     for (case, json) in selected {
         let spec = Spec::parse(json.as_bytes()).expect("benchmark sweeps are valid");
-        let runs = spec.sweep_runs();
+        let runs = sweep::run_count(&spec);
+        let bridges = BridgeCache::new(512 << 20);
         let started = Instant::now();
-        let mut statics = std::collections::HashMap::new();
-        for run in &runs {
-            let st = match statics.get(&run.train) {
-                Some(&s) => s,
-                None => {
-                    let s = static_peak(&spec, run, &mut |_| Control::Continue).expect("runs");
-                    statics.insert(run.train, s);
-                    s
-                }
-            };
-            run_row(&spec, run, Some(st), &mut |_| Control::Continue).expect("runs");
+        for index in 0..runs {
+            sweep::run(&spec, index, &bridges, &mut |_| Control::Continue).expect("runs");
         }
         let wall = started.elapsed().as_secs_f64();
         println!(
             "| {} | {} | {wall:.2} | {:.1} | <= {} B | {} |",
             case.name,
-            runs.len(),
+            runs,
             wall / b,
             case.target_b,
             peak_rss_mib().map_or("-".into(), |m| format!("{m:.0}")),

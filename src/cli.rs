@@ -19,7 +19,7 @@ pub fn run(spec_path: &Path, out: Option<&Path>) -> anyhow::Result<()> {
         anyhow::bail!(
             "{}: /sweep {}",
             spec_path.display(),
-            crate::sweep::NOT_RUN_BY_THE_SERVICE
+            crate::sweep::NOT_RUN_BY_THE_CLI
         );
     }
     let job = spec

@@ -186,7 +186,6 @@ impl From<JobError> for ApiError {
                 ApiError::NotFound(e.to_string())
             }
             JobError::Conflict(detail) => ApiError::Conflict(detail),
-            JobError::NotRunnable(problem) => ApiError::InvalidSpec(vec![problem]),
             e @ (JobError::Store(_) | JobError::Internal(_)) => ApiError::Internal(e.to_string()),
         }
     }

@@ -2,7 +2,6 @@
 
 use uuid::Uuid;
 
-use crate::spec::Problem;
 use crate::store::StoreError;
 
 #[derive(Debug, thiserror::Error)]
@@ -15,10 +14,6 @@ pub enum JobError {
     /// delete a running one, results of an unfinished one).
     #[error("{0}")]
     Conflict(String),
-    /// A valid spec this service does not run (yet), refused before it is
-    /// queued rather than run as something else.
-    #[error("{}: {}", .0.pointer, .0.detail)]
-    NotRunnable(Problem),
     #[error(transparent)]
     Store(#[from] StoreError),
     #[error("internal error: {0}")]

@@ -15,8 +15,9 @@ use tokio::sync::Notify;
 use uuid::Uuid;
 
 use crate::solver::output::{Column, Envelopes, Series};
-use crate::spec::{Problem, Spec};
-use crate::store::{CancelOutcome, DeleteOutcome, Store};
+use crate::spec::Spec;
+use crate::store::{CancelOutcome, DeleteOutcome, Store, TaskPlan};
+use crate::sweep;
 
 pub use crate::store::{
     JobFailure, JobRecord, JobStatus, LeaseTerms, Page, StoreStats, StoredColumn, StoredSeries,
@@ -38,9 +39,12 @@ struct Inner {
     store: Store,
     /// Wakes one idle worker when a job is submitted.
     wake: Notify,
-    /// The jobs this process is running, by id.
-    running: Mutex<HashMap<Uuid, Arc<RunControl>>>,
+    /// The runs this process is running.
+    running: Mutex<HashMap<RunKey, Arc<RunControl>>>,
 }
+
+/// A job, or one task of a sweep job.
+type RunKey = (Uuid, Option<u32>);
 
 /// Shared between a worker and the solver's progress callback of one run.
 #[derive(Debug, Default)]
@@ -72,6 +76,15 @@ impl RunControl {
     fn stop_requested(&self) -> bool {
         self.stop.load(Ordering::Relaxed)
     }
+
+    /// What the solver's progress callback answers.
+    fn control(&self) -> crate::solver::Control {
+        if self.stop_requested() {
+            crate::solver::Control::Stop
+        } else {
+            crate::solver::Control::Continue
+        }
+    }
 }
 
 impl Jobs {
@@ -90,23 +103,31 @@ impl Jobs {
         &self.inner.store
     }
 
-    /// Queues a validated spec (stored as run: normalised) and wakes a worker.
+    /// Queues a validated spec (stored as run: normalised), with the tasks
+    /// of its runs when it is a sweep, and wakes a worker.
     pub async fn submit(&self, spec: &Spec) -> Result<JobRecord, JobError> {
-        if spec.sweep.is_some() {
-            return Err(JobError::NotRunnable(Problem {
-                pointer: "/sweep".into(),
-                detail: crate::sweep::NOT_RUN_BY_THE_SERVICE.into(),
-            }));
-        }
         let spec_json =
             serde_json::to_string(spec).map_err(|e| JobError::Internal(e.to_string()))?;
+        let plan = spec.sweep.is_some().then(|| TaskPlan {
+            runs: count(sweep::run_count(spec)),
+            tasks: sweep::tasks(spec)
+                .into_iter()
+                .map(|r| count(r.start)..count(r.end))
+                .collect(),
+        });
         let id = Uuid::new_v4();
         let job = self
             .store()
-            .insert_job(id, spec.name.as_deref(), &spec_json, Utc::now())
+            .insert_job(
+                id,
+                spec.name.as_deref(),
+                &spec_json,
+                plan.as_ref(),
+                Utc::now(),
+            )
             .await?;
-        tracing::info!(job_id = %id, "job queued");
-        self.inner.wake.notify_one();
+        tracing::info!(job_id = %id, runs = plan.as_ref().map(|p| p.runs), "job queued");
+        self.inner.wake.notify_waiters();
         Ok(job)
     }
 
@@ -133,13 +154,14 @@ impl Jobs {
     pub async fn cancel(&self, id: Uuid) -> Result<JobRecord, JobError> {
         match self.store().request_cancel(id, Utc::now()).await? {
             CancelOutcome::Cancelled(job) => {
-                tracing::info!(job_id = %id, "queued job cancelled");
+                // A sweep between runs is cancelled at once; its runs in
+                // this process stop now, those elsewhere at their heartbeat.
+                self.stop_local_runs(id);
+                tracing::info!(job_id = %id, "job cancelled");
                 Ok(job)
             }
             CancelOutcome::Requested(job) => {
-                if let Some(control) = self.lock_running().get(&id) {
-                    control.request_stop();
-                }
+                self.stop_local_runs(id);
                 tracing::info!(job_id = %id, "cancel requested for a running job");
                 Ok(job)
             }
@@ -284,7 +306,16 @@ impl Jobs {
         }
     }
 
-    fn lock_running(&self) -> std::sync::MutexGuard<'_, HashMap<Uuid, Arc<RunControl>>> {
+    /// Asks every run of job `id` in this process to stop.
+    fn stop_local_runs(&self, id: Uuid) {
+        for ((job, _), control) in self.lock_running().iter() {
+            if *job == id {
+                control.request_stop();
+            }
+        }
+    }
+
+    fn lock_running(&self) -> std::sync::MutexGuard<'_, HashMap<RunKey, Arc<RunControl>>> {
         // A panic while holding this lock cannot leave the map inconsistent.
         self.inner
             .running
@@ -329,6 +360,11 @@ impl TryFrom<StoredSeries> for Series {
             columns,
         })
     }
+}
+
+/// A run count as the store keeps it (the spec's limits keep it far below).
+fn count(n: usize) -> u32 {
+    u32::try_from(n).unwrap_or(u32::MAX)
 }
 
 fn finished_verb(status: JobStatus) -> &'static str {

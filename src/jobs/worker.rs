@@ -11,9 +11,10 @@
 //! updates no row means another worker holds the job now: the run stops
 //! and records nothing.
 //!
-//! A claim is a [`ClaimedJob`]; another kind of claimable task (a sweep
-//! run) needs its own claim statement and an arm in [`Worker::run`], while
-//! the lease loop ([`Worker::execute`]) is the same for every kind.
+//! A claim is a [`Claim`]: a job, or a task of a sweep (a few of its runs,
+//! each stored as it finishes). Both run under the same lease loop
+//! ([`Worker::supervise`]); a sweep job itself is claimed once all its
+//! tasks are done, to build its report and rerun its deciding run.
 
 use std::sync::Arc;
 use std::time::Duration;
@@ -25,10 +26,13 @@ use tracing::Instrument;
 use uuid::Uuid;
 
 use super::blocking::spawn_blocking_in_span;
-use super::{JobFailure, Jobs, RunControl};
+use super::{JobFailure, Jobs, RunControl, RunKey};
 use crate::solver::{self, BridgeCache, Control, SimulationOutput, SolveError};
 use crate::spec::Spec;
-use crate::store::{ClaimedJob, LeaseTerms, StoreError, StoredColumn, StoredSeries};
+use crate::store::{
+    ClaimedJob, ClaimedTask, LeaseTerms, StoreError, StoredColumn, StoredResults, StoredSeries,
+};
+use crate::sweep;
 
 /// How often a running job's progress is written (at most).
 pub const PROGRESS_PERIOD: Duration = Duration::from_millis(250);
@@ -65,7 +69,7 @@ impl WorkerPool {
         let listener = if settings.workers > 0 {
             let waker = jobs.clone();
             jobs.store()
-                .watch_queue(move || waker.inner.wake.notify_one())
+                .watch_queue(move || waker.inner.wake.notify_waiters())
         } else {
             None
         };
@@ -109,16 +113,34 @@ struct Worker {
     shutdown: watch::Receiver<bool>,
 }
 
+/// What a worker holds: a job (a single run, or a sweep whose runs are all
+/// done), or one task of a sweep.
+enum Claim {
+    Job(ClaimedJob),
+    Task(ClaimedTask),
+}
+
+impl Claim {
+    fn key(&self) -> RunKey {
+        match self {
+            Claim::Job(j) => (j.id, None),
+            Claim::Task(t) => (t.job_id, Some(t.task)),
+        }
+    }
+}
+
 /// A run's output as the store keeps it.
 struct Encoded {
     results: String,
     envelopes: String,
     series: Vec<StoredSeries>,
+    /// A sweep's report (`GET /v1/jobs/{id}/sweep`).
+    sweep: Option<String>,
 }
 
-/// How a run ended, as far as the job's state is concerned.
+/// How a job's run ended, as far as the job's state is concerned.
 enum Ending {
-    Succeeded(Encoded),
+    Succeeded(Box<Encoded>),
     Cancelled,
     /// The server is stopping: back to the queue.
     Interrupted,
@@ -126,6 +148,24 @@ enum Ending {
     /// Another worker holds the job now: nothing to record.
     LeaseLost,
 }
+
+/// How supervising the blocking work of a claim ended.
+enum Supervised<T> {
+    /// The work returned; `interrupted` if the server asked it to stop.
+    Returned {
+        value: T,
+        interrupted: bool,
+    },
+    Panicked(String),
+    /// The server is stopping and the work did not stop in time.
+    Abandoned,
+    /// Another worker holds the claim now, or its results could not be
+    /// stored: nothing more is recorded.
+    LeaseLost,
+}
+
+/// A finished sweep run on its way from the solver to the store.
+type StoredRun = (u32, String);
 
 impl Worker {
     async fn run(mut self) {
@@ -138,13 +178,9 @@ impl Worker {
             if self.stopping() {
                 break;
             }
-            match self.jobs.store().claim_next(self.terms, Utc::now()).await {
-                Ok(Some(job)) => {
-                    self.run_job(job).await;
-                    continue;
-                }
-                Ok(None) => {}
-                Err(e) => tracing::error!(error = %e, "could not claim a job"),
+            if let Some(claim) = self.claim().await {
+                self.run_claim(claim).await;
+                continue;
             }
             tokio::select! {
                 _ = &mut wake => {}
@@ -164,70 +200,260 @@ impl Worker {
         *self.shutdown.borrow()
     }
 
-    async fn run_job(&mut self, job: ClaimedJob) {
-        let span = tracing::info_span!("job", job_id = %job.id, attempt = job.attempt);
+    /// A job first (single runs stay responsive during a long sweep), else a
+    /// task of a sweep.
+    async fn claim(&self) -> Option<Claim> {
+        let store = self.jobs.store();
+        match store.claim_next(self.terms, Utc::now()).await {
+            Ok(Some(job)) => return Some(Claim::Job(job)),
+            Ok(None) => {}
+            Err(e) => tracing::error!(error = %e, "could not claim a job"),
+        }
+        match store.claim_task(self.terms, Utc::now()).await {
+            Ok(task) => task.map(Claim::Task),
+            Err(e) => {
+                tracing::error!(error = %e, "could not claim a sweep task");
+                None
+            }
+        }
+    }
+
+    async fn run_claim(&mut self, claim: Claim) {
+        let span = match &claim {
+            Claim::Job(j) => tracing::info_span!("job", job_id = %j.id, attempt = j.attempt),
+            Claim::Task(t) => tracing::info_span!(
+                "task", job_id = %t.job_id, task = t.task, attempt = t.attempt
+            ),
+        };
         async {
-            tracing::info!("job started");
-            let ending = self.execute(&job).await;
-            self.record(&job, ending).await;
+            match &claim {
+                Claim::Job(job) => {
+                    tracing::info!("job started");
+                    let ending = self.execute(&claim, job).await;
+                    self.record(job, ending).await;
+                }
+                Claim::Task(task) => {
+                    tracing::info!(runs = ?task.runs, "sweep task started");
+                    self.execute_task(&claim, task).await;
+                }
+            }
         }
         .instrument(span)
         .await
     }
 
-    /// Runs the solver and watches it: progress, cancel, shutdown.
-    async fn execute(&mut self, job: &ClaimedJob) -> Ending {
+    /// Runs a job: one simulation, or the end of a sweep (its report and
+    /// the rerun of its deciding run with full outputs).
+    async fn execute(&mut self, claim: &Claim, job: &ClaimedJob) -> Ending {
         let spec: Spec = match serde_json::from_str(&job.spec) {
             Ok(spec) => spec,
-            Err(e) => {
-                return Ending::Failed(JobFailure {
-                    title: "the stored spec could not be read".to_owned(),
-                    detail: e.to_string(),
-                });
-            }
+            Err(e) => return Ending::Failed(unreadable_spec(&e)),
         };
         let control = Arc::new(RunControl::default());
-        self.jobs
-            .lock_running()
-            .insert(job.id, Arc::clone(&control));
-        let _registered = Registered {
-            jobs: &self.jobs,
-            id: job.id,
+        let bridges = Arc::clone(&self.bridges);
+        let callback_control = Arc::clone(&control);
+        let work: Box<dyn FnOnce() -> Result<Encoded, SolveError> + Send> = if spec.sweep.is_some()
+        {
+            let outcomes = match self.stored_outcomes(job.id).await {
+                Ok(outcomes) => outcomes,
+                Err(failure) => return Ending::Failed(failure),
+            };
+            // The job's progress counts its runs, all done by now.
+            control.set_progress(1.0);
+            Box::new(move || {
+                finish_sweep(&spec, outcomes, &bridges, &mut |_| {
+                    callback_control.control()
+                })
+            })
+        } else {
+            Box::new(move || {
+                let mut progress = |fraction: f64| {
+                    callback_control.set_progress(fraction);
+                    callback_control.control()
+                };
+                let (bridge, origin) = bridges.get_or_prepare(&spec)?;
+                let output = solver::simulate_on(&bridge, origin, &spec, &mut progress)?;
+                encode_output(&output, None).map_err(|e| SolveError::ModelContract(e.to_string()))
+            })
         };
+        match self.supervise(claim, control, work, None).await {
+            Supervised::Returned {
+                value: Ok(encoded), ..
+            } => Ending::Succeeded(Box::new(encoded)),
+            Supervised::Returned {
+                value: Err(SolveError::Cancelled { .. }),
+                interrupted: true,
+            }
+            | Supervised::Abandoned => Ending::Interrupted,
+            Supervised::Returned {
+                value: Err(SolveError::Cancelled { step }),
+                ..
+            } => {
+                tracing::info!(step, "solver stopped on request");
+                Ending::Cancelled
+            }
+            Supervised::Returned { value: Err(e), .. } => Ending::Failed(failure_of(&e)),
+            Supervised::Panicked(panic) => Ending::Failed(crashed(panic)),
+            Supervised::LeaseLost => Ending::LeaseLost,
+        }
+    }
 
+    /// Every stored run of a sweep, decoded.
+    async fn stored_outcomes(&self, id: Uuid) -> Result<Vec<sweep::RunOutcome>, JobFailure> {
+        let rows = self
+            .jobs
+            .store()
+            .sweep_rows(id)
+            .await
+            .map_err(|e| JobFailure {
+                title: "the sweep's runs could not be read".to_owned(),
+                detail: e.to_string(),
+            })?;
+        rows.iter()
+            .map(|(_, row)| serde_json::from_str(row))
+            .collect::<Result<_, _>>()
+            .map_err(|e| JobFailure {
+                title: "a stored sweep run could not be read".to_owned(),
+                detail: e.to_string(),
+            })
+    }
+
+    /// Runs the runs of a sweep task not yet stored, storing each as it
+    /// finishes, and records how the task ended.
+    async fn execute_task(&mut self, claim: &Claim, task: &ClaimedTask) {
+        let store = self.jobs.store().clone();
+        let spec: Spec = match serde_json::from_str(&task.spec) {
+            Ok(spec) => spec,
+            Err(e) => {
+                let failure = unreadable_spec(&e);
+                retrying(|| store.fail_sweep(task, &failure, Utc::now())).await;
+                return;
+            }
+        };
+        let stored = match store.runs_stored(task).await {
+            Ok(stored) => stored,
+            Err(e) => {
+                tracing::warn!(error = %e, "could not read the task's stored runs; giving it back");
+                retrying(|| store.requeue_task(task)).await;
+                return;
+            }
+        };
+        let todo: Vec<u32> = task.runs.clone().filter(|r| !stored.contains(r)).collect();
+        let control = Arc::new(RunControl::default());
         let callback_control = Arc::clone(&control);
         let bridges = Arc::clone(&self.bridges);
-        let solve = spawn_blocking_in_span(tracing::Span::current(), move || {
-            let mut progress = |fraction: f64| {
-                callback_control.set_progress(fraction);
-                if callback_control.stop_requested() {
-                    Control::Stop
-                } else {
-                    Control::Continue
+        let (sender, receiver) = tokio::sync::mpsc::unbounded_channel::<StoredRun>();
+        let work = move || -> Result<(), (u32, SolveError)> {
+            for run in todo {
+                let outcome = sweep::run(&spec, run as usize, &bridges, &mut |_| {
+                    callback_control.control()
+                })
+                .map_err(|e| (run, e))?;
+                let row = serde_json::to_string(&outcome)
+                    .map_err(|e| (run, SolveError::ModelContract(e.to_string())))?;
+                // The receiver is gone only when the task was given up.
+                if sender.send((run, row)).is_err() {
+                    break;
                 }
-            };
-            let (bridge, origin) = bridges.get_or_prepare(&spec)?;
-            solver::simulate_on(&bridge, origin, &spec, &mut progress)
-        });
+            }
+            Ok(())
+        };
+        let ended = self.supervise(claim, control, work, Some(receiver)).await;
+        let written = match ended {
+            Supervised::Returned { value: Ok(()), .. } => {
+                let done = retrying(|| store.finish_task(task)).await;
+                tracing::info!("sweep task done");
+                done
+            }
+            Supervised::Returned {
+                value: Err((_, SolveError::Cancelled { .. })),
+                interrupted: true,
+            }
+            | Supervised::Abandoned => {
+                tracing::info!("sweep task given back to the queue");
+                retrying(|| store.requeue_task(task)).await
+            }
+            // The job was cancelled, or failed elsewhere: nothing to add.
+            Supervised::Returned {
+                value: Err((_, SolveError::Cancelled { .. })),
+                ..
+            }
+            | Supervised::LeaseLost => Some(true),
+            Supervised::Returned {
+                value: Err((run, e)),
+                ..
+            } => {
+                let mut failure = failure_of(&e);
+                failure.detail = format!("{}: {}", describe_run(&task.spec, run), failure.detail);
+                tracing::warn!(title = %failure.title, detail = %failure.detail, "a sweep run failed");
+                retrying(|| store.fail_sweep(task, &failure, Utc::now())).await
+            }
+            Supervised::Panicked(panic) => {
+                let failure = crashed(panic);
+                retrying(|| store.fail_sweep(task, &failure, Utc::now())).await
+            }
+        };
+        if written == Some(false) {
+            tracing::warn!("the task changed hands meanwhile; its ending is not recorded");
+        }
+    }
+
+    /// Runs `work` on the blocking pool and watches it: heartbeats (with
+    /// the progress of a job), cancel, shutdown, and the finished runs of a
+    /// sweep task, stored as they arrive.
+    async fn supervise<T: Send + 'static>(
+        &mut self,
+        claim: &Claim,
+        control: Arc<RunControl>,
+        work: impl FnOnce() -> T + Send + 'static,
+        mut runs: Option<tokio::sync::mpsc::UnboundedReceiver<StoredRun>>,
+    ) -> Supervised<T> {
+        self.jobs
+            .lock_running()
+            .insert(claim.key(), Arc::clone(&control));
+        let _registered = Registered {
+            jobs: &self.jobs,
+            key: claim.key(),
+        };
+        let solve = spawn_blocking_in_span(tracing::Span::current(), work);
         tokio::pin!(solve);
 
         let lease = self.terms.lease;
         let beat_every = lease / 4;
         let mut ticker = tokio::time::interval(PROGRESS_PERIOD.min(beat_every));
         ticker.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
-        let mut written = 0.0;
+        let mut written = f64::NAN;
         let mut last_beat = tokio::time::Instant::now();
         let mut interrupted = false;
         let mut deadline = None;
-        let outcome = loop {
+        loop {
             tokio::select! {
-                outcome = &mut solve => break Some(outcome),
+                outcome = &mut solve => {
+                    // Runs sent just before the work returned.
+                    if let Some(receiver) = runs.as_mut() {
+                        while let Ok(run) = receiver.try_recv() {
+                            if !self.store_run(claim, run).await {
+                                return Supervised::LeaseLost;
+                            }
+                        }
+                    }
+                    return match outcome {
+                        Ok(value) => Supervised::Returned { value, interrupted },
+                        Err(panic) => Supervised::Panicked(panic),
+                    };
+                }
+                Some(run) = next_run(&mut runs) => {
+                    if !self.store_run(claim, run).await {
+                        control.request_stop();
+                        return Supervised::LeaseLost;
+                    }
+                }
                 _ = ticker.tick() => {
                     let fraction = control.progress();
                     if fraction == written && last_beat.elapsed() < beat_every {
                         continue;
                     }
-                    match self.heartbeat(job, fraction).await {
+                    match self.heartbeat(claim, fraction).await {
                         Beat::Held { cancel } => {
                             written = fraction;
                             last_beat = tokio::time::Instant::now();
@@ -236,14 +462,14 @@ impl Worker {
                             }
                         }
                         Beat::Lost => {
-                            tracing::warn!("the lease was lost (another worker may hold the job); stopping the run");
+                            tracing::warn!("the lease was lost (another worker may hold the work); stopping");
                             control.request_stop();
-                            return Ending::LeaseLost;
+                            return Supervised::LeaseLost;
                         }
                         Beat::Failed if last_beat.elapsed() >= lease => {
                             tracing::warn!("no heartbeat for a whole lease; giving the run up");
                             control.request_stop();
-                            return Ending::LeaseLost;
+                            return Supervised::LeaseLost;
                         }
                         Beat::Failed => {}
                     }
@@ -255,41 +481,36 @@ impl Worker {
                     deadline = Some(Box::pin(tokio::time::sleep(SHUTDOWN_GRACE)));
                 }
                 _ = async { deadline.as_mut().expect("set with interrupted").await }, if deadline.is_some() => {
-                    tracing::warn!("the solver did not stop in time; giving the job back");
-                    break None;
+                    tracing::warn!("the solver did not stop in time; giving the work back");
+                    return Supervised::Abandoned;
                 }
             }
-        };
-        match outcome {
-            None => Ending::Interrupted,
-            Some(Ok(Ok(output))) => match encode_output(&output) {
-                Ok(encoded) => Ending::Succeeded(encoded),
-                Err(e) => Ending::Failed(JobFailure {
-                    title: "the results could not be encoded".to_owned(),
-                    detail: e.to_string(),
-                }),
-            },
-            Some(Ok(Err(SolveError::Cancelled { .. }))) if interrupted => Ending::Interrupted,
-            Some(Ok(Err(SolveError::Cancelled { step }))) => {
-                tracing::info!(step, "solver stopped on request");
-                Ending::Cancelled
-            }
-            Some(Ok(Err(e))) => Ending::Failed(failure_of(&e)),
-            Some(Err(panic)) => Ending::Failed(JobFailure {
-                title: "the solver crashed".to_owned(),
-                detail: panic,
-            }),
         }
     }
 
-    /// Extends the lease and writes the progress.
-    async fn heartbeat(&self, job: &ClaimedJob, fraction: f64) -> Beat {
-        match self
-            .jobs
-            .store()
-            .heartbeat(job.id, job.attempt, fraction, self.terms.lease)
-            .await
-        {
+    /// Stores one finished sweep run; `false` when the task is no longer
+    /// this attempt's (or the job no longer running), or the store keeps
+    /// refusing (the run is then redone after the lease expires).
+    async fn store_run(&self, claim: &Claim, (run, row): StoredRun) -> bool {
+        let Claim::Task(task) = claim else {
+            return false;
+        };
+        let store = self.jobs.store();
+        retrying(|| store.store_run(task, run, &row)).await == Some(true)
+    }
+
+    /// Extends the lease (and writes a job's progress).
+    async fn heartbeat(&self, claim: &Claim, fraction: f64) -> Beat {
+        let store = self.jobs.store();
+        let beat = match claim {
+            Claim::Job(job) => {
+                store
+                    .heartbeat(job.id, job.attempt, fraction, self.terms.lease)
+                    .await
+            }
+            Claim::Task(task) => store.task_heartbeat(task, self.terms.lease).await,
+        };
+        match beat {
             Ok(Some(cancel)) => Beat::Held { cancel },
             Ok(None) => Beat::Lost,
             // A busy database must not stop the run while the lease lasts.
@@ -300,64 +521,173 @@ impl Worker {
         }
     }
 
-    /// Writes how the run ended, retrying a busy database a few times. If
+    /// Writes how a job ended, retrying a busy database a few times. If
     /// it still fails the job stays `running` until its lease expires, and
     /// then another worker runs it again.
     async fn record(&self, job: &ClaimedJob, ending: Ending) {
-        if matches!(ending, Ending::LeaseLost) {
-            return;
-        }
         let store = self.jobs.store();
-        let mut delay = Duration::from_millis(100);
-        for attempt in 1..=4 {
-            let now = Utc::now();
-            let written: Result<bool, StoreError> = match &ending {
-                Ending::Succeeded(e) => {
-                    store
-                        .finish_succeeded(
-                            job.id,
-                            job.attempt,
-                            &e.results,
-                            &e.envelopes,
-                            &e.series,
-                            now,
-                        )
-                        .await
-                }
-                Ending::Cancelled => store.finish_cancelled(job.id, job.attempt, now).await,
-                Ending::Interrupted => store.requeue(job.id, job.attempt, now).await,
-                Ending::Failed(failure) => {
-                    store.finish_failed(job.id, job.attempt, failure, now).await
-                }
-                Ending::LeaseLost => return,
-            };
-            match written {
-                Ok(true) => {
-                    match &ending {
-                        Ending::Succeeded(_) => tracing::info!("job succeeded"),
-                        Ending::Cancelled => tracing::info!("job cancelled"),
-                        Ending::Interrupted => tracing::info!("job given back to the queue"),
-                        Ending::Failed(f) => {
-                            tracing::warn!(title = %f.title, detail = %f.detail, "job failed")
-                        }
-                        Ending::LeaseLost => {}
-                    }
-                    return;
-                }
-                Ok(false) => {
-                    tracing::warn!("the job changed hands meanwhile; its ending is not recorded");
-                    return;
-                }
-                Err(e) if attempt < 4 => {
-                    tracing::warn!(error = %e, attempt, "could not record the job's ending; retrying");
-                    tokio::time::sleep(delay).await;
-                    delay *= 4;
-                }
-                Err(e) => {
-                    tracing::error!(error = %e, "could not record the job's ending; it runs again once its lease expires");
-                }
+        let written = match &ending {
+            Ending::Succeeded(e) => {
+                let results = StoredResults {
+                    results: &e.results,
+                    envelopes: &e.envelopes,
+                    series: &e.series,
+                    sweep: e.sweep.as_deref(),
+                };
+                retrying(|| store.finish_succeeded(job.id, job.attempt, &results, Utc::now())).await
             }
+            Ending::Cancelled => {
+                retrying(|| store.finish_cancelled(job.id, job.attempt, Utc::now())).await
+            }
+            Ending::Interrupted => {
+                retrying(|| store.requeue(job.id, job.attempt, Utc::now())).await
+            }
+            Ending::Failed(failure) => {
+                retrying(|| store.finish_failed(job.id, job.attempt, failure, Utc::now())).await
+            }
+            Ending::LeaseLost => return,
+        };
+        match written {
+            Some(true) => match &ending {
+                Ending::Succeeded(_) => tracing::info!("job succeeded"),
+                Ending::Cancelled => tracing::info!("job cancelled"),
+                Ending::Interrupted => tracing::info!("job given back to the queue"),
+                Ending::Failed(f) => {
+                    tracing::warn!(title = %f.title, detail = %f.detail, "job failed")
+                }
+                Ending::LeaseLost => {}
+            },
+            Some(false) => {
+                tracing::warn!("the job changed hands meanwhile; its ending is not recorded")
+            }
+            None => tracing::error!(
+                "could not record the job's ending; it runs again once its lease expires"
+            ),
         }
+    }
+}
+
+/// Runs a store write, retrying a busy database three times (0.1, 0.4,
+/// 1.6 s apart). `None` when every try failed.
+async fn retrying<F, Fut>(mut write: F) -> Option<bool>
+where
+    F: FnMut() -> Fut,
+    Fut: std::future::Future<Output = Result<bool, StoreError>>,
+{
+    let mut delay = Duration::from_millis(100);
+    for attempt in 1..=4 {
+        match write().await {
+            Ok(done) => return Some(done),
+            Err(e) if attempt < 4 => {
+                tracing::warn!(error = %e, attempt, "a store write failed; retrying");
+                tokio::time::sleep(delay).await;
+                delay *= 4;
+            }
+            Err(e) => tracing::error!(error = %e, "a store write failed"),
+        }
+    }
+    None
+}
+
+/// The next finished run of a sweep task; never for a job.
+async fn next_run(
+    runs: &mut Option<tokio::sync::mpsc::UnboundedReceiver<StoredRun>>,
+) -> Option<StoredRun> {
+    match runs {
+        Some(receiver) => receiver.recv().await,
+        None => std::future::pending().await,
+    }
+}
+
+/// The end of a sweep: its report from the stored runs, and the deciding
+/// run again with every output, as the job's results.
+fn finish_sweep(
+    spec: &Spec,
+    outcomes: Vec<sweep::RunOutcome>,
+    bridges: &BridgeCache,
+    control: &mut dyn FnMut(f64) -> Control,
+) -> Result<Encoded, SolveError> {
+    let runs = outcomes.len();
+    let report = sweep::report(spec, outcomes);
+    let Some((check, run)) = sweep::deciding_run(spec, &report) else {
+        return Err(SolveError::ModelContract(
+            "a finished sweep has no run to keep".into(),
+        ));
+    };
+    let run_spec = sweep::run_spec(spec, &run);
+    let (bridge, origin) = bridges.get_or_prepare(&run_spec)?;
+    let output = solver::simulate_on(&bridge, origin, &run_spec, control)?;
+    let document = sweep_document(
+        &report,
+        runs,
+        runs,
+        Some(ResultsRun {
+            check,
+            train: &run.label,
+            speed_kmh: run.speed_kmh,
+        }),
+    );
+    encode_output(&output, Some(document)).map_err(|e| SolveError::ModelContract(e.to_string()))
+}
+
+/// Which run's histories the results of a finished sweep are.
+#[derive(serde::Serialize)]
+pub(super) struct ResultsRun<'a> {
+    pub check: &'a str,
+    pub train: &'a str,
+    pub speed_kmh: f64,
+}
+
+/// The body of `GET /v1/jobs/{id}/sweep`: the report with the run counts
+/// and, once finished, which run the job's results hold.
+pub(super) fn sweep_document(
+    report: &sweep::SweepReport,
+    runs: usize,
+    runs_done: usize,
+    results_run: Option<ResultsRun<'_>>,
+) -> serde_json::Value {
+    let mut document = serde_json::json!({
+        "runs": runs,
+        "runs_done": runs_done,
+        "results_run": results_run,
+    });
+    if let (Some(map), Ok(serde_json::Value::Object(report))) =
+        (document.as_object_mut(), serde_json::to_value(report))
+    {
+        map.extend(report);
+    }
+    document
+}
+
+/// "HSLM-A3 at 300 km/h" (or "the static crawl of HSLM-A3") for run
+/// `run` of the sweep in `spec_json`.
+fn describe_run(spec_json: &str, run: u32) -> String {
+    let Ok(spec) = serde_json::from_str::<Spec>(spec_json) else {
+        return format!("run {run}");
+    };
+    let runs = spec.sweep_runs();
+    match runs.get(run as usize) {
+        Some(r) => format!("{} at {} km/h", r.label, r.speed_kmh),
+        None => runs
+            .iter()
+            .find(|r| r.train + runs.len() == run as usize)
+            .map_or(format!("run {run}"), |r| {
+                format!("the static crawl of {}", r.label)
+            }),
+    }
+}
+
+fn unreadable_spec(e: &serde_json::Error) -> JobFailure {
+    JobFailure {
+        title: "the stored spec could not be read".to_owned(),
+        detail: e.to_string(),
+    }
+}
+
+fn crashed(panic: String) -> JobFailure {
+    JobFailure {
+        title: "the solver crashed".to_owned(),
+        detail: panic,
     }
 }
 
@@ -374,12 +704,12 @@ enum Beat {
 /// Removes a run from the registry when it ends, however it ends.
 struct Registered<'a> {
     jobs: &'a Jobs,
-    id: Uuid,
+    key: RunKey,
 }
 
 impl Drop for Registered<'_> {
     fn drop(&mut self) {
-        self.jobs.lock_running().remove(&self.id);
+        self.jobs.lock_running().remove(&self.key);
     }
 }
 
@@ -398,7 +728,10 @@ fn failure_of(e: &SolveError) -> JobFailure {
 }
 
 /// The index and envelopes as JSON text, the series as stored columns.
-fn encode_output(output: &SimulationOutput) -> Result<Encoded, serde_json::Error> {
+fn encode_output(
+    output: &SimulationOutput,
+    sweep: Option<serde_json::Value>,
+) -> Result<Encoded, serde_json::Error> {
     let results = serde_json::to_string(&output.results)?;
     let envelopes = serde_json::to_string(&output.envelopes)?;
     let series = output
@@ -427,5 +760,6 @@ fn encode_output(output: &SimulationOutput) -> Result<Encoded, serde_json::Error
         results,
         envelopes,
         series,
+        sweep: sweep.map(|s| s.to_string()),
     })
 }

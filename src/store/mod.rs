@@ -125,6 +125,11 @@ pub struct JobRecord {
     pub error: Option<JobFailure>,
     /// Goes up with every change of status or progress (event stream ids).
     pub revision: i64,
+    /// A sweep's run count (its sweep runs and static crawls); `None` for a
+    /// single run.
+    pub runs: Option<u32>,
+    /// Runs of a sweep finished and stored.
+    pub runs_done: u32,
 }
 
 /// A job a worker has just claimed: what it needs to run it.
@@ -134,6 +139,26 @@ pub struct ClaimedJob {
     /// The normalised spec (JSON text).
     pub spec: String,
     /// This claim's number (1 for the first); finishing writes check it.
+    pub attempt: u32,
+}
+
+/// How a sweep job's runs are grouped into claimable tasks (each a range
+/// of run indices).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct TaskPlan {
+    pub runs: u32,
+    pub tasks: Vec<std::ops::Range<u32>>,
+}
+
+/// A task of a sweep a worker has just claimed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClaimedTask {
+    pub job_id: Uuid,
+    pub task: u32,
+    pub runs: std::ops::Range<u32>,
+    /// The job's normalised spec (JSON text).
+    pub spec: String,
+    /// This claim's number of the task; its writes check it.
     pub attempt: u32,
 }
 
@@ -154,6 +179,16 @@ pub struct StoredColumn {
     /// The probe a bridge column belongs to, as JSON (`{span, x, y}`).
     pub probe: Option<serde_json::Value>,
     pub values: Vec<f64>,
+}
+
+/// What a succeeded job stores: the bodies of `GET .../results` and
+/// `.../envelopes`, the series, and a sweep's report.
+#[derive(Debug, Clone, Copy)]
+pub struct StoredResults<'a> {
+    pub results: &'a str,
+    pub envelopes: &'a str,
+    pub series: &'a [StoredSeries],
+    pub sweep: Option<&'a str>,
 }
 
 /// One page of a newest-first listing.
@@ -229,6 +264,17 @@ fn abandoned(attempts: u32, max_attempts: u32) -> JobFailure {
     }
 }
 
+/// The failure written when a sweep's task keeps losing its lease.
+fn abandoned_task(max_attempts: u32) -> JobFailure {
+    JobFailure {
+        title: "abandoned after repeated interruptions".to_owned(),
+        detail: format!(
+            "the workers running one part of this sweep stopped without finishing it \
+             {max_attempts} times (the limit); it will not be retried"
+        ),
+    }
+}
+
 /// The database of the service: SQLite or PostgreSQL, by URL.
 #[derive(Debug, Clone)]
 pub enum Store {
@@ -291,15 +337,17 @@ impl Store {
         }
     }
 
-    /// Stores a new queued job.
+    /// Stores a new queued job, with the tasks of its runs when it is a
+    /// sweep (one transaction).
     pub async fn insert_job(
         &self,
         id: Uuid,
         name: Option<&str>,
         spec_json: &str,
+        plan: Option<&TaskPlan>,
         now: DateTime<Utc>,
     ) -> Result<JobRecord, StoreError> {
-        dispatch!(self, s => s.insert_job(id, name, spec_json, now).await)
+        dispatch!(self, s => s.insert_job(id, name, spec_json, plan, now).await)
     }
 
     /// One job, if it exists.
@@ -319,7 +367,8 @@ impl Store {
     }
 
     /// Claims the oldest claimable job: queued, or running under an expired
-    /// lease with attempts left (one statement). It becomes `running` under
+    /// lease with attempts left (one statement); a sweep only once all its
+    /// tasks are done. It becomes `running` under
     /// a new lease and its attempt count goes up. Expired jobs with no
     /// attempts left are failed first (cancelled, if a cancel was asked).
     pub async fn claim_next(
@@ -351,18 +400,89 @@ impl Store {
         dispatch!(self, s => s.heartbeat(id, attempt, progress, lease).await)
     }
 
-    /// Marks a running attempt succeeded and stores its results, in one
-    /// transaction. `false` when the attempt no longer owns the job.
+    /// Marks a running attempt succeeded and stores its results (and a
+    /// sweep's report), in one transaction. `false` when the attempt no
+    /// longer owns the job.
     pub async fn finish_succeeded(
         &self,
         id: Uuid,
         attempt: u32,
-        results_json: &str,
-        envelopes_json: &str,
-        series: &[StoredSeries],
+        results: &StoredResults<'_>,
         now: DateTime<Utc>,
     ) -> Result<bool, StoreError> {
-        dispatch!(self, s => s.finish_succeeded(id, attempt, results_json, envelopes_json, series, now).await)
+        dispatch!(self, s => s.finish_succeeded(id, attempt, results, now).await)
+    }
+
+    /// Claims the first claimable task of the oldest sweep: queued, or
+    /// running under an expired lease with attempts left. Its job becomes
+    /// `running`. A sweep whose expired task has no attempts left fails first.
+    pub async fn claim_task(
+        &self,
+        terms: LeaseTerms,
+        now: DateTime<Utc>,
+    ) -> Result<Option<ClaimedTask>, StoreError> {
+        dispatch!(self, s => {
+            s.expire_exhausted_tasks(terms.max_attempts, now).await?;
+            s.claim_task(terms.lease, terms.max_attempts).await
+        })
+    }
+
+    /// Extends a task's lease. Whether its job no longer wants it
+    /// (cancelled, failed), or `None` when the attempt lost the task.
+    pub async fn task_heartbeat(
+        &self,
+        task: &ClaimedTask,
+        lease: Duration,
+    ) -> Result<Option<bool>, StoreError> {
+        dispatch!(self, s => s.task_heartbeat(task, lease).await)
+    }
+
+    /// The runs of a task already stored (by an earlier attempt).
+    pub async fn runs_stored(&self, task: &ClaimedTask) -> Result<Vec<u32>, StoreError> {
+        dispatch!(self, s => s.runs_stored(task).await)
+    }
+
+    /// Stores a finished run and counts it in the job's progress (one
+    /// transaction). `false` when the attempt no longer holds the task or
+    /// the job is no longer running.
+    pub async fn store_run(
+        &self,
+        task: &ClaimedTask,
+        run: u32,
+        row_json: &str,
+    ) -> Result<bool, StoreError> {
+        dispatch!(self, s => s.store_run(task, run, row_json).await)
+    }
+
+    /// Marks a task done. `false` when the attempt no longer holds it.
+    pub async fn finish_task(&self, task: &ClaimedTask) -> Result<bool, StoreError> {
+        dispatch!(self, s => s.finish_task(task).await)
+    }
+
+    /// Gives a task back (its worker is stopping; the attempt is not counted).
+    pub async fn requeue_task(&self, task: &ClaimedTask) -> Result<bool, StoreError> {
+        dispatch!(self, s => s.requeue_task(task).await)
+    }
+
+    /// Fails the sweep of a task (one of its runs failed). `false` when the
+    /// job is no longer running.
+    pub async fn fail_sweep(
+        &self,
+        task: &ClaimedTask,
+        failure: &JobFailure,
+        now: DateTime<Utc>,
+    ) -> Result<bool, StoreError> {
+        dispatch!(self, s => s.fail_sweep(task, failure, now).await)
+    }
+
+    /// Every stored run of a sweep: index and row (JSON text).
+    pub async fn sweep_rows(&self, id: Uuid) -> Result<Vec<(u32, String)>, StoreError> {
+        dispatch!(self, s => s.sweep_rows(id).await)
+    }
+
+    /// The stored report of a succeeded sweep (JSON text).
+    pub async fn sweep_report(&self, id: Uuid) -> Result<Option<String>, StoreError> {
+        dispatch!(self, s => s.sweep_report(id).await)
     }
 
     /// Marks a running attempt failed. `false` when it no longer owns the job.

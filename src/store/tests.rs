@@ -84,6 +84,10 @@ contract!(
     revisions_rise_with_every_visible_change,
     retention_deletes_only_old_finished_jobs,
     stats_count_the_queue,
+    a_sweep_is_shared_by_task_and_claimed_as_a_job_once_every_task_is_done,
+    an_expired_task_is_claimed_again_and_keeps_its_stored_runs,
+    a_task_that_keeps_losing_its_lease_fails_the_sweep,
+    cancelling_a_sweep_between_runs_is_immediate,
 );
 
 const LONG: LeaseTerms = LeaseTerms {
@@ -100,7 +104,36 @@ fn short(max_attempts: u32) -> LeaseTerms {
 
 async fn queued(store: &Store) -> Uuid {
     let id = Uuid::new_v4();
-    store.insert_job(id, None, "{}", Utc::now()).await.unwrap();
+    store
+        .insert_job(id, None, "{}", None, Utc::now())
+        .await
+        .unwrap();
+    id
+}
+
+fn results<'a>(index: &'a str, series: &'a [StoredSeries]) -> StoredResults<'a> {
+    StoredResults {
+        results: index,
+        envelopes: "{}",
+        series,
+        sweep: None,
+    }
+}
+
+/// A queued sweep of `runs` runs in tasks of `per_task`.
+async fn queued_sweep(store: &Store, runs: u32, per_task: u32) -> Uuid {
+    let id = Uuid::new_v4();
+    let plan = TaskPlan {
+        runs,
+        tasks: (0..runs)
+            .step_by(per_task as usize)
+            .map(|s| s..(s + per_task).min(runs))
+            .collect(),
+    };
+    store
+        .insert_job(id, None, "{}", Some(&plan), Utc::now())
+        .await
+        .unwrap();
     id
 }
 
@@ -237,20 +270,25 @@ async fn a_stale_attempt_cannot_finish_the_job(db: Db) {
     }];
     assert!(
         !store
-            .finish_succeeded(id, first.attempt, "{}", "{}", &series, Utc::now())
+            .finish_succeeded(id, first.attempt, &results("{}", &series), Utc::now())
             .await
             .unwrap()
     );
     assert!(
         store
-            .finish_succeeded(id, second.attempt, "{\"a\":1}", "{}", &series, Utc::now())
+            .finish_succeeded(
+                id,
+                second.attempt,
+                &results("{\"a\":1}", &series),
+                Utc::now()
+            )
             .await
             .unwrap()
     );
     // Written once: a second finish of the same attempt changes nothing.
     assert!(
         !store
-            .finish_succeeded(id, second.attempt, "{}", "{}", &series, Utc::now())
+            .finish_succeeded(id, second.attempt, &results("{}", &series), Utc::now())
             .await
             .unwrap()
     );
@@ -318,7 +356,10 @@ async fn a_claim_timed_before_a_late_submission_never_starts_it_before_its_creat
     let worker_clock = Utc::now();
     let created = worker_clock + chrono::Duration::milliseconds(5);
     let id = Uuid::new_v4();
-    store.insert_job(id, None, "{}", created).await.unwrap();
+    store
+        .insert_job(id, None, "{}", None, created)
+        .await
+        .unwrap();
     store.claim_next(LONG, worker_clock).await.unwrap().unwrap();
     let job = store.get_job(id).await.unwrap().unwrap();
     assert_eq!(job.started_at, Some(job.created_at));
@@ -385,4 +426,165 @@ async fn stats_count_the_queue(db: Db) {
     let stats = store.stats().await.unwrap();
     assert_eq!((stats.queued, stats.running), (2, 1));
     assert!(stats.size_bytes > 0);
+}
+
+async fn a_sweep_is_shared_by_task_and_claimed_as_a_job_once_every_task_is_done(db: Db) {
+    let store = db.store;
+    let id = queued_sweep(&store, 7, 3).await;
+    assert!(claim(&store, LONG).await.is_none(), "tasks come first");
+    // Four claimers race for three tasks: each goes to exactly one.
+    let racers: Vec<_> = (0..4)
+        .map(|_| {
+            let s = store.clone();
+            tokio::spawn(async move { s.claim_task(LONG, Utc::now()).await.unwrap() })
+        })
+        .collect();
+    let mut tasks = Vec::new();
+    for r in racers {
+        tasks.extend(r.await.unwrap());
+    }
+    tasks.sort_by_key(|t| t.task);
+    let ranges: Vec<_> = tasks.iter().map(|t| t.runs.clone()).collect();
+    assert_eq!(ranges, [0..3, 3..6, 6..7]);
+    assert!(tasks.iter().all(|t| t.job_id == id && t.attempt == 1));
+    let job = store.get_job(id).await.unwrap().unwrap();
+    assert_eq!(
+        (job.status, job.runs, job.runs_done),
+        (JobStatus::Running, Some(7), 0)
+    );
+
+    for t in &tasks {
+        assert_eq!(
+            store.task_heartbeat(t, LONG.lease).await.unwrap(),
+            Some(false)
+        );
+        for run in t.runs.clone() {
+            assert!(
+                store
+                    .store_run(t, run, &format!("{{\"run\":{run}}}"))
+                    .await
+                    .unwrap()
+            );
+        }
+        // A run is stored once.
+        assert!(!store.store_run(t, t.runs.start, "{}").await.unwrap());
+    }
+    let job = store.get_job(id).await.unwrap().unwrap();
+    assert_eq!(job.runs_done, 7);
+    assert!((job.progress - 1.0).abs() < 1e-12, "{}", job.progress);
+    assert!(claim(&store, LONG).await.is_none(), "tasks are still open");
+    for t in &tasks {
+        assert!(store.finish_task(t).await.unwrap());
+        assert!(!store.finish_task(t).await.unwrap(), "done once");
+    }
+    assert!(store.claim_task(LONG, Utc::now()).await.unwrap().is_none());
+    let finale = claim(&store, LONG).await.expect("the sweep itself");
+    assert_eq!(finale.id, id);
+    let job = store.get_job(id).await.unwrap().unwrap();
+    assert_eq!(job.progress, 1.0, "claiming the sweep keeps its progress");
+    let rows = store.sweep_rows(id).await.unwrap();
+    assert_eq!(rows.len(), 7);
+    assert_eq!(rows[4], (4, "{\"run\":4}".to_owned()));
+    let done = StoredResults {
+        sweep: Some("{\"rows\":[]}"),
+        ..results("{}", &[])
+    };
+    assert!(
+        store
+            .finish_succeeded(id, finale.attempt, &done, Utc::now())
+            .await
+            .unwrap()
+    );
+    assert_eq!(
+        store.sweep_report(id).await.unwrap().as_deref(),
+        Some("{\"rows\":[]}")
+    );
+    assert!(store.delete_job(id).await.unwrap() == DeleteOutcome::Deleted);
+    assert!(
+        store.sweep_rows(id).await.unwrap().is_empty(),
+        "rows go with the job"
+    );
+}
+
+async fn an_expired_task_is_claimed_again_and_keeps_its_stored_runs(db: Db) {
+    let store = db.store;
+    let id = queued_sweep(&store, 4, 4).await;
+    let first = store
+        .claim_task(short(3), Utc::now())
+        .await
+        .unwrap()
+        .unwrap();
+    assert!(store.store_run(&first, 1, "{}").await.unwrap());
+    assert!(
+        store
+            .claim_task(short(3), Utc::now())
+            .await
+            .unwrap()
+            .is_none(),
+        "leased"
+    );
+    tokio::time::sleep(Duration::from_millis(400)).await;
+    let second = store
+        .claim_task(short(3), Utc::now())
+        .await
+        .unwrap()
+        .unwrap();
+    assert_eq!((second.job_id, second.task, second.attempt), (id, 0, 2));
+    assert_eq!(store.runs_stored(&second).await.unwrap(), [1]);
+    // The first attempt lost the task: it can neither store nor finish.
+    assert!(!store.store_run(&first, 2, "{}").await.unwrap());
+    assert_eq!(
+        store.task_heartbeat(&first, LONG.lease).await.unwrap(),
+        None
+    );
+    assert!(!store.finish_task(&first).await.unwrap());
+    // Giving it back does not count the attempt.
+    assert!(store.requeue_task(&second).await.unwrap());
+    let third = store
+        .claim_task(short(3), Utc::now())
+        .await
+        .unwrap()
+        .unwrap();
+    assert_eq!(third.attempt, 2);
+}
+
+async fn a_task_that_keeps_losing_its_lease_fails_the_sweep(db: Db) {
+    let store = db.store;
+    let id = queued_sweep(&store, 2, 1).await;
+    let task = store
+        .claim_task(short(1), Utc::now())
+        .await
+        .unwrap()
+        .unwrap();
+    tokio::time::sleep(Duration::from_millis(400)).await;
+    // The other task is claimable, but the sweep fails first.
+    assert!(
+        store
+            .claim_task(short(1), Utc::now())
+            .await
+            .unwrap()
+            .is_none()
+    );
+    let job = store.get_job(id).await.unwrap().unwrap();
+    assert_eq!(job.status, JobStatus::Failed);
+    assert!(job.error.unwrap().detail.contains("1 times"));
+    assert!(!store.store_run(&task, 0, "{}").await.unwrap());
+}
+
+async fn cancelling_a_sweep_between_runs_is_immediate(db: Db) {
+    let store = db.store;
+    let id = queued_sweep(&store, 4, 2).await;
+    let task = store.claim_task(LONG, Utc::now()).await.unwrap().unwrap();
+    match store.request_cancel(id, Utc::now()).await.unwrap() {
+        CancelOutcome::Cancelled(job) => assert_eq!(job.status, JobStatus::Cancelled),
+        other => panic!("{other:?}"),
+    }
+    // The running task hears it at its next heartbeat and stores nothing.
+    assert_eq!(
+        store.task_heartbeat(&task, LONG.lease).await.unwrap(),
+        Some(true)
+    );
+    assert!(!store.store_run(&task, 0, "{}").await.unwrap());
+    assert!(store.claim_task(LONG, Utc::now()).await.unwrap().is_none());
+    assert!(claim(&store, LONG).await.is_none());
 }

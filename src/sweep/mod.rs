@@ -5,23 +5,24 @@
 //! how rows are stored.
 
 mod filter;
+mod runs;
 
 use serde::{Deserialize, Serialize};
 
 use crate::design::{self, Edition};
 use crate::model::presets;
 use crate::solver::output::{Probe, SimulationOutput};
-use crate::solver::{Control, SolveError, simulate};
+use crate::solver::{BridgeCache, Control, SolveError, simulate_on};
 use crate::spec::{
     AnalysisSpec, BridgeModelKind, IrregularitySpec, ProbeSpec, Spec, SweepRun, TrainSpec,
 };
 
-/// Why a sweep spec is refused by `POST /v1/jobs` and `tbis run`: its runs are
-/// not yet tasks the workers claim, and running it as a single crossing
+/// Why `tbis run` refuses a sweep spec: running it as a single crossing
 /// would answer another question.
-pub const NOT_RUN_BY_THE_SERVICE: &str = "is a valid design check, but the job service and `tbis run` do not run sweeps yet: run it in-process with `cargo run --release --example design_check -- SPEC.json`";
+pub const NOT_RUN_BY_THE_CLI: &str = "is a sweep: submit it to the service (`POST /v1/jobs`), or run it in-process with `cargo run --release --example design_check -- SPEC.json`";
 
 pub use filter::low_pass_zero_phase;
+pub use runs::{RUNS_PER_TASK, RunOutcome, deciding_run, report, run, run_count, tasks};
 
 /// Crawl speed of the static response of [`static_peak`], km/h: the speed
 /// parameter `v / (2 n0 L)` of the paper's beam is then 0.005, so the
@@ -133,6 +134,7 @@ pub fn run_spec(sweep: &Spec, run: &SweepRun) -> Spec {
 pub fn static_peak(
     sweep: &Spec,
     run: &SweepRun,
+    bridges: &BridgeCache,
     control: &mut dyn FnMut(f64) -> Control,
 ) -> Result<f64, SolveError> {
     let mut spec = run_spec(sweep, run);
@@ -147,22 +149,32 @@ pub fn static_peak(
         tail: 0.0,
         ..spec.analysis
     };
-    let out = simulate(&spec, control)?;
+    let out = simulate_cached(&spec, bridges, control)?;
     Ok(peak_abs(&out, "bridge_displacement"))
 }
 
-/// One sweep run reduced to its row; `static_peak` is the train's
-/// [`static_peak`] (computed once per train).
+/// A run on a bridge from `bridges` (built once per deck).
+fn simulate_cached(
+    spec: &Spec,
+    bridges: &BridgeCache,
+    control: &mut dyn FnMut(f64) -> Control,
+) -> Result<SimulationOutput, SolveError> {
+    let (bridge, origin) = bridges.get_or_prepare(spec)?;
+    simulate_on(&bridge, origin, spec, control)
+}
+
+/// One sweep run reduced to its row (without `dynamic_factor`, which needs
+/// the train's [`static_peak`]: see [`report`]), and its output.
 pub fn run_row(
     sweep: &Spec,
     run: &SweepRun,
-    static_peak: Option<f64>,
+    bridges: &BridgeCache,
     control: &mut dyn FnMut(f64) -> Control,
 ) -> Result<(SweepRow, SimulationOutput), SolveError> {
     let spec = run_spec(sweep, run);
-    let out = simulate(&spec, control)?;
+    let out = simulate_cached(&spec, bridges, control)?;
     let edition = sweep.design.map_or(Edition::default(), |d| d.edition);
-    let row = row_of(&spec, &out, run, static_peak, edition);
+    let row = row_of(&spec, &out, run, None, edition);
     Ok((row, out))
 }
 

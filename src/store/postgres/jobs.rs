@@ -8,14 +8,15 @@ use uuid::Uuid;
 
 use super::PgStore;
 use crate::store::{
-    ClaimedJob, JobFailure, JobRecord, JobStatus, Page, StoreError, StoredSeries, abandoned, blob,
+    ClaimedJob, JobFailure, JobRecord, JobStatus, Page, StoreError, StoredResults, TaskPlan,
+    abandoned, blob,
 };
 
 /// The columns of a [`JobRow`], in its order.
 macro_rules! job_columns {
     () => {
         "seq, id, name, status, progress, spec, created_at, started_at, finished_at, \
-         attempts, cancel_requested, error_title, error_detail, revision"
+         attempts, cancel_requested, error_title, error_detail, revision, runs, runs_done"
     };
 }
 
@@ -36,6 +37,8 @@ struct JobRow {
     error_title: Option<String>,
     error_detail: Option<String>,
     revision: i64,
+    runs: Option<i32>,
+    runs_done: i32,
 }
 
 impl TryFrom<JobRow> for JobRecord {
@@ -51,13 +54,15 @@ impl TryFrom<JobRow> for JobRecord {
             created_at: r.created_at,
             started_at: r.started_at,
             finished_at: r.finished_at,
-            attempts: attempts(r.attempts)?,
+            attempts: unsigned(r.attempts)?,
             cancel_requested: r.cancel_requested,
             error: r.error_title.map(|title| JobFailure {
                 title,
                 detail: r.error_detail.unwrap_or_default(),
             }),
             revision: r.revision,
+            runs: r.runs.map(unsigned).transpose()?,
+            runs_done: unsigned(r.runs_done)?,
         })
     }
 }
@@ -69,8 +74,8 @@ struct ClaimRow {
     attempts: i32,
 }
 
-fn attempts(n: i32) -> Result<u32, StoreError> {
-    u32::try_from(n).map_err(|e| StoreError::Corrupt(format!("attempts {n}: {e}")))
+fn unsigned(n: i32) -> Result<u32, StoreError> {
+    u32::try_from(n).map_err(|e| StoreError::Corrupt(format!("{n} is not a count: {e}")))
 }
 
 fn count(n: u32) -> i32 {
@@ -83,19 +88,34 @@ impl PgStore {
         id: Uuid,
         name: Option<&str>,
         spec_json: &str,
+        plan: Option<&TaskPlan>,
         now: DateTime<Utc>,
     ) -> Result<JobRecord, StoreError> {
+        let mut tx = self.pool.begin().await?;
         let row: JobRow = sqlx::query_as(concat!(
-            "INSERT INTO jobs (id, name, status, spec, created_at) VALUES ($1, $2, 'queued', $3, $4) \
-             RETURNING ",
+            "INSERT INTO jobs (id, name, status, spec, created_at, runs) \
+             VALUES ($1, $2, 'queued', $3, $4, $5) RETURNING ",
             job_columns!()
         ))
         .bind(id)
         .bind(name.map(str::to_owned))
         .bind(spec_json.to_owned())
         .bind(now)
-        .fetch_one(&self.pool)
+        .bind(plan.map(|p| p.runs as i32))
+        .fetch_one(&mut *tx)
         .await?;
+        for (task, runs) in plan.iter().flat_map(|p| p.tasks.iter()).enumerate() {
+            sqlx::query(
+                "INSERT INTO sweep_tasks (job_id, task, first_run, end_run) VALUES ($1, $2, $3, $4)",
+            )
+            .bind(id)
+            .bind(task as i32)
+            .bind(runs.start as i32)
+            .bind(runs.end as i32)
+            .execute(&mut *tx)
+            .await?;
+        }
+        tx.commit().await?;
         row.try_into()
     }
 
@@ -165,7 +185,7 @@ impl PgStore {
         .fetch_all(&mut *tx)
         .await?;
         for (seq, n) in exhausted {
-            let failure = abandoned(attempts(n)?, max_attempts);
+            let failure = abandoned(unsigned(n)?, max_attempts);
             sqlx::query(
                 "UPDATE jobs SET status = 'failed', finished_at = $2, \
                      lease_until = NULL, error_title = $3, error_detail = $4, \
@@ -196,14 +216,17 @@ impl PgStore {
         let row: Option<ClaimRow> = sqlx::query_as(
             "WITH next AS MATERIALIZED ( \
                  SELECT seq FROM jobs \
-                 WHERE status = 'queued' \
-                    OR (status = 'running' AND NOT cancel_requested AND attempts < $3 \
-                        AND (lease_until IS NULL OR lease_until < now())) \
+                 WHERE (status = 'queued' \
+                        OR (status = 'running' AND NOT cancel_requested AND attempts < $3 \
+                            AND (lease_until IS NULL OR lease_until < now()))) \
+                   AND NOT EXISTS (SELECT 1 FROM sweep_tasks t \
+                                   WHERE t.job_id = jobs.id AND t.status <> 'done') \
                  ORDER BY seq LIMIT 1 \
                  FOR UPDATE SKIP LOCKED) \
              UPDATE jobs SET status = 'running', started_at = GREATEST($1, created_at), \
                  lease_until = now() + make_interval(secs => $2), \
-                 progress = 0, attempts = attempts + 1, revision = revision + 1 \
+                 progress = CASE WHEN runs IS NULL THEN 0 ELSE progress END, \
+                 attempts = attempts + 1, revision = revision + 1 \
              FROM next WHERE jobs.seq = next.seq \
              RETURNING jobs.id, jobs.spec, jobs.attempts",
         )
@@ -216,7 +239,7 @@ impl PgStore {
             Ok(ClaimedJob {
                 id: r.id,
                 spec: r.spec,
-                attempt: attempts(r.attempts)?,
+                attempt: unsigned(r.attempts)?,
             })
         })
         .transpose()
@@ -248,9 +271,7 @@ impl PgStore {
         &self,
         id: Uuid,
         attempt: u32,
-        results_json: &str,
-        envelopes_json: &str,
-        series: &[StoredSeries],
+        results: &StoredResults<'_>,
         now: DateTime<Utc>,
     ) -> Result<bool, StoreError> {
         let mut tx = self.pool.begin().await?;
@@ -269,13 +290,16 @@ impl PgStore {
             tx.rollback().await?;
             return Ok(false);
         }
-        sqlx::query("INSERT INTO results (job_id, results, envelopes) VALUES ($1, $2, $3)")
-            .bind(id)
-            .bind(results_json.to_owned())
-            .bind(envelopes_json.to_owned())
-            .execute(&mut *tx)
-            .await?;
-        for (position, s) in series.iter().enumerate() {
+        sqlx::query(
+            "INSERT INTO results (job_id, results, envelopes, sweep) VALUES ($1, $2, $3, $4)",
+        )
+        .bind(id)
+        .bind(results.results.to_owned())
+        .bind(results.envelopes.to_owned())
+        .bind(results.sweep.map(str::to_owned))
+        .execute(&mut *tx)
+        .await?;
+        for (position, s) in results.series.iter().enumerate() {
             sqlx::query(
                 "INSERT INTO series (job_id, name, unit, position, t) VALUES ($1, $2, $3, $4, $5)",
             )
@@ -356,8 +380,9 @@ impl PgStore {
             "UPDATE jobs SET \
                  status = CASE WHEN cancel_requested THEN 'cancelled' ELSE 'queued' END, \
                  finished_at = CASE WHEN cancel_requested THEN $3 ELSE NULL END, \
-                 started_at = CASE WHEN cancel_requested THEN started_at ELSE NULL END, \
-                 progress = CASE WHEN cancel_requested THEN progress ELSE 0 END, \
+                 started_at = CASE WHEN cancel_requested OR runs IS NOT NULL \
+                     THEN started_at ELSE NULL END, \
+                 progress = CASE WHEN cancel_requested OR runs IS NOT NULL THEN progress ELSE 0 END, \
                  attempts = attempts - 1, lease_until = NULL, revision = revision + 1 \
              WHERE id = $1 AND status = 'running' AND attempts = $2",
         )
@@ -376,9 +401,12 @@ impl PgStore {
     ) -> Result<Option<JobRecord>, StoreError> {
         let row: Option<JobRow> = sqlx::query_as(concat!(
             "UPDATE jobs SET \
-                 status = CASE WHEN status = 'queued' THEN 'cancelled' ELSE status END, \
-                 finished_at = CASE WHEN status = 'queued' THEN $2 ELSE finished_at END, \
-                 revision = revision + CASE WHEN status = 'queued' THEN 1 ELSE 0 END, \
+                 status = CASE WHEN status = 'queued' OR runs IS NOT NULL AND lease_until IS NULL \
+                     THEN 'cancelled' ELSE status END, \
+                 finished_at = CASE WHEN status = 'queued' OR runs IS NOT NULL AND lease_until IS NULL \
+                     THEN $2 ELSE finished_at END, \
+                 revision = revision + CASE WHEN status = 'queued' OR runs IS NOT NULL \
+                     AND lease_until IS NULL THEN 1 ELSE 0 END, \
                  cancel_requested = true \
              WHERE id = $1 AND status IN ('queued', 'running') \
              RETURNING ",

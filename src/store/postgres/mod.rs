@@ -5,6 +5,7 @@
 
 mod jobs;
 mod results;
+mod sweeps;
 
 use std::time::Duration;
 

@@ -8,14 +8,15 @@ use uuid::Uuid;
 
 use super::{SqliteStore, db_now, lease_modifier, parse_timestamp, timestamp};
 use crate::store::{
-    ClaimedJob, JobFailure, JobRecord, JobStatus, Page, StoreError, StoredSeries, abandoned, blob,
+    ClaimedJob, JobFailure, JobRecord, JobStatus, Page, StoreError, StoredResults, TaskPlan,
+    abandoned, blob,
 };
 
 /// The columns of a [`JobRow`], in its order.
 macro_rules! job_columns {
     () => {
         "seq, id, name, status, progress, spec, created_at, started_at, finished_at, \
-         attempts, cancel_requested, error_title, error_detail, revision"
+         attempts, cancel_requested, error_title, error_detail, revision, runs, runs_done"
     };
 }
 
@@ -36,6 +37,8 @@ struct JobRow {
     error_title: Option<String>,
     error_detail: Option<String>,
     revision: i64,
+    runs: Option<i64>,
+    runs_done: i64,
 }
 
 impl TryFrom<JobRow> for JobRecord {
@@ -52,13 +55,15 @@ impl TryFrom<JobRow> for JobRecord {
             created_at: parse_timestamp(&r.created_at)?,
             started_at: time(r.started_at)?,
             finished_at: time(r.finished_at)?,
-            attempts: attempts(r.attempts)?,
+            attempts: unsigned(r.attempts)?,
             cancel_requested: r.cancel_requested,
             error: r.error_title.map(|title| JobFailure {
                 title,
                 detail: r.error_detail.unwrap_or_default(),
             }),
             revision: r.revision,
+            runs: r.runs.map(unsigned).transpose()?,
+            runs_done: unsigned(r.runs_done)?,
         })
     }
 }
@@ -74,8 +79,8 @@ fn parse_id(s: &str) -> Result<Uuid, StoreError> {
     Uuid::parse_str(s).map_err(|e| StoreError::Corrupt(format!("job id {s:?}: {e}")))
 }
 
-fn attempts(n: i64) -> Result<u32, StoreError> {
-    u32::try_from(n).map_err(|e| StoreError::Corrupt(format!("attempts {n}: {e}")))
+fn unsigned(n: i64) -> Result<u32, StoreError> {
+    u32::try_from(n).map_err(|e| StoreError::Corrupt(format!("{n} is not a count: {e}")))
 }
 
 impl SqliteStore {
@@ -84,19 +89,34 @@ impl SqliteStore {
         id: Uuid,
         name: Option<&str>,
         spec_json: &str,
+        plan: Option<&TaskPlan>,
         now: DateTime<Utc>,
     ) -> Result<JobRecord, StoreError> {
+        let mut tx = self.pool.begin().await?;
         let row: JobRow = sqlx::query_as(concat!(
-            "INSERT INTO jobs (id, name, status, spec, created_at) VALUES (?1, ?2, 'queued', ?3, ?4) \
-             RETURNING ",
+            "INSERT INTO jobs (id, name, status, spec, created_at, runs) \
+             VALUES (?1, ?2, 'queued', ?3, ?4, ?5) RETURNING ",
             job_columns!()
         ))
         .bind(id.to_string())
         .bind(name.map(str::to_owned))
         .bind(spec_json.to_owned())
         .bind(timestamp(now))
-        .fetch_one(&self.pool)
+        .bind(plan.map(|p| p.runs as i64))
+        .fetch_one(&mut *tx)
         .await?;
+        for (task, runs) in plan.iter().flat_map(|p| p.tasks.iter()).enumerate() {
+            sqlx::query(
+                "INSERT INTO sweep_tasks (job_id, task, first_run, end_run) VALUES (?1, ?2, ?3, ?4)",
+            )
+            .bind(id.to_string())
+            .bind(task as i64)
+            .bind(runs.start as i64)
+            .bind(runs.end as i64)
+            .execute(&mut *tx)
+            .await?;
+        }
+        tx.commit().await?;
         row.try_into()
     }
 
@@ -165,7 +185,7 @@ impl SqliteStore {
         .fetch_all(&mut *tx)
         .await?;
         for (id, n) in exhausted {
-            let failure = abandoned(attempts(n)?, max_attempts);
+            let failure = abandoned(unsigned(n)?, max_attempts);
             sqlx::query(
                 "UPDATE jobs SET status = 'failed', finished_at = ?2, lease_until = NULL, \
                      error_title = ?3, error_detail = ?4, revision = revision + 1 \
@@ -195,13 +215,16 @@ impl SqliteStore {
             "UPDATE jobs SET \
                  status = 'running', started_at = MAX(?1, created_at), \
                  lease_until = strftime('%Y-%m-%dT%H:%M:%fZ', 'now', ?2), \
-                 progress = 0, attempts = attempts + 1, revision = revision + 1 \
+                 progress = CASE WHEN runs IS NULL THEN 0 ELSE progress END, \
+                 attempts = attempts + 1, revision = revision + 1 \
              WHERE seq = (SELECT seq FROM jobs \
-                          WHERE status = 'queued' \
-                             OR (status = 'running' AND NOT cancel_requested AND attempts < ?3 \
-                                 AND (lease_until IS NULL OR lease_until < ",
+                          WHERE (status = 'queued' \
+                                 OR (status = 'running' AND NOT cancel_requested AND attempts < ?3 \
+                                     AND (lease_until IS NULL OR lease_until < ",
             db_now!(),
-            ")) \
+            "))) \
+                            AND NOT EXISTS (SELECT 1 FROM sweep_tasks t \
+                                            WHERE t.job_id = jobs.id AND t.status <> 'done') \
                           ORDER BY seq LIMIT 1) \
              RETURNING id, spec, attempts"
         ))
@@ -214,7 +237,7 @@ impl SqliteStore {
             Ok(ClaimedJob {
                 id: parse_id(&r.id)?,
                 spec: r.spec,
-                attempt: attempts(r.attempts)?,
+                attempt: unsigned(r.attempts)?,
             })
         })
         .transpose()
@@ -245,9 +268,7 @@ impl SqliteStore {
         &self,
         id: Uuid,
         attempt: u32,
-        results_json: &str,
-        envelopes_json: &str,
-        series: &[StoredSeries],
+        results: &StoredResults<'_>,
         now: DateTime<Utc>,
     ) -> Result<bool, StoreError> {
         let id_text = id.to_string();
@@ -267,13 +288,16 @@ impl SqliteStore {
             tx.rollback().await?;
             return Ok(false);
         }
-        sqlx::query("INSERT INTO results (job_id, results, envelopes) VALUES (?1, ?2, ?3)")
-            .bind(id_text.clone())
-            .bind(results_json.to_owned())
-            .bind(envelopes_json.to_owned())
-            .execute(&mut *tx)
-            .await?;
-        for (position, s) in series.iter().enumerate() {
+        sqlx::query(
+            "INSERT INTO results (job_id, results, envelopes, sweep) VALUES (?1, ?2, ?3, ?4)",
+        )
+        .bind(id_text.clone())
+        .bind(results.results.to_owned())
+        .bind(results.envelopes.to_owned())
+        .bind(results.sweep.map(str::to_owned))
+        .execute(&mut *tx)
+        .await?;
+        for (position, s) in results.series.iter().enumerate() {
             sqlx::query(
                 "INSERT INTO series (job_id, name, unit, position, t) VALUES (?1, ?2, ?3, ?4, ?5)",
             )
@@ -354,8 +378,9 @@ impl SqliteStore {
             "UPDATE jobs SET \
                  status = CASE WHEN cancel_requested THEN 'cancelled' ELSE 'queued' END, \
                  finished_at = CASE WHEN cancel_requested THEN ?3 ELSE NULL END, \
-                 started_at = CASE WHEN cancel_requested THEN started_at ELSE NULL END, \
-                 progress = CASE WHEN cancel_requested THEN progress ELSE 0 END, \
+                 started_at = CASE WHEN cancel_requested OR runs IS NOT NULL \
+                     THEN started_at ELSE NULL END, \
+                 progress = CASE WHEN cancel_requested OR runs IS NOT NULL THEN progress ELSE 0 END, \
                  attempts = attempts - 1, lease_until = NULL, revision = revision + 1 \
              WHERE id = ?1 AND status = 'running' AND attempts = ?2",
         )
@@ -376,9 +401,11 @@ impl SqliteStore {
     ) -> Result<Option<JobRecord>, StoreError> {
         let row: Option<JobRow> = sqlx::query_as(concat!(
             "UPDATE jobs SET \
-                 status = CASE WHEN status = 'queued' THEN 'cancelled' ELSE status END, \
-                 finished_at = CASE WHEN status = 'queued' THEN ?2 ELSE finished_at END, \
-                 revision = revision + (status = 'queued'), \
+                 status = CASE WHEN status = 'queued' OR runs IS NOT NULL AND lease_until IS NULL \
+                     THEN 'cancelled' ELSE status END, \
+                 finished_at = CASE WHEN status = 'queued' OR runs IS NOT NULL AND lease_until IS NULL \
+                     THEN ?2 ELSE finished_at END, \
+                 revision = revision + (status = 'queued' OR runs IS NOT NULL AND lease_until IS NULL), \
                  cancel_requested = 1 \
              WHERE id = ?1 AND status IN ('queued', 'running') \
              RETURNING ",

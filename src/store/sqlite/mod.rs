@@ -4,6 +4,7 @@
 
 mod jobs;
 mod results;
+mod sweeps;
 
 use std::str::FromStr;
 use std::time::Duration;

@@ -1,0 +1,127 @@
+//! A sweep as independent runs that workers can take in any order: every
+//! train at every speed (indices `0..N`, the order of
+//! [`Spec::sweep_runs`]), then one static crawl per train (`N..N + T`,
+//! the `y_stat` of `φ'_dyn`). Runs are grouped into tasks of
+//! [`RUNS_PER_TASK`] consecutive indices; each run's [`RunOutcome`] is
+//! stored as it finishes, and [`report`] builds the sweep's report from
+//! whichever outcomes exist.
+
+use std::ops::Range;
+
+use serde::{Deserialize, Serialize};
+
+use super::{SweepReport, SweepRow, aggregate, run_row, static_peak};
+use crate::design::{self, Edition};
+use crate::solver::{BridgeCache, Control, SolveError};
+use crate::spec::{Spec, SweepRun};
+
+/// Runs a task holds: small enough that two workers share even a
+/// one-train sweep, large enough that claims are rare next to the runs.
+pub const RUNS_PER_TASK: usize = 8;
+
+/// What one run of a sweep found.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum RunOutcome {
+    /// A sweep run's peaks (its `dynamic_factor` is filled in by
+    /// [`report`]) and the first frequency of the span, Hz.
+    Dynamic { row: SweepRow, n0: f64 },
+    /// The largest static displacement of train `train`, m.
+    Static { train: usize, peak: f64 },
+}
+
+/// Sweep runs and static crawls of a sweep job.
+pub fn run_count(sweep: &Spec) -> usize {
+    sweep.sweep_runs().len() + sweep.sweep.as_ref().map_or(0, |s| s.trains.len())
+}
+
+/// The tasks of a sweep job: consecutive index ranges covering
+/// `0..run_count`.
+pub fn tasks(sweep: &Spec) -> Vec<Range<usize>> {
+    let n = run_count(sweep);
+    (0..n)
+        .step_by(RUNS_PER_TASK)
+        .map(|start| start..(start + RUNS_PER_TASK).min(n))
+        .collect()
+}
+
+/// Runs index `index` of the sweep on a bridge from `bridges`.
+pub fn run(
+    sweep: &Spec,
+    index: usize,
+    bridges: &BridgeCache,
+    control: &mut dyn FnMut(f64) -> Control,
+) -> Result<RunOutcome, SolveError> {
+    let runs = sweep.sweep_runs();
+    if let Some(run) = runs.get(index) {
+        let (row, out) = run_row(sweep, run, bridges, control)?;
+        let n0 = out.results.frequencies_hz.first().copied().unwrap_or(0.0);
+        return Ok(RunOutcome::Dynamic { row, n0 });
+    }
+    let train = index - runs.len();
+    let Some(first) = runs.iter().find(|r| r.train == train) else {
+        return Err(SolveError::ModelContract(format!(
+            "run {index} is not one of the {} runs of this sweep",
+            run_count(sweep)
+        )));
+    };
+    let peak = static_peak(sweep, first, bridges, control)?;
+    Ok(RunOutcome::Static { train, peak })
+}
+
+/// The report of the outcomes stored so far: the rows with their dynamic
+/// factors (where the train's static crawl is done), envelopes, resonances,
+/// governing runs and verdicts.
+pub fn report(sweep: &Spec, outcomes: impl IntoIterator<Item = RunOutcome>) -> SweepReport {
+    let edition = sweep.design.map_or(Edition::default(), |d| d.edition);
+    let runs = sweep.sweep_runs();
+    let mut statics = std::collections::HashMap::new();
+    let mut rows = Vec::new();
+    let mut n0 = 0.0;
+    for outcome in outcomes {
+        match outcome {
+            RunOutcome::Dynamic { row, n0: f } => {
+                n0 = f;
+                rows.push(row);
+            }
+            RunOutcome::Static { train, peak } => {
+                statics.insert(train, peak);
+            }
+        }
+    }
+    for row in &mut rows {
+        let train = runs
+            .iter()
+            .find(|r| r.label == row.train && r.speed_kmh == row.speed_kmh)
+            .map(|r| r.train);
+        row.dynamic_factor = train
+            .and_then(|t| statics.get(&t))
+            .and_then(|&st| design::dynamic_factor(edition, row.max_deck_displacement, st))
+            .map(|r| r.value);
+    }
+    aggregate(sweep, rows, n0)
+}
+
+/// The run whose full time histories a finished sweep keeps: the one that
+/// governs the first failed check, else the deck acceleration's, else the
+/// first check's with a run. `None` for a sweep without such checks.
+pub fn deciding_run(sweep: &Spec, report: &SweepReport) -> Option<(&'static str, SweepRun)> {
+    let with_run = || report.checks.iter().filter(|c| c.train.is_some());
+    let check = with_run()
+        .find(|c| !c.passed)
+        .or_else(|| with_run().find(|c| c.check == "deck_acceleration"))
+        .or_else(|| with_run().next());
+    let (name, train, speed) = match check {
+        Some(c) => (c.check, c.train.as_deref()?, c.speed_kmh?),
+        // Without a design, the largest deck acceleration decides.
+        None => {
+            let g = report.governing.get("max_deck_acceleration")?;
+            ("max_deck_acceleration", g.train.as_str(), g.speed_kmh)
+        }
+    };
+    sweep
+        .sweep_runs()
+        .into_iter()
+        .find(|r| r.label == train && r.speed_kmh == speed)
+        .map(|r| (name, r))
+}
