@@ -182,9 +182,9 @@ impl From<SpecError> for ApiError {
 impl From<JobError> for ApiError {
     fn from(e: JobError) -> Self {
         match e {
-            e @ (JobError::NotFound(_) | JobError::UnknownSeries { .. }) => {
-                ApiError::NotFound(e.to_string())
-            }
+            e @ (JobError::NotFound(_)
+            | JobError::UnknownSeries { .. }
+            | JobError::NotASweep(_)) => ApiError::NotFound(e.to_string()),
             JobError::Conflict(detail) => ApiError::Conflict(detail),
             e @ (JobError::Store(_) | JobError::Internal(_)) => ApiError::Internal(e.to_string()),
         }

@@ -39,12 +39,22 @@ struct JobResource {
     /// A cancel was asked for and the run has not stopped yet.
     cancel_requested: bool,
     error: Option<JobFailure>,
+    /// A sweep's run count (its sweep runs and one static crawl per train)
+    /// and how many are done; absent for a single run.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    sweep: Option<SweepRuns>,
     /// The spec as run; left out of list items.
     #[serde(skip_serializing_if = "Option::is_none")]
     spec: Option<serde_json::Value>,
     /// [`Spec::warnings`] of the spec as run; left out of list items.
     #[serde(skip_serializing_if = "Option::is_none")]
     warnings: Option<Vec<Warning>>,
+}
+
+#[derive(Debug, Serialize)]
+struct SweepRuns {
+    runs: u32,
+    runs_done: u32,
 }
 
 impl JobResource {
@@ -60,6 +70,10 @@ impl JobResource {
             attempts: job.attempts,
             cancel_requested: job.cancel_requested && !job.status.is_finished(),
             error: job.error,
+            sweep: job.runs.map(|runs| SweepRuns {
+                runs,
+                runs_done: job.runs_done,
+            }),
             spec: None,
             warnings: None,
         }

@@ -14,6 +14,7 @@ mod page;
 mod plots;
 mod query;
 mod results;
+mod sweeps;
 mod trains;
 
 use std::time::Duration;
@@ -124,6 +125,7 @@ fn routes() -> Vec<Route> {
         events::routes(),
         results::routes(),
         plots::routes(),
+        sweeps::routes(),
         meta::routes(),
         page::routes(),
         trains::routes(),

@@ -10,6 +10,8 @@ pub enum JobError {
     NotFound(Uuid),
     #[error("job {job} has no series {name:?}")]
     UnknownSeries { job: Uuid, name: String },
+    #[error("job {0} is a single run, not a sweep: it has no sweep report")]
+    NotASweep(Uuid),
     /// The request does not fit the job's state (cancel a finished job,
     /// delete a running one, results of an unfinished one).
     #[error("{0}")]

@@ -249,6 +249,38 @@ impl Jobs {
         })
     }
 
+    /// The report of a sweep job from the runs stored so far (any status),
+    /// with its document: the stored one once it has succeeded.
+    pub async fn sweep(&self, id: Uuid) -> Result<SweepState, JobError> {
+        let job = self.get(id).await?;
+        let spec: Spec = serde_json::from_str(&job.spec)?;
+        let Some(runs) = job.runs.filter(|_| spec.sweep.is_some()) else {
+            return Err(JobError::NotASweep(id));
+        };
+        let outcomes = self
+            .store()
+            .sweep_rows(id)
+            .await?
+            .iter()
+            .map(|(_, row)| serde_json::from_str(row))
+            .collect::<Result<Vec<sweep::RunOutcome>, _>>()?;
+        let runs_done = outcomes.len();
+        let report = sweep::report(&spec, outcomes);
+        let stored = match job.status {
+            JobStatus::Succeeded => self.store().sweep_report(id).await?,
+            _ => None,
+        };
+        let document = match stored {
+            Some(text) => serde_json::from_str(&text)?,
+            None => worker::sweep_document(&report, runs as usize, runs_done, None),
+        };
+        Ok(SweepState {
+            label: label(&job),
+            report,
+            document,
+        })
+    }
+
     /// Whether the store answers, how big it is and how deep the queue.
     pub async fn health(&self) -> Result<StoreStats, JobError> {
         Ok(self.store().stats().await?)
@@ -322,6 +354,16 @@ impl Jobs {
             .lock()
             .unwrap_or_else(|poisoned| poisoned.into_inner())
     }
+}
+
+/// A sweep job's report as far as its runs go.
+#[derive(Debug, Clone)]
+pub struct SweepState {
+    /// The job's name, or its id (for plot titles).
+    pub label: String,
+    pub report: sweep::SweepReport,
+    /// The body of `GET /v1/jobs/{id}/sweep`.
+    pub document: serde_json::Value,
 }
 
 /// What a plot of a succeeded job is drawn from.

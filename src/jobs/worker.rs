@@ -496,7 +496,11 @@ impl Worker {
             return false;
         };
         let store = self.jobs.store();
-        retrying(|| store.store_run(task, run, &row)).await == Some(true)
+        let stored = retrying(|| store.store_run(task, run, &row)).await == Some(true);
+        if stored {
+            tracing::debug!(run, "sweep run stored");
+        }
+        stored
     }
 
     /// Extends the lease (and writes a job's progress).

@@ -76,29 +76,6 @@ async fn an_invalid_spec_is_422_with_pointers() {
     app.shutdown().await;
 }
 
-/// A sweep is a valid spec the service cannot run yet: refused at `/sweep`
-/// before it is queued, never run as the single default crossing.
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_sweep_is_refused_before_it_is_queued() {
-    let app = TestApp::spawn_with(1).await;
-    let spec: Value =
-        serde_json::from_str(include_str!("../../examples/specs/design_hslm_beam.json")).unwrap();
-    let p = expect_problem(app.post_json("/v1/jobs", &spec).await, 422).await;
-    let errors = p["errors"].as_array().expect("errors list");
-    assert_eq!(errors.len(), 1, "{p}");
-    assert_eq!(errors[0]["pointer"], "/sweep", "{p}");
-    assert!(
-        errors[0]["detail"]
-            .as_str()
-            .unwrap()
-            .contains("design_check"),
-        "{p}"
-    );
-    let list: Value = app.get("/v1/jobs").await.json().await.unwrap();
-    assert_eq!(list["jobs"].as_array().unwrap().len(), 0);
-    app.shutdown().await;
-}
-
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_body_over_the_limit_is_413() {
     let app = TestApp::spawn_with(0).await;

@@ -9,6 +9,7 @@ mod api_jobs;
 mod api_openapi;
 mod api_plots;
 mod api_recovery;
+mod api_sweeps;
 mod cli;
 mod common;
 mod design_references;

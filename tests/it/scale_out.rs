@@ -7,70 +7,17 @@
 //! twice, and never more jobs run than there are slots.
 
 use std::collections::HashMap;
-use std::io::{BufRead, BufReader};
-use std::net::SocketAddr;
-use std::process::{Child, Command, Stdio};
+use std::sync::Arc;
 use std::sync::atomic::{AtomicI64, Ordering};
-use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use crate::common::{
-    eventually, fast_spec, job, long_spec, postgres_database, read_events, submit,
+    Process, eventually, fast_spec, job, long_spec, postgres_database, read_events, submit,
 };
 use reqwest::Client;
 use serde_json::Value;
 
 const LEASE_SECONDS: u64 = 2;
-
-/// A child `tbis` whose stderr lines are collected (and never block it).
-struct Process {
-    child: Child,
-    lines: Arc<Mutex<Vec<String>>>,
-}
-
-impl Process {
-    fn spawn(args: &[&str]) -> Process {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_tbis"))
-            .args(args)
-            .env("RUST_LOG", "info")
-            .env("NO_COLOR", "1")
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("spawn tbis");
-        let stderr = child.stderr.take().unwrap();
-        let lines = Arc::new(Mutex::new(Vec::new()));
-        let sink = Arc::clone(&lines);
-        std::thread::spawn(move || {
-            for line in BufReader::new(stderr).lines().map_while(Result::ok) {
-                sink.lock().unwrap().push(line);
-            }
-        });
-        Process { child, lines }
-    }
-
-    fn lines(&self) -> Vec<String> {
-        self.lines.lock().unwrap().clone()
-    }
-
-    /// Job ids of the log lines that contain `what`.
-    fn jobs_logged(&self, what: &str) -> Vec<String> {
-        self.lines()
-            .iter()
-            .filter(|l| l.contains(what))
-            .filter_map(|l| l.split("job_id=").nth(1))
-            .map(|rest| rest.chars().take(36).collect())
-            .collect()
-    }
-}
-
-impl Drop for Process {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn three_workers_survive_a_kill_9_without_losing_or_repeating_work() {
@@ -87,17 +34,7 @@ async fn three_workers_survive_a_kill_9_without_losing_or_repeating_work() {
         "--database-url",
         &url,
     ]);
-    let addr: SocketAddr = eventually("the API listens", || {
-        let addr = api
-            .lines()
-            .iter()
-            .filter(|l| l.contains("listening"))
-            .find_map(|l| l.split("addr=").nth(1))
-            .and_then(|a| a.split_whitespace().next())
-            .and_then(|a| a.parse().ok());
-        async move { addr }
-    })
-    .await;
+    let addr = api.addr().await;
     let lease = LEASE_SECONDS.to_string();
     let mut workers: Vec<Process> = (0..3)
         .map(|_| {
@@ -191,8 +128,7 @@ async fn three_workers_survive_a_kill_9_without_losing_or_repeating_work() {
         }
     })
     .await;
-    workers[victim].child.kill().unwrap();
-    workers[victim].child.wait().unwrap();
+    workers[victim].kill();
     let killed_at = chrono::Utc::now();
 
     for id in &ids {

@@ -3,7 +3,10 @@
 //! with a deadline, never a fixed sleep.
 
 use std::future::Future;
+use std::io::{BufRead, BufReader};
 use std::net::SocketAddr;
+use std::process::{Child, Command, Stdio};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use reqwest::{Client, Response, StatusCode};
@@ -247,6 +250,79 @@ pub async fn postgres_database(test: &str) -> Option<String> {
         .expect("create a test database");
     let (base, _) = admin.rsplit_once('/').expect("a URL with a database");
     Some(format!("{base}/{name}"))
+}
+
+/// A child `tbis` whose stderr lines are collected (and never block it).
+pub struct Process {
+    child: Child,
+    lines: Arc<Mutex<Vec<String>>>,
+}
+
+impl Process {
+    pub fn spawn(args: &[&str]) -> Process {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_tbis"))
+            .args(args)
+            .env("RUST_LOG", "info,tbis::jobs::worker=debug")
+            .env("NO_COLOR", "1")
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("spawn tbis");
+        let stderr = child.stderr.take().unwrap();
+        let lines = Arc::new(Mutex::new(Vec::new()));
+        let sink = Arc::clone(&lines);
+        std::thread::spawn(move || {
+            for line in BufReader::new(stderr).lines().map_while(Result::ok) {
+                sink.lock().unwrap().push(line);
+            }
+        });
+        Process { child, lines }
+    }
+
+    pub fn lines(&self) -> Vec<String> {
+        self.lines.lock().unwrap().clone()
+    }
+
+    /// Job ids of the log lines that contain `what`.
+    pub fn jobs_logged(&self, what: &str) -> Vec<String> {
+        self.lines()
+            .iter()
+            .filter(|l| l.contains(what))
+            .filter_map(|l| l.split("job_id=").nth(1))
+            .map(|rest| rest.chars().take(36).collect())
+            .collect()
+    }
+}
+
+impl Process {
+    /// The address `tbis serve` logged it listens on.
+    pub async fn addr(&self) -> SocketAddr {
+        eventually("tbis listens", || {
+            let addr = self
+                .lines()
+                .iter()
+                .filter(|l| l.contains("listening"))
+                .find_map(|l| l.split("addr=").nth(1))
+                .and_then(|a| a.split_whitespace().next())
+                .and_then(|a| a.parse().ok());
+            async move { addr }
+        })
+        .await
+    }
+
+    /// Stops it at once (SIGKILL) and waits for it.
+    pub fn kill(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+impl Drop for Process {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
 }
 
 /// One server-sent event.
