@@ -30,6 +30,11 @@ paths:
         `application/json` (any other type, `+json` types included, is a
         415): a web page cannot send that cross-origin without a CORS
         preflight, so no page a user visits can queue jobs.
+
+        A spec with `sweep` is queued as runs that any worker claims (every
+        train at every speed, then one static crawl per train for
+        `dynamic_factor`): the response's `sweep.runs` says how many, and
+        `GET /v1/jobs/{id}/sweep` reports them as they finish.
       requestBody:
         required: true
         content:
@@ -249,6 +254,40 @@ paths:
         '400': { $ref: '#/components/responses/BadRequest' }
         '404': { $ref: '#/components/responses/NotFound' }
         '409': { $ref: '#/components/responses/Conflict' }
+        '500': { $ref: '#/components/responses/Internal' }
+  /v1/jobs/{id}/sweep:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    get:
+      tags: [results]
+      operationId: getSweep
+      summary: The report of a sweep job, from the runs finished so far
+      description: |
+        Any status: while the sweep runs, `rows` holds the runs finished so
+        far (and the envelope, governing runs and verdicts over them); once
+        it has succeeded, every run, and `results_run` names the run whose
+        full time histories are the job's results (`/results`, `/plots`):
+        the one governing the first failed check, else the deck
+        acceleration's. Peaks are magnitudes over the probes (a beam: 7
+        along each span; a plate: both rails every 1.5 m and the mid-span
+        line). `?format=csv` gives `rows` as CSV: `train,speed_kmh` and the
+        six quantities, an empty field where one does not apply. A
+        single-run job is a 404.
+      parameters:
+        - name: format
+          in: query
+          description: In any case (`CSV` is `csv`).
+          schema: { type: string, enum: [json, csv], default: json }
+      responses:
+        '200':
+          description: The report.
+          content:
+            application/json:
+              schema: { $ref: '#/components/schemas/SweepReport' }
+            text/csv:
+              schema: { type: string }
+        '400': { $ref: '#/components/responses/BadRequest' }
+        '404': { $ref: '#/components/responses/NotFound' }
         '500': { $ref: '#/components/responses/Internal' }
   /v1/jobs/{id}/plots/envelope.svg:
     parameters:
@@ -568,6 +607,7 @@ components:
           description: Claims so far (more than one after a worker died while running it and its lease expired; 3 such claims fail the job).
         cancel_requested: { type: boolean }
         error: { $ref: '#/components/schemas/JobError' }
+        sweep: { $ref: '#/components/schemas/SweepRuns' }
         spec: { $ref: '#/components/schemas/SpecAsRun' }
         warnings:
           type: array
@@ -588,6 +628,95 @@ components:
         attempts: { type: integer, minimum: 0 }
         cancel_requested: { type: boolean }
         error: { $ref: '#/components/schemas/JobError' }
+        sweep: { $ref: '#/components/schemas/SweepRuns' }
+    SweepRuns:
+      type: object
+      description: A sweep job's runs (absent for a single run); `progress` is `runs_done / runs`.
+      required: [runs, runs_done]
+      properties:
+        runs: { type: integer, minimum: 1, description: 'Every train at every speed, plus one static crawl per train.' }
+        runs_done: { type: integer, minimum: 0 }
+    SweepRow:
+      type: object
+      description: The peaks of one run (magnitudes over the probes); null where a quantity does not apply.
+      required: [train, speed_kmh, max_deck_displacement, max_deck_acceleration, max_deck_twist, max_carbody_acceleration, min_contact_force, dynamic_factor]
+      properties:
+        train: { type: string }
+        speed_kmh: { type: number, x-unit: km/h }
+        max_deck_displacement: { type: number, x-unit: m }
+        max_deck_acceleration: { type: number, x-unit: m/s^2, description: 'Low-passed (zero phase) at the EN band max(30 Hz, 1.5 f1, f3).' }
+        max_deck_twist: { type: number, nullable: true, x-unit: m, description: 'Over 3 m between the two rails; plate decks only.' }
+        max_carbody_acceleration: { type: number, nullable: true, x-unit: m/s^2, description: Sprung trains only. }
+        min_contact_force: { type: number, nullable: true, x-unit: N, description: Sprung trains only. }
+        dynamic_factor: { type: number, nullable: true, description: "phi'_dyn of the displacement against the same train's static crawl (null until that crawl is done)." }
+    SweepEnvelopeRow:
+      type: object
+      description: The most adverse value over trains at one speed (the minimum for `min_contact_force`).
+      required: [speed_kmh]
+      properties:
+        speed_kmh: { type: number, x-unit: km/h }
+        max_deck_displacement: { type: number, nullable: true }
+        max_deck_acceleration: { type: number, nullable: true }
+        max_deck_twist: { type: number, nullable: true }
+        max_carbody_acceleration: { type: number, nullable: true }
+        min_contact_force: { type: number, nullable: true }
+        dynamic_factor: { type: number, nullable: true }
+    SweepCheck:
+      type: object
+      required: [check, value, limit, passed, train, speed_kmh, clause, confirmed]
+      properties:
+        check: { type: string, enum: [deck_acceleration, deck_twist, carbody_acceleration, damping] }
+        value: { type: number }
+        limit: { type: number }
+        passed: { type: boolean }
+        train: { type: string, nullable: true, description: The governing train (null for `damping`). }
+        speed_kmh: { type: number, nullable: true }
+        clause: { type: string }
+        confirmed: { type: boolean, description: 'false: the rule is not confirmed against a public copy of the standard (docs/DESIGN-CHECKS.md tags it [R]).' }
+    SweepReport:
+      type: object
+      required: [runs, runs_done, results_run, rows, envelope, resonances, governing, checks]
+      properties:
+        runs: { type: integer, minimum: 1 }
+        runs_done: { type: integer, minimum: 0 }
+        results_run:
+          type: object
+          nullable: true
+          description: The run the job's results hold (null until the sweep has succeeded).
+          required: [check, train, speed_kmh]
+          properties:
+            check: { type: string }
+            train: { type: string }
+            speed_kmh: { type: number }
+        rows:
+          type: array
+          items: { $ref: '#/components/schemas/SweepRow' }
+        envelope:
+          type: array
+          items: { $ref: '#/components/schemas/SweepEnvelopeRow' }
+        resonances:
+          type: array
+          description: 'v_i = n0 D / i (i = 1..4) inside the speed range, for each HSLM train; n0 the first frequency of the span.'
+          items:
+            type: object
+            required: [train, i, speed_kmh]
+            properties:
+              train: { type: string }
+              i: { type: integer, minimum: 1 }
+              speed_kmh: { type: number }
+        governing:
+          type: object
+          description: The governing run of each quantity, by quantity name.
+          additionalProperties:
+            type: object
+            required: [train, speed_kmh, value]
+            properties:
+              train: { type: string }
+              speed_kmh: { type: number }
+              value: { type: number }
+        checks:
+          type: array
+          items: { $ref: '#/components/schemas/SweepCheck' }
     JobList:
       type: object
       required: [jobs, next_cursor]
