@@ -636,6 +636,7 @@ components:
       properties:
         runs: { type: integer, minimum: 1, description: 'Every train at every speed, plus one static crawl per train.' }
         runs_done: { type: integer, minimum: 0 }
+        eta_seconds: { type: number, nullable: true, minimum: 0, description: 'Seconds until the last run is done at the pace so far (null unless running with a run done).' }
     SweepRow:
       type: object
       description: The peaks of one run (magnitudes over the probes); null where a quantity does not apply.
@@ -666,6 +667,7 @@ components:
       required: [check, value, limit, passed, train, speed_kmh, clause, confirmed]
       properties:
         check: { type: string, enum: [deck_acceleration, deck_twist, carbody_acceleration, damping] }
+        quantity: { type: string, description: 'The row quantity compared (absent for `damping`).' }
         value: { type: number }
         limit: { type: number }
         passed: { type: boolean }

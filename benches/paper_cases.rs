@@ -8,19 +8,21 @@
 //! fails on a time) and the process's peak resident memory after each case.
 //!
 //! Then the design-check sweeps (issue 10): HSLM-A1..A10 at 145..420 km/h in
-//! 5 km/h steps (560 runs, plus one static crawl per train), on one thread,
-//! as a ratio to the direct beam paper case `B` (measured first whenever a
-//! sweep is selected):
+//! 5 km/h steps (560 runs, plus one static crawl per train) on the modal
+//! solver, from submit to succeeded over HTTP on a server with 2 workers and
+//! a fresh SQLite file, as a ratio to the direct beam paper case `B`
+//! (measured first, in the same run):
 //!
 //!     cargo bench --bench paper_cases -- sweep          # both sweeps
 //!     cargo bench --bench paper_cases -- "sweep beam"
 
 use std::time::Instant;
 
+use tbis::app::Server;
+use tbis::config::ServeConfig;
 use tbis::solver::prepared::Operators;
-use tbis::solver::{BridgeCache, BridgeOrigin, Control, PreparedBridge, simulate, simulate_on};
+use tbis::solver::{BridgeOrigin, Control, PreparedBridge, simulate, simulate_on};
 use tbis::spec::Spec;
-use tbis::sweep;
 
 struct Case {
     name: &'static str,
@@ -96,12 +98,12 @@ fn sweep_cases() -> Vec<(SweepCase, String)> {
     [
         SweepCase {
             name: "sweep beam HSLM-A (560 runs)",
-            spec: r#""bridge": {"model": "beam"}"#,
+            spec: r#""bridge": {"model": "beam", "damping_model": "modal"}"#,
             target_b: 3.0,
         },
         SweepCase {
             name: "sweep plate 27 x 65 HSLM-A (560 runs)",
-            spec: r#""bridge": {"model": "plate"}"#,
+            spec: r#""bridge": {"model": "plate", "damping_model": "modal"}"#,
             target_b: 50.0,
         },
     ]
@@ -109,6 +111,7 @@ fn sweep_cases() -> Vec<(SweepCase, String)> {
     .map(|c| {
         let json = format!(
             r#"{{{}, "irregularity": {{"kind": "none"}}, {HSLM_SWEEP},
+                "analysis": {{"solver": "modal"}},
                 "design": {{"line_speed_kmh": 350}}}}"#,
             c.spec
         );
@@ -144,24 +147,62 @@ fn run_sweeps(filter: &[String]) {
     println!("B (direct beam paper case) = {b:.3} s");
     println!("| sweep | runs | wall (s) | / B | target | peak RSS (MiB) |");
     println!("|---|---|---|---|---|---|");
+    let runtime = tokio::runtime::Runtime::new().expect("a runtime");
     for (case, json) in selected {
-        let spec = Spec::parse(json.as_bytes()).expect("benchmark sweeps are valid");
-        let runs = sweep::run_count(&spec);
-        let bridges = BridgeCache::new(512 << 20);
-        let started = Instant::now();
-        for index in 0..runs {
-            sweep::run(&spec, index, &bridges, &mut |_| Control::Continue).expect("runs");
-        }
-        let wall = started.elapsed().as_secs_f64();
+        let (runs, wall) = runtime.block_on(sweep_over_http(&json));
         println!(
-            "| {} | {} | {wall:.2} | {:.1} | <= {} B | {} |",
+            "| {} | {runs} | {wall:.2} | {:.1} | <= {} B | {} |",
             case.name,
-            runs,
             wall / b,
             case.target_b,
             peak_rss_mib().map_or("-".into(), |m| format!("{m:.0}")),
         );
     }
+}
+
+/// Submits a sweep to a fresh server (2 workers, SQLite) and waits until it
+/// has succeeded: its run count and the wall time, s.
+async fn sweep_over_http(json: &str) -> (u64, f64) {
+    let dir = tempfile::tempdir().expect("a temp dir");
+    let url = format!("sqlite://{}", dir.path().join("bench.db").display());
+    let mut config = ServeConfig::new("127.0.0.1:0".parse().expect("an address"), url);
+    config.poll_interval_ms = 100;
+    let server = Server::start(&config).await.expect("the server starts");
+    let base = format!("http://{}", server.local_addr());
+    let client = reqwest::Client::new();
+    let started = Instant::now();
+    let job: serde_json::Value = client
+        .post(format!("{base}/v1/jobs"))
+        .header("content-type", "application/json")
+        .body(json.to_owned())
+        .send()
+        .await
+        .expect("submitted")
+        .json()
+        .await
+        .expect("a job");
+    let id = job["id"].as_str().expect("an id").to_owned();
+    let runs = job["sweep"]["runs"].as_u64().expect("a sweep");
+    loop {
+        let job: serde_json::Value = client
+            .get(format!("{base}/v1/jobs/{id}"))
+            .send()
+            .await
+            .expect("read")
+            .json()
+            .await
+            .expect("a job");
+        match job["status"].as_str() {
+            Some("succeeded") => break,
+            Some("queued" | "running") => {
+                tokio::time::sleep(std::time::Duration::from_millis(20)).await
+            }
+            _ => panic!("the sweep ended {job}"),
+        }
+    }
+    let wall = started.elapsed().as_secs_f64();
+    server.shutdown().await.expect("a clean shutdown");
+    (runs, wall)
 }
 
 // ---- end of the design-check sweeps ----

@@ -55,10 +55,32 @@ struct JobResource {
 struct SweepRuns {
     runs: u32,
     runs_done: u32,
+    /// Seconds until the last run is done, at the pace so far (running
+    /// sweeps with a run done only).
+    eta_seconds: Option<f64>,
+}
+
+impl SweepRuns {
+    fn of(job: &JobRecord, runs: u32) -> SweepRuns {
+        let eta_seconds = match (job.status, job.started_at) {
+            (JobStatus::Running, Some(started)) if job.runs_done > 0 => {
+                let elapsed = (Utc::now() - started).as_seconds_f64().max(0.0);
+                let left = runs.saturating_sub(job.runs_done);
+                Some(elapsed / f64::from(job.runs_done) * f64::from(left))
+            }
+            _ => None,
+        };
+        SweepRuns {
+            runs,
+            runs_done: job.runs_done,
+            eta_seconds,
+        }
+    }
 }
 
 impl JobResource {
     fn summary(job: JobRecord) -> Self {
+        let sweep = job.runs.map(|runs| SweepRuns::of(&job, runs));
         JobResource {
             id: job.id,
             name: job.name,
@@ -70,10 +92,7 @@ impl JobResource {
             attempts: job.attempts,
             cancel_requested: job.cancel_requested && !job.status.is_finished(),
             error: job.error,
-            sweep: job.runs.map(|runs| SweepRuns {
-                runs,
-                runs_done: job.runs_done,
-            }),
+            sweep,
             spec: None,
             warnings: None,
         }

@@ -308,6 +308,9 @@ pub struct Governing {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Check {
     pub check: &'static str,
+    /// The row quantity the check compares (none for `damping`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub quantity: Option<&'static str>,
     pub value: f64,
     pub limit: f64,
     pub passed: bool,
@@ -433,10 +436,11 @@ fn checks(
     };
     let e = d.edition;
     let mut out = Vec::new();
-    let mut against = |check: &'static str, quantity: &str, rule: design::Ruled<f64>| {
+    let mut against = |check: &'static str, quantity: &'static str, rule: design::Ruled<f64>| {
         if let Some(g) = governing.get(quantity) {
             out.push(Check {
                 check,
+                quantity: Some(quantity),
                 value: g.value,
                 limit: rule.value,
                 passed: g.value <= rule.value,
@@ -481,6 +485,7 @@ fn checks(
     let value = sweep.bridge.damping_ratio;
     out.push(Check {
         check: "damping",
+        quantity: None,
         value,
         limit,
         passed: value <= limit + 1e-12,

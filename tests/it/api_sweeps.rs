@@ -80,7 +80,10 @@ async fn two_workers_share_a_sweep_and_its_report_agrees_with_its_rows() {
         }
     })
     .await;
-    assert_eq!(done["sweep"], json!({"runs": 14, "runs_done": 14}));
+    assert_eq!(
+        done["sweep"],
+        json!({"runs": 14, "runs_done": 14, "eta_seconds": null})
+    );
     assert_eq!(done["progress"], 1.0);
 
     // Both workers ran tasks of it (14 runs are two tasks of 8 and 6).
