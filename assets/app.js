@@ -1086,6 +1086,7 @@ async function seriesPlot(id, s, results) {
 const SWEEP_QUANTITIES = {
   max_deck_acceleration: ['Max deck acceleration', 'm/s^2'],
   max_deck_displacement: ['Max deck displacement', 'm'],
+  max_deck_twist: ['Max deck twist over 3 m', 'm'],
   max_carbody_acceleration: ['Max carbody acceleration', 'm/s^2'],
   min_contact_force: ['Min contact force', 'N'],
   dynamic_factor: ["Dynamic factor φ'dyn", ''],
@@ -1094,7 +1095,9 @@ const SWEEP_QUANTITIES = {
 /** SI unit of a check's value, by the quantity it checks. */
 function checkUnit(check) {
   if (check.unit) return check.unit;
+  if (check.quantity && SWEEP_QUANTITIES[check.quantity]) return SWEEP_QUANTITIES[check.quantity][1];
   const name = check.check || '';
+  if (name.includes('twist')) return 'm';
   if (name.includes('acceleration')) return 'm/s^2';
   if (name.includes('displacement') || name.includes('deflection')) return 'm';
   if (name.includes('force')) return 'N';
@@ -1159,7 +1162,12 @@ async function drawSweep(job, body) {
   }
 
   const governingRun = el('div', { class: 'governing' });
+  const kept = sweep.results_run;
   body.append(el('h3', {}, 'Governing run'), governingRun);
+  if (kept && kept.train) {
+    governingRun.append(el('p', { class: 'facts' },
+      `${kept.train} at ${formatNumber(kept.speed_kmh)} km/h, the run that governs ${String(kept.check || '').replaceAll('_', ' ')}, with every time history:`));
+  }
   const results = await api(`/v1/jobs/${id}/results`);
   if (results.ok) await drawResults(job, governingRun, checks);
   else governingRun.append(el('p', { class: 'hint' }, `No time histories: ${problemText(results)}`));
