@@ -201,9 +201,12 @@ impl From<PlotError> for ApiError {
             | PlotError::EmptyWindow { .. }) => ApiError::BadQuery(e.to_string()),
             e @ (PlotError::NoColumns
             | PlotError::NoProbes { .. }
-            | PlotError::NotAcrossTheWidth { .. }) => ApiError::Unplottable(e.to_string()),
-            // Stored columns that do not match their times: a broken store.
-            e @ PlotError::MismatchedLengths { .. } => ApiError::Internal(e.to_string()),
+            | PlotError::NotAcrossTheWidth { .. }
+            | PlotError::NoCurves { .. }) => ApiError::Unplottable(e.to_string()),
+            // Stored data that do not match themselves: a broken store.
+            e @ (PlotError::MismatchedLengths { .. }
+            | PlotError::MismatchedSpeeds { .. }
+            | PlotError::NotFinite { .. }) => ApiError::Internal(e.to_string()),
         }
     }
 }

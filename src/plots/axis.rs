@@ -111,6 +111,12 @@ pub(crate) fn padded(lo: f64, hi: f64) -> (f64, f64) {
     (lo - half, hi + half)
 }
 
+/// The data range as it is (a time window, a speed range); a single value
+/// gets a visible width around it.
+pub(crate) fn tight(lo: f64, hi: f64) -> (f64, f64) {
+    if hi > lo { (lo, hi) } else { padded(lo, hi) }
+}
+
 /// What [`draw_axes`] writes on the two axes.
 pub(crate) struct AxisTitles<'a> {
     pub(crate) x: &'a str,

@@ -60,6 +60,9 @@ const DIVERGING: [Rgb; 11] = [
 /// Colour of dashed reference curves (e.g. the beam model beside the plate).
 pub(crate) const REFERENCE: Rgb = Rgb(0x22, 0x22, 0x22);
 
+/// Colour of a design limit drawn over the data.
+pub(crate) const LIMIT: Rgb = Rgb(0xcc, 0x00, 0x00);
+
 /// Up to ten curves get distinct categorical colours; more curves are taken
 /// to be ordered (probes at increasing `y`) and get a sequential ramp, which
 /// reads as "position across the deck" where ten hues would not.

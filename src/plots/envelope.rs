@@ -5,7 +5,7 @@
 
 use super::axis::{Area, AxisTitles, Scale, draw_axes, padded};
 use super::colour::Rgb;
-use super::lines::{Legend, clip, path, title};
+use super::lines::{LEGEND_GAP, Legend, Stroke, clip, path, title};
 use super::svg::{Svg, escape, pretty_unit, px};
 use super::{PlotError, Size};
 use crate::solver::output::{Envelopes, Extremes, ProbeEnvelope};
@@ -124,7 +124,7 @@ pub fn envelope(envelopes: &Envelopes, request: &EnvelopeRequest<'_>) -> Result<
     let legend_labels = ["Maximum over time", "Minimum over time"];
     let panel_height = (size.height as f64 - TOP - GAP - BOTTOM) / 2.0;
     let legend = Legend::layout(legend_labels.into_iter(), panel_height);
-    let right = size.width as f64 - legend.width - 14.0;
+    let right = size.width as f64 - legend.width - LEGEND_GAP;
 
     let mut svg = Svg::new(size.width, size.height, &text);
     title(&mut svg, size, &text);
@@ -181,11 +181,12 @@ pub fn envelope(envelopes: &Envelopes, request: &EnvelopeRequest<'_>) -> Result<
             let label = format!("{quantity} {which}");
             path(
                 &mut svg,
+                "",
                 points,
                 (xs, vs),
                 2 * k + j,
                 &label,
-                (colour, false),
+                Stroke::curve(colour, false),
             );
             markers(&mut svg, &dots, (xs, vs), colour, (axis, unit));
         }
@@ -193,12 +194,11 @@ pub fn envelope(envelopes: &Envelopes, request: &EnvelopeRequest<'_>) -> Result<
         if k == 0 {
             legend.draw(
                 &mut svg,
-                right + 14.0,
-                area.top,
+                area,
                 legend_labels
                     .into_iter()
-                    .zip([(MAX_COLOUR, false), (MIN_COLOUR, false)])
-                    .map(|(l, (c, d))| (l, c, d)),
+                    .zip([MAX_COLOUR, MIN_COLOUR])
+                    .map(|(l, c)| (l, Stroke::curve(c, false))),
             );
         }
     }

@@ -1,9 +1,9 @@
 //! Time histories: curves against time with a legend.
 
-use super::axis::{Area, AxisTitles, Scale, draw_axes, padded};
+use super::axis::{Area, AxisTitles, Scale, draw_axes, padded, tight};
 use super::colour::{REFERENCE, Rgb, curve_colour};
 use super::downsample::downsample_min_max;
-use super::svg::{Anchor, Svg, px};
+use super::svg::{Anchor, Svg, px, shortened};
 use super::{PlotError, Size, Window, axis_title, quantity};
 use crate::solver::output::Series;
 
@@ -103,6 +103,8 @@ pub fn line_plot(plot: &LinePlot<'_>) -> Result<String, PlotError> {
 const LEFT: f64 = 84.0;
 const TOP: f64 = 46.0;
 const BOTTOM: f64 = 58.0;
+/// Between the plot area and its legend.
+pub(crate) const LEGEND_GAP: f64 = 14.0;
 /// Longest legend label shown in full.
 const LEGEND_CHARS: usize = 30;
 
@@ -137,19 +139,10 @@ fn render(plot: &LinePlot<'_>, column_numbers: Option<&[usize]>) -> Result<Strin
     }
     // A requested end is honoured even where the data stop short of it, so
     // that plots of one window line up.
-    let x_domain = padded_time(plot.window.from.unwrap_or(t0), plot.window.to.unwrap_or(t1));
+    let x_domain = tight(plot.window.from.unwrap_or(t0), plot.window.to.unwrap_or(t1));
 
     let size = plot.size.clamped();
-    let legend = Legend::layout(
-        plot.traces.iter().map(|t| t.label.as_str()),
-        size.height as f64 - TOP - BOTTOM,
-    );
-    let area = Area {
-        left: LEFT,
-        top: TOP,
-        right: size.width as f64 - legend.width - 14.0,
-        bottom: size.height as f64 - BOTTOM,
-    };
+    let (area, legend) = panel_with_legend(size, plot.traces.iter().map(|t| t.label.as_str()));
 
     let buckets = area.width().max(1.0) as usize;
     let curves: Vec<Vec<(f64, f64)>> = plot
@@ -198,29 +191,40 @@ fn render(plot: &LinePlot<'_>, column_numbers: Option<&[usize]>) -> Result<Strin
         let index = column_numbers.map_or(k, |c| c[k]);
         path(
             &mut svg,
+            "",
             curve,
             (xs, ys),
             index,
             &trace.label,
-            (colours[k], trace.dashed),
+            Stroke::curve(colours[k], trace.dashed),
         );
     }
     svg.raw(format_args!("</g>\n"));
     legend.draw(
         &mut svg,
-        area.right + 14.0,
-        area.top,
+        area,
         plot.traces
             .iter()
             .zip(&colours)
-            .map(|(t, &c)| (t.label.as_str(), c, t.dashed)),
+            .map(|(t, &c)| (t.label.as_str(), Stroke::curve(c, t.dashed))),
     );
     Ok(svg.finish())
 }
 
-/// A time axis from `t0` to `t1`; a single instant gets a small width.
-fn padded_time(t0: f64, t1: f64) -> (f64, f64) {
-    if t1 > t0 { (t0, t1) } else { padded(t0, t1) }
+/// The plot area of a one-panel plot of `size` with a legend of `labels`
+/// right of it.
+pub(crate) fn panel_with_legend<'l>(
+    size: Size,
+    labels: impl Iterator<Item = &'l str>,
+) -> (Area, Legend) {
+    let legend = Legend::layout(labels, size.height as f64 - TOP - BOTTOM);
+    let area = Area {
+        left: LEFT,
+        top: TOP,
+        right: size.width as f64 - legend.width - LEGEND_GAP,
+        bottom: size.height as f64 - BOTTOM,
+    };
+    (area, legend)
 }
 
 /// Solid curves share the palette among themselves; dashed references are
@@ -267,15 +271,60 @@ pub(crate) fn clip(svg: &mut Svg, area: Area, id: &str) {
     ));
 }
 
-/// One data curve as a `<path class="series">`; `index` is its number in
-/// the request (the column index for a series), for scripts and tests.
+/// How a curve is stroked.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Stroke {
+    colour: Rgb,
+    width_px: f64,
+    dashed: bool,
+    /// 1 is opaque.
+    opacity: f64,
+}
+
+impl Stroke {
+    pub(crate) const fn new(colour: Rgb, width_px: f64, dashed: bool, opacity: f64) -> Stroke {
+        Stroke {
+            colour,
+            width_px,
+            dashed,
+            opacity,
+        }
+    }
+
+    /// A data curve: thin, opaque, dashed for a reference curve.
+    pub(crate) fn curve(colour: Rgb, dashed: bool) -> Stroke {
+        Stroke::new(colour, 1.4, dashed, 1.0)
+    }
+
+    /// The stroke attributes, at least `min_width` px wide (a legend
+    /// sample is short and needs the weight to show its colour).
+    fn attributes(&self, min_width: f64) -> String {
+        let mut a = format!(
+            "stroke=\"{}\" stroke-width=\"{}\"",
+            self.colour,
+            self.width_px.max(min_width)
+        );
+        if self.dashed {
+            a.push_str(" stroke-dasharray=\"7 4\"");
+        }
+        if self.opacity < 1.0 {
+            a.push_str(&format!(" stroke-opacity=\"{}\"", self.opacity));
+        }
+        a
+    }
+}
+
+/// One data curve as a `<path class="series">`, with the `more` class
+/// tokens if any (`envelope`); `index` is its number in the request (the
+/// column index for a series), for scripts and tests.
 pub(crate) fn path(
     svg: &mut Svg,
+    more: &str,
     points: &[(f64, f64)],
     (xs, ys): (Scale, Scale),
     index: usize,
     label: &str,
-    (colour, dashed): (Rgb, bool),
+    stroke: Stroke,
 ) {
     let mut d = String::with_capacity(points.len() * 12);
     for (k, &(t, v)) in points.iter().enumerate() {
@@ -287,15 +336,12 @@ pub(crate) fn path(
         });
         d.push_str(&format!("{} {}", px(xs.map(t)), px(ys.map(v))));
     }
-    let dash = if dashed {
-        " stroke-dasharray=\"7 4\""
-    } else {
-        ""
-    };
     svg.raw(format_args!(
-        "<path class=\"series\" data-index=\"{index}\" data-label=\"{}\" d=\"{d}\" fill=\"none\" \
-         stroke=\"{colour}\" stroke-width=\"1.4\" stroke-linejoin=\"round\"{dash}/>\n",
-        super::svg::escape(label)
+        "<path class=\"series{}{more}\" data-index=\"{index}\" data-label=\"{}\" d=\"{d}\" fill=\"none\" \
+         {} stroke-linejoin=\"round\"/>\n",
+        if more.is_empty() { "" } else { " " },
+        super::svg::escape(label),
+        stroke.attributes(0.0)
     ));
 }
 
@@ -332,43 +378,29 @@ impl Legend {
         }
     }
 
-    /// Draws the entries with their top-left corner at `(x, y)`.
+    /// Draws the entries right of the plot area `beside`, level with its top.
     pub(crate) fn draw<'l>(
         &self,
         svg: &mut Svg,
-        x: f64,
-        y: f64,
-        entries: impl Iterator<Item = (&'l str, Rgb, bool)>,
+        beside: Area,
+        entries: impl Iterator<Item = (&'l str, Stroke)>,
     ) {
+        let (x, y) = (beside.right + LEGEND_GAP, beside.top);
         svg.raw(format_args!(
             "<g class=\"legend\" font-size=\"{}\">\n",
             self.font_size
         ));
-        for (k, (label, colour, dashed)) in entries.enumerate() {
+        for (k, (label, stroke)) in entries.enumerate() {
             let x = x + (k / self.rows) as f64 * self.column_width;
             let y = y + ((k % self.rows) as f64 + 0.5) * self.row_height;
-            let dash = if dashed {
-                " stroke-dasharray=\"7 4\""
-            } else {
-                ""
-            };
-            svg.line(
-                (x, y),
-                (x + 24.0, y),
-                &format!("stroke=\"{colour}\" stroke-width=\"2\"{dash}"),
-            );
-            let shown: String = if label.chars().count() > LEGEND_CHARS {
-                label.chars().take(LEGEND_CHARS - 1).chain(['…']).collect()
-            } else {
-                label.to_string()
-            };
+            svg.line((x, y), (x + 24.0, y), &stroke.attributes(2.0));
             svg.text(
                 x + 30.0,
                 y,
                 Anchor::Start,
                 "legend-label",
                 "dominant-baseline=\"middle\"",
-                &shown,
+                &shortened(label, LEGEND_CHARS),
             );
         }
         svg.raw(format_args!("</g>\n"));

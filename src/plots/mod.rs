@@ -4,8 +4,9 @@
 //! [`Envelopes`](crate::solver::output::Envelopes)) to an SVG `String`: no
 //! HTTP, no SQL, no files. The API serves them as
 //! `GET /v1/jobs/{id}/plots/{series}.svg` ([`time_history`]),
-//! `.../plots/envelope.svg` ([`envelope`]) and
-//! `.../plots/acceleration_map.svg` ([`acceleration_map`]); the paper
+//! `.../plots/envelope.svg` ([`envelope`]),
+//! `.../plots/acceleration_map.svg` ([`acceleration_map`]) and a sweep's
+//! peaks against speed as `.../plots/sweep.svg` ([`sweep_plot`]); the paper
 //! reproduction (`examples/reproduce.rs`) also draws comparisons of several
 //! runs with [`line_plot`].
 //!
@@ -23,11 +24,13 @@ mod envelope;
 mod lines;
 mod map;
 mod svg;
+mod sweep;
 
 pub use downsample::downsample_min_max;
 pub use envelope::{EnvelopeRequest, envelope};
 pub use lines::{HistoryRequest, LinePlot, Trace, line_plot, time_history};
 pub use map::{MapRequest, acceleration_map};
+pub use sweep::{SpeedCurve, SweepPlotRequest, sweep_plot};
 
 /// Why a plot could not be drawn. Every variant is a problem with the
 /// request (HTTP 400/404), not an internal error.
@@ -64,6 +67,16 @@ pub enum PlotError {
         span: usize,
         rows: usize,
     },
+    #[error("nothing to plot: no train of the sweep has a value of `{quantity}`")]
+    NoCurves { quantity: String },
+    #[error("curve `{label}` has {values} values for {speeds} speeds")]
+    MismatchedSpeeds {
+        label: String,
+        values: usize,
+        speeds: usize,
+    },
+    #[error("`{label}` has a value that is not a finite number")]
+    NotFinite { label: String },
 }
 
 /// Size of a plot, px. Smaller sizes than [`Size::MIN`] are raised to it, so
@@ -178,7 +191,17 @@ fn quantity(series: &str) -> (String, String) {
 
 /// Axis title of a series: quantity and unit, e.g. `Vertical displacement (m)`.
 pub fn axis_title(series: &str, unit: &str) -> String {
-    format!("{} ({})", quantity(series).0, svg::pretty_unit(unit))
+    with_unit(&quantity(series).0, unit)
+}
+
+/// An axis title from a quantity's name and its unit; a dimensionless
+/// quantity (an empty unit) gets none.
+fn with_unit(quantity: &str, unit: &str) -> String {
+    if unit.is_empty() {
+        quantity.to_string()
+    } else {
+        format!("{quantity} ({})", svg::pretty_unit(unit))
+    }
 }
 
 #[cfg(test)]
@@ -205,6 +228,14 @@ pub(crate) mod testing {
             .collect()
     }
 
+    /// The elements with the given class token.
+    pub(crate) fn nodes_of_class<'a>(
+        doc: &'a roxmltree::Document<'a>,
+        class: &str,
+    ) -> Vec<roxmltree::Node<'a, 'a>> {
+        doc.descendants().filter(|n| has_class(n, class)).collect()
+    }
+
     pub(crate) fn has_class(node: &roxmltree::Node<'_, '_>, class: &str) -> bool {
         node.attribute("class")
             .is_some_and(|c| c.split_whitespace().any(|c| c == class))
@@ -215,6 +246,88 @@ pub(crate) mod testing {
         doc.descendants()
             .filter(|n| n.has_tag_name("path"))
             .collect()
+    }
+
+    /// The data-to-pixel maps of a one-panel plot, fitted to its tick
+    /// labels and their positions: what a reader of the plot sees,
+    /// independent of the scales that placed the data.
+    pub(crate) struct AxisMap {
+        /// `px = a + b v` on each axis.
+        x: (f64, f64),
+        y: (f64, f64),
+    }
+
+    impl AxisMap {
+        pub(crate) fn of(doc: &roxmltree::Document<'_>) -> AxisMap {
+            let exponent = |anchor: &str| {
+                doc.descendants()
+                    .find(|n| {
+                        has_class(n, "exponent") && n.attribute("text-anchor") == Some(anchor)
+                    })
+                    .map_or(0, |n| superscript_exponent(n.text().unwrap()))
+            };
+            let ticks = |anchor: &str, coordinate: &str, e: i32| -> Vec<(f64, f64)> {
+                doc.descendants()
+                    .filter(|n| has_class(n, "tick") && n.attribute("text-anchor") == Some(anchor))
+                    .map(|n| {
+                        let label: f64 = n.text().unwrap().replace('−', "-").parse().unwrap();
+                        let px: f64 = n.attribute(coordinate).unwrap().parse().unwrap();
+                        (label * 10f64.powi(e), px)
+                    })
+                    .collect()
+            };
+            AxisMap {
+                x: fit(&ticks("middle", "x", exponent("end"))),
+                y: fit(&ticks("end", "y", exponent("start"))),
+            }
+        }
+
+        pub(crate) fn x_px(&self, v: f64) -> f64 {
+            self.x.0 + self.x.1 * v
+        }
+
+        pub(crate) fn y_px(&self, v: f64) -> f64 {
+            self.y.0 + self.y.1 * v
+        }
+    }
+
+    /// Least-squares line `px = a + b v` through the `(v, px)` ticks.
+    fn fit(ticks: &[(f64, f64)]) -> (f64, f64) {
+        assert!(ticks.len() >= 2, "an axis with {} ticks", ticks.len());
+        let n = ticks.len() as f64;
+        let mv = ticks.iter().map(|t| t.0).sum::<f64>() / n;
+        let mp = ticks.iter().map(|t| t.1).sum::<f64>() / n;
+        let cov: f64 = ticks.iter().map(|t| (t.0 - mv) * (t.1 - mp)).sum();
+        let var: f64 = ticks.iter().map(|t| (t.0 - mv).powi(2)).sum();
+        let b = cov / var;
+        (mp - b * mv, b)
+    }
+
+    /// `e` of a `×10ᵉ` label.
+    fn superscript_exponent(label: &str) -> i32 {
+        let digits: String = label
+            .trim_start_matches("×10")
+            .chars()
+            .map(|c| match c {
+                '⁻' => '-',
+                '⁰' => '0',
+                '¹' => '1',
+                '²' => '2',
+                '³' => '3',
+                c => char::from_digit(u32::from(c) - u32::from('⁰'), 10).unwrap(),
+            })
+            .collect();
+        digits.parse().unwrap()
+    }
+
+    /// The vertices of a path's `M x y L x y x y ...` data.
+    pub(crate) fn vertices(d: &str) -> Vec<(f64, f64)> {
+        let numbers: Vec<f64> = d
+            .split(['M', 'L', ' '])
+            .filter(|s| !s.is_empty())
+            .map(|s| s.parse().unwrap())
+            .collect();
+        numbers.chunks(2).map(|c| (c[0], c[1])).collect()
     }
 
     /// A plate-like `bridge_displacement` series: `rows` mid-span probes at
@@ -306,5 +419,6 @@ mod tests {
             "Vertical acceleration (m/s²)"
         );
         assert_eq!(axis_title("bogie_pitch", "rad"), "Bogie pitch (rad)");
+        assert_eq!(with_unit("Dynamic factor", ""), "Dynamic factor");
     }
 }

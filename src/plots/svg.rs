@@ -125,6 +125,18 @@ pub(crate) fn escape(s: &str) -> String {
     out
 }
 
+/// `text` cut to at most `chars` characters, an ellipsis marking the cut.
+pub(crate) fn shortened(text: &str, chars: usize) -> String {
+    if text.chars().count() > chars {
+        text.chars()
+            .take(chars.saturating_sub(1))
+            .chain(['…'])
+            .collect()
+    } else {
+        text.to_string()
+    }
+}
+
 /// Typographic form of a unit: `m/s^2` becomes `m/s²`.
 pub(crate) fn pretty_unit(unit: &str) -> String {
     unit.replace("^2", "²").replace("^3", "³")
@@ -162,6 +174,12 @@ mod tests {
         assert_eq!(px(12.345).to_string(), "12.3");
         assert_eq!(px(-0.01).to_string(), "0");
         assert_eq!(px(7.0).to_string(), "7");
+    }
+
+    #[test]
+    fn long_text_is_cut_with_an_ellipsis() {
+        assert_eq!(shortened("HSLM-A1", 7), "HSLM-A1");
+        assert_eq!(shortened("HSLM-A10", 7), "HSLM-A…");
     }
 
     #[test]
