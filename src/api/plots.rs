@@ -9,15 +9,19 @@ use uuid::Uuid;
 
 use super::extract::{ApiPath, ApiQuery};
 use super::{ApiError, AppState, Route, route};
-use crate::plots::{self, EnvelopeRequest, HistoryRequest, MapRequest, Window};
+use crate::plots::{
+    self, EnvelopeRequest, HistoryRequest, MapRequest, Size, SpeedCurve, SweepPlotRequest, Window,
+};
+use crate::sweep::{self as sweeps, QUANTITIES};
 
 /// The series the acceleration map is drawn from.
 const MAP_SERIES: &str = "bridge_acceleration";
 
 pub(super) fn routes() -> Vec<Route> {
     vec![
-        // The two fixed names are matched before the `{file}` capture.
+        // The fixed names are matched before the `{file}` capture.
         route(Method::GET, "/v1/jobs/{id}/plots/envelope.svg", envelope),
+        route(Method::GET, "/v1/jobs/{id}/plots/sweep.svg", sweep),
         route(
             Method::GET,
             "/v1/jobs/{id}/plots/acceleration_map.svg",
@@ -131,4 +135,86 @@ async fn acceleration_map(
         ..MapRequest::new(&input.label)
     };
     Ok(svg(plots::acceleration_map(&input.data, &request)?))
+}
+
+/// `quantity=`, one of the row quantities.
+#[derive(Debug, Deserialize)]
+struct SweepQuery {
+    quantity: Option<String>,
+}
+
+/// `GET /v1/jobs/{id}/plots/sweep.svg?quantity=max_deck_acceleration`: a
+/// sweep's peaks against speed over the runs finished so far: a curve per
+/// train, the envelope, the limit of the check on that quantity and the
+/// resonance speeds. 422 when no run has the quantity.
+async fn sweep(
+    State(state): State<AppState>,
+    ApiPath(id): ApiPath<Uuid>,
+    ApiQuery(query): ApiQuery<SweepQuery>,
+) -> Result<Response, ApiError> {
+    let quantity = query
+        .quantity
+        .unwrap_or_else(|| "max_deck_acceleration".to_owned());
+    let Some(&quantity) = QUANTITIES.iter().find(|q| **q == quantity) else {
+        return Err(ApiError::BadQuery(format!(
+            "quantity must be one of {}, got {quantity:?}",
+            QUANTITIES.join(", ")
+        )));
+    };
+    let sweep = state.jobs.sweep(id).await?;
+    let report = &sweep.report;
+    let mut trains: Vec<&str> = Vec::new();
+    for row in &report.rows {
+        if !trains.contains(&row.train.as_str()) {
+            trains.push(&row.train);
+        }
+    }
+    let curve = |label: &'static str, points: Vec<(f64, f64)>| SpeedCurve {
+        label,
+        speeds: points.iter().map(|p| p.0).collect(),
+        values: points.iter().map(|p| p.1).collect(),
+    };
+    let curves: Vec<SpeedCurve<'_>> = trains
+        .iter()
+        .map(|&train| {
+            let points: Vec<(f64, f64)> = report
+                .rows
+                .iter()
+                .filter(|r| r.train == train)
+                .filter_map(|r| Some((r.speed_kmh, r.quantity(quantity)?)))
+                .collect();
+            SpeedCurve {
+                label: train,
+                speeds: points.iter().map(|p| p.0).collect(),
+                values: points.iter().map(|p| p.1).collect(),
+            }
+        })
+        .filter(|c| !c.values.is_empty())
+        .collect();
+    let envelope: Vec<(f64, f64)> = report
+        .envelope
+        .iter()
+        .filter_map(|e| Some((e.speed_kmh, e.quantity(quantity)?)))
+        .collect();
+    let (title, unit) = sweeps::quantity_title(quantity);
+    let check = report
+        .checks
+        .iter()
+        .find(|c| c.quantity == Some(quantity));
+    let limit_label = check.map(|c| format!("limit {}, {}", c.limit, c.clause));
+    let request = SweepPlotRequest {
+        label: &sweep.label,
+        quantity_title: title,
+        unit,
+        curves,
+        envelope: (!envelope.is_empty()).then(|| curve("envelope", envelope)),
+        limit: check.zip(limit_label.as_deref()).map(|(c, l)| (c.limit, l)),
+        resonances: report
+            .resonances
+            .iter()
+            .map(|r| (r.speed_kmh, format!("{} i={}", r.train, r.i)))
+            .collect(),
+        size: Size::default(),
+    };
+    Ok(svg(plots::sweep_plot(&request)?))
 }

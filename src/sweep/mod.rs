@@ -65,6 +65,19 @@ pub const QUANTITIES: [&str; 6] = [
     "dynamic_factor",
 ];
 
+/// What a quantity of [`QUANTITIES`] is called, and its SI unit (empty
+/// for the dimensionless dynamic factor).
+pub fn quantity_title(name: &str) -> (&'static str, &'static str) {
+    match name {
+        "max_deck_displacement" => ("Max deck displacement", "m"),
+        "max_deck_acceleration" => ("Max deck acceleration", "m/s^2"),
+        "max_deck_twist" => ("Max deck twist over 3 m", "m"),
+        "max_carbody_acceleration" => ("Max carbody acceleration", "m/s^2"),
+        "min_contact_force" => ("Min contact force", "N"),
+        _ => ("Dynamic factor φ'dyn", ""),
+    }
+}
+
 impl SweepRow {
     /// The value of a quantity of [`QUANTITIES`].
     pub fn quantity(&self, name: &str) -> Option<f64> {
@@ -286,6 +299,21 @@ pub struct EnvelopeRow {
     pub max_carbody_acceleration: Option<f64>,
     pub min_contact_force: Option<f64>,
     pub dynamic_factor: Option<f64>,
+}
+
+impl EnvelopeRow {
+    /// The value of a quantity of [`QUANTITIES`].
+    pub fn quantity(&self, name: &str) -> Option<f64> {
+        match name {
+            "max_deck_displacement" => self.max_deck_displacement,
+            "max_deck_acceleration" => self.max_deck_acceleration,
+            "max_deck_twist" => self.max_deck_twist,
+            "max_carbody_acceleration" => self.max_carbody_acceleration,
+            "min_contact_force" => self.min_contact_force,
+            "dynamic_factor" => self.dynamic_factor,
+            _ => None,
+        }
+    }
 }
 
 /// A resonance speed `v_i = n0 D / i` of an HSLM train inside the range.
