@@ -288,6 +288,34 @@ paths:
               schema: { type: string }
         '400': { $ref: '#/components/responses/BadRequest' }
         '404': { $ref: '#/components/responses/NotFound' }
+        '422': { $ref: '#/components/responses/Unprocessable' }
+        '500': { $ref: '#/components/responses/Internal' }
+  /v1/jobs/{id}/plots/sweep.svg:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    get:
+      tags: [plots]
+      operationId: plotSweep
+      summary: A sweep's peaks against speed, as SVG
+      description: |
+        Over the runs finished so far (any status): one curve per train, the
+        envelope over the trains (under them, wide and pale), the limit of
+        the check on that quantity (dashed red, when there is one) and the
+        resonance speeds of the HSLM trains (dotted vertical lines). A
+        quantity no run has (a carbody under moving forces, the twist of a
+        beam) is a 422; a single-run job a 404.
+      parameters:
+        - name: quantity
+          in: query
+          schema:
+            type: string
+            enum: [max_deck_displacement, max_deck_acceleration, max_deck_twist, max_carbody_acceleration, min_contact_force, dynamic_factor]
+            default: max_deck_acceleration
+      responses:
+        '200': { $ref: '#/components/responses/Svg' }
+        '400': { $ref: '#/components/responses/BadRequest' }
+        '404': { $ref: '#/components/responses/NotFound' }
+        '422': { $ref: '#/components/responses/Unprocessable' }
         '500': { $ref: '#/components/responses/Internal' }
   /v1/jobs/{id}/plots/envelope.svg:
     parameters:

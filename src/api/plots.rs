@@ -197,10 +197,7 @@ async fn sweep(
         .filter_map(|e| Some((e.speed_kmh, e.quantity(quantity)?)))
         .collect();
     let (title, unit) = sweeps::quantity_title(quantity);
-    let check = report
-        .checks
-        .iter()
-        .find(|c| c.quantity == Some(quantity));
+    let check = report.checks.iter().find(|c| c.quantity == Some(quantity));
     let limit_label = check.map(|c| format!("limit {}, {}", c.limit, c.clause));
     let request = SweepPlotRequest {
         label: &sweep.label,

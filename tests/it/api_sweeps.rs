@@ -67,7 +67,7 @@ async fn two_workers_share_a_sweep_and_its_report_agrees_with_its_rows() {
     let queued = submit(&client, addr, &sweep_spec(6, 10.0)).await;
     assert_eq!(
         queued["sweep"],
-        json!({"runs": 14, "runs_done": 0}),
+        json!({"runs": 14, "runs_done": 0, "eta_seconds": null}),
         "{queued}"
     );
     let id = queued["id"].as_str().unwrap().to_owned();
@@ -219,6 +219,47 @@ async fn two_workers_share_a_sweep_and_its_report_agrees_with_its_rows() {
         assert_eq!((t, *i), (et, *ei as u64));
         assert!((v - ev).abs() < 1e-9 * ev, "{v} vs {ev}");
     }
+
+    // The plot: a curve per train over the envelope, the check's limit.
+    let plot = client
+        .get(format!(
+            "{base}/v1/jobs/{id}/plots/sweep.svg?quantity=max_deck_acceleration"
+        ))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(plot.headers()["content-type"], "image/svg+xml");
+    let plot = plot.text().await.unwrap();
+    let doc = roxmltree::Document::parse(&plot).unwrap();
+    let labels: Vec<&str> = doc
+        .descendants()
+        .filter(|n| {
+            n.has_tag_name("path") && n.attribute("class").is_some_and(|c| c.contains("series"))
+        })
+        .filter_map(|n| n.attribute("data-label"))
+        .collect();
+    assert_eq!(labels, ["envelope", "HSLM-A1", "HSLM-A2"], "{plot}");
+    let limit = doc
+        .descendants()
+        .find(|n| n.attribute("class") == Some("limit"))
+        .expect("a limit line");
+    assert_eq!(limit.attribute("data-value"), Some("3.5"));
+    let unknown = client
+        .get(format!(
+            "{base}/v1/jobs/{id}/plots/sweep.svg?quantity=speed"
+        ))
+        .send()
+        .await
+        .unwrap();
+    expect_problem(unknown, 422).await;
+    let twist = client
+        .get(format!(
+            "{base}/v1/jobs/{id}/plots/sweep.svg?quantity=max_deck_twist"
+        ))
+        .send()
+        .await
+        .unwrap();
+    expect_problem(twist, 422).await;
 
     // The rows as CSV: a header and one line per row, in the same order.
     let csv = client
