@@ -182,11 +182,10 @@ impl From<SpecError> for ApiError {
 impl From<JobError> for ApiError {
     fn from(e: JobError) -> Self {
         match e {
-            e @ (JobError::NotFound(_) | JobError::UnknownSeries { .. }) => {
-                ApiError::NotFound(e.to_string())
-            }
+            e @ (JobError::NotFound(_)
+            | JobError::UnknownSeries { .. }
+            | JobError::NotASweep(_)) => ApiError::NotFound(e.to_string()),
             JobError::Conflict(detail) => ApiError::Conflict(detail),
-            JobError::NotRunnable(problem) => ApiError::InvalidSpec(vec![problem]),
             e @ (JobError::Store(_) | JobError::Internal(_)) => ApiError::Internal(e.to_string()),
         }
     }
@@ -201,9 +200,12 @@ impl From<PlotError> for ApiError {
             | PlotError::EmptyWindow { .. }) => ApiError::BadQuery(e.to_string()),
             e @ (PlotError::NoColumns
             | PlotError::NoProbes { .. }
-            | PlotError::NotAcrossTheWidth { .. }) => ApiError::Unplottable(e.to_string()),
-            // Stored columns that do not match their times: a broken store.
-            e @ PlotError::MismatchedLengths { .. } => ApiError::Internal(e.to_string()),
+            | PlotError::NotAcrossTheWidth { .. }
+            | PlotError::NoCurves { .. }) => ApiError::Unplottable(e.to_string()),
+            // Stored data that do not match themselves: a broken store.
+            e @ (PlotError::MismatchedLengths { .. }
+            | PlotError::MismatchedSpeeds { .. }
+            | PlotError::NotFinite { .. }) => ApiError::Internal(e.to_string()),
         }
     }
 }
