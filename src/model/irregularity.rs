@@ -772,6 +772,11 @@ impl RailIrregularity {
         Self::new(Profile::Sampled(spline), None, modulation)
     }
 
+    /// Whether both rails are smooth (`r = 0` everywhere, modulated or not).
+    pub fn is_none(&self) -> bool {
+        self.left == Profile::None && self.right.as_ref().is_none_or(|r| *r == Profile::None)
+    }
+
     /// The unmodulated profile of `rail`.
     pub fn profile(&self, rail: Rail) -> &Profile {
         match (rail, &self.right) {

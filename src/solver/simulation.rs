@@ -146,7 +146,13 @@ pub fn simulate_on(
     let train = spec.train();
     let (first, last) = spec.contact_range();
     let irregularity = rail_irregularity(spec)?.tabulated(first, last);
+    // Smooth rails (every design-check sweep) skip the profile look-up per
+    // wheel and step.
+    let smooth = irregularity.is_none();
     let rails = |rail, x| {
+        if smooth {
+            return [0.0; 3];
+        }
         let s = irregularity.sample(rail, x);
         [s.r, s.slope, s.curvature]
     };
