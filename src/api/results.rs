@@ -73,9 +73,10 @@ async fn envelopes(
     Ok(json_text(state.jobs.envelopes(id).await?))
 }
 
+/// `format=json|csv` of the routes that offer CSV.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "lowercase")]
-enum Format {
+pub(super) enum Format {
     #[default]
     Json,
     Csv,
@@ -219,7 +220,8 @@ fn series_csv(s: &StoredSeries, keep: &[usize]) -> String {
     out
 }
 
-fn csv_field(s: &str) -> String {
+/// RFC 4180: quoted when it holds a comma, quote or line break.
+pub(super) fn csv_field(s: &str) -> String {
     if s.contains([',', '"', '\n', '\r']) {
         format!("\"{}\"", s.replace('"', "\"\""))
     } else {
@@ -228,7 +230,7 @@ fn csv_field(s: &str) -> String {
 }
 
 /// Shortest round-tripping text; exponent form for very small or large values.
-fn write_number(out: &mut String, v: f64) {
+pub(super) fn write_number(out: &mut String, v: f64) {
     let a = v.abs();
     if v == 0.0 || (1e-4..1e15).contains(&a) || !v.is_finite() {
         let _ = write!(out, "{v}");

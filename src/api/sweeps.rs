@@ -1,8 +1,6 @@
 //! `/v1/jobs/{id}/sweep`: the report of a sweep job (JSON, or its rows as
 //! CSV), from the runs stored so far.
 
-use std::fmt::Write as _;
-
 use axum::Json;
 use axum::extract::State;
 use axum::http::{Method, header};
@@ -11,19 +9,12 @@ use serde::Deserialize;
 use uuid::Uuid;
 
 use super::extract::{ApiPath, ApiQuery};
+use super::results::{Format, csv_field, write_number};
 use super::{ApiError, AppState, Route, route};
 use crate::sweep::{QUANTITIES, SweepRow};
 
 pub(super) fn routes() -> Vec<Route> {
     vec![route(Method::GET, "/v1/jobs/{id}/sweep", sweep)]
-}
-
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "lowercase")]
-enum Format {
-    #[default]
-    Json,
-    Csv,
 }
 
 #[derive(Debug, Deserialize)]
@@ -65,25 +56,17 @@ fn rows_csv(rows: &[SweepRow]) -> String {
     out.push('\n');
     for row in rows {
         out.push_str(&csv_field(&row.train));
-        let _ = write!(out, ",{}", row.speed_kmh);
+        out.push(',');
+        write_number(&mut out, row.speed_kmh);
         for q in QUANTITIES {
             out.push(',');
             if let Some(v) = row.quantity(q) {
-                let _ = write!(out, "{v:e}");
+                write_number(&mut out, v);
             }
         }
         out.push('\n');
     }
     out
-}
-
-/// RFC 4180: quoted when it holds a comma, quote or line break.
-fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_owned()
-    }
 }
 
 #[cfg(test)]
@@ -111,7 +94,7 @@ mod tests {
         );
         assert_eq!(
             lines[1],
-            "\"my \"\"fast\"\", train\",250,1.25e-2,2.5e0,,,,2.5e-1"
+            "\"my \"\"fast\"\", train\",250,0.0125,2.5,,,,0.25"
         );
     }
 }

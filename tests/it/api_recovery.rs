@@ -3,65 +3,13 @@
 //! database. A killed process's job runs again once its lease (2 s here)
 //! has expired.
 
-use std::io::{BufRead, BufReader};
 use std::net::SocketAddr;
-use std::path::Path;
-use std::process::{Child, Command, Stdio};
-use std::time::Duration;
+use std::process::Command;
 
-use crate::common::{eventually, fast_spec, long_spec, submit, wait_for};
+use crate::common::{
+    eventually, fast_spec, get_json, long_spec, serve_on_sqlite, submit, wait_for,
+};
 use reqwest::Client;
-use serde_json::Value;
-
-/// `tbis serve` on a free loopback port; returns once it listens.
-fn start(db: &Path, workers: u32) -> (Child, SocketAddr) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_tbis"))
-        .args([
-            "serve",
-            "--addr",
-            "127.0.0.1:0",
-            "--workers",
-            &workers.to_string(),
-            "--lease-seconds",
-            "2",
-        ])
-        .arg("--database-url")
-        .arg(format!("sqlite://{}", db.display()))
-        .env("RUST_LOG", "info")
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("spawn tbis");
-    let stderr = child.stderr.take().unwrap();
-    let (tx, rx) = std::sync::mpsc::channel();
-    std::thread::spawn(move || {
-        let mut tx = Some(tx);
-        for line in BufReader::new(stderr).lines().map_while(Result::ok) {
-            if let Some(addr) = line
-                .split("addr=")
-                .nth(1)
-                .filter(|_| line.contains("listening"))
-            {
-                let addr: SocketAddr = addr.split_whitespace().next().unwrap().parse().unwrap();
-                if let Some(tx) = tx.take() {
-                    let _ = tx.send(addr);
-                }
-            }
-            // Keep draining so the child never blocks on a full pipe.
-        }
-    });
-    let addr = rx
-        .recv_timeout(Duration::from_secs(60))
-        .expect("tbis listens");
-    (child, addr)
-}
-
-async fn get_json(client: &Client, url: String) -> Value {
-    let resp = client.get(&url).send().await.unwrap();
-    assert_eq!(resp.status(), 200, "{url}");
-    resp.json().await.unwrap()
-}
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_job_survives_kill_9_and_earlier_results_stay_intact() {
@@ -69,7 +17,8 @@ async fn a_job_survives_kill_9_and_earlier_results_stay_intact() {
     let db = dir.path().join("tbis.db");
     let client = Client::new();
 
-    let (mut child, addr) = start(&db, 1);
+    let mut child = serve_on_sqlite(&db, 1);
+    let addr = child.addr().await;
     let done = submit(&client, addr, &fast_spec()).await;
     let done_id = done["id"].as_str().unwrap().to_owned();
     wait_for(&client, addr, &done_id, "succeeded", |j| {
@@ -90,10 +39,10 @@ async fn a_job_survives_kill_9_and_earlier_results_stay_intact() {
         j["status"] == "running" && j["progress"].as_f64().unwrap() > 0.0
     })
     .await;
-    child.kill().unwrap(); // SIGKILL
-    child.wait().unwrap();
+    child.kill(); // SIGKILL
 
-    let (mut child, addr) = start(&db, 1);
+    let child = serve_on_sqlite(&db, 1);
+    let addr = child.addr().await;
     let job = wait_for(&client, addr, &long_id, "succeeded", |j| {
         j["status"] == "succeeded"
     })
@@ -109,8 +58,6 @@ async fn a_job_survives_kill_9_and_earlier_results_stay_intact() {
         .await,
         envelopes_before
     );
-    child.kill().unwrap();
-    child.wait().unwrap();
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -119,7 +66,8 @@ async fn sigterm_gives_running_jobs_back_to_the_queue() {
     let db = dir.path().join("tbis.db");
     let client = Client::new();
 
-    let (mut child, addr) = start(&db, 1);
+    let mut child = serve_on_sqlite(&db, 1);
+    let addr = child.addr().await;
     let long = submit(&client, addr, &long_spec()).await;
     let id = long["id"].as_str().unwrap().to_owned();
     wait_for(&client, addr, &id, "running", |j| j["status"] == "running").await;
@@ -129,7 +77,7 @@ async fn sigterm_gives_running_jobs_back_to_the_queue() {
         .unwrap();
     assert!(term.success());
     let exit = eventually("tbis exits", || {
-        let status = child.try_wait().unwrap();
+        let status = child.try_wait();
         async move { status }
     })
     .await;
@@ -137,11 +85,10 @@ async fn sigterm_gives_running_jobs_back_to_the_queue() {
 
     // Restarted with no workers: the job is queued again, its interrupted
     // attempt not counted.
-    let (mut child, addr) = start(&db, 0);
+    let child = serve_on_sqlite(&db, 0);
+    let addr = child.addr().await;
     let job = get_json(&client, format!("http://{addr}/v1/jobs/{id}")).await;
     assert_eq!(job["status"], "queued", "{job}");
     assert_eq!(job["attempts"], 0, "{job}");
     assert_eq!(job["progress"], 0.0);
-    child.kill().unwrap();
-    child.wait().unwrap();
 }

@@ -7,7 +7,9 @@ use std::collections::BTreeSet;
 use reqwest::Client;
 use serde_json::{Value, json};
 
-use crate::common::{Process, TestApp, eventually, expect_problem, fast_spec, job, submit};
+use crate::common::{
+    Process, TestApp, eventually, expect_problem, fast_spec, get_json, job, serve_on_sqlite, submit,
+};
 
 /// HSLM-A1 and A2 over a coarse beam on the modal solver, `speeds`
 /// km/h apart from 250: `2 * speeds` runs and two static crawls.
@@ -25,28 +27,6 @@ fn sweep_spec(speeds: usize, step: f64) -> Value {
     })
 }
 
-fn serve(db: &std::path::Path, workers: &str) -> Process {
-    Process::spawn(&[
-        "serve",
-        "--addr",
-        "127.0.0.1:0",
-        "--workers",
-        workers,
-        "--lease-seconds",
-        "2",
-        "--poll-interval-ms",
-        "200",
-        "--database-url",
-        &format!("sqlite://{}", db.display()),
-    ])
-}
-
-async fn get_json(client: &Client, url: String) -> Value {
-    let resp = client.get(&url).send().await.unwrap();
-    assert_eq!(resp.status(), 200, "{url}");
-    resp.json().await.unwrap()
-}
-
 fn peak(values: &Value) -> f64 {
     values
         .as_array()
@@ -59,7 +39,7 @@ fn peak(values: &Value) -> f64 {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn two_workers_share_a_sweep_and_its_report_agrees_with_its_rows() {
     let dir = tempfile::tempdir().unwrap();
-    let server = serve(&dir.path().join("t.db"), "2");
+    let server = serve_on_sqlite(&dir.path().join("t.db"), 2);
     let addr = server.addr().await;
     let client = Client::new();
     let base = format!("http://{addr}");
@@ -345,7 +325,7 @@ fn stored_runs(process: &Process, id: &str) -> Vec<u64> {
 async fn a_sweep_survives_kill_9_without_losing_or_repeating_a_finished_run() {
     let dir = tempfile::tempdir().unwrap();
     let db = dir.path().join("t.db");
-    let mut first = serve(&db, "1");
+    let mut first = serve_on_sqlite(&db, 1);
     let addr = first.addr().await;
     let client = Client::new();
     let queued = submit(&client, addr, &sweep_spec(20, 2.0)).await;
@@ -358,7 +338,7 @@ async fn a_sweep_survives_kill_9_without_losing_or_repeating_a_finished_run() {
     first.kill();
     let before = stored_runs(&first, &id);
 
-    let second = serve(&db, "1");
+    let second = serve_on_sqlite(&db, 1);
     let addr = second.addr().await;
     let after_kill = job(&client, addr, &id).await;
     assert_eq!(

@@ -6,7 +6,7 @@ use std::time::Duration;
 use chrono::{DateTime, Utc};
 use uuid::Uuid;
 
-use super::PgStore;
+use super::{PgStore, count, unsigned};
 use crate::store::{
     ClaimedJob, JobFailure, JobRecord, JobStatus, Page, StoreError, StoredResults, TaskPlan,
     abandoned, blob,
@@ -72,14 +72,6 @@ struct ClaimRow {
     id: Uuid,
     spec: String,
     attempts: i32,
-}
-
-fn unsigned(n: i32) -> Result<u32, StoreError> {
-    u32::try_from(n).map_err(|e| StoreError::Corrupt(format!("{n} is not a count: {e}")))
-}
-
-fn count(n: u32) -> i32 {
-    i32::try_from(n).unwrap_or(i32::MAX)
 }
 
 impl PgStore {

@@ -97,3 +97,13 @@ impl PgStore {
         })
     }
 }
+
+/// A count or position as stored, back as an unsigned number.
+fn unsigned(n: i32) -> Result<u32, StoreError> {
+    u32::try_from(n).map_err(|e| StoreError::Corrupt(format!("{n} is not a count: {e}")))
+}
+
+/// A count or position as PostgreSQL's `INTEGER`.
+fn count(n: u32) -> i32 {
+    i32::try_from(n).unwrap_or(i32::MAX)
+}

@@ -6,7 +6,7 @@ use std::time::Duration;
 use chrono::{DateTime, Utc};
 use uuid::Uuid;
 
-use super::PgStore;
+use super::{PgStore, count, unsigned};
 use crate::store::{ClaimedTask, JobFailure, StoreError, abandoned_task};
 
 #[derive(sqlx::FromRow)]
@@ -16,14 +16,6 @@ struct TaskRow {
     first_run: i32,
     end_run: i32,
     attempts: i32,
-}
-
-fn unsigned(n: i32) -> Result<u32, StoreError> {
-    u32::try_from(n).map_err(|e| StoreError::Corrupt(format!("{n} is not a count: {e}")))
-}
-
-fn count(n: u32) -> i32 {
-    i32::try_from(n).unwrap_or(i32::MAX)
 }
 
 impl PgStore {

@@ -6,7 +6,7 @@ use std::time::Duration;
 use chrono::{DateTime, Utc};
 use uuid::Uuid;
 
-use super::{SqliteStore, db_now, lease_modifier, parse_timestamp, timestamp};
+use super::{SqliteStore, db_now, lease_modifier, parse_timestamp, timestamp, unsigned};
 use crate::store::{
     ClaimedJob, JobFailure, JobRecord, JobStatus, Page, StoreError, StoredResults, TaskPlan,
     abandoned, blob,
@@ -77,10 +77,6 @@ struct ClaimRow {
 
 fn parse_id(s: &str) -> Result<Uuid, StoreError> {
     Uuid::parse_str(s).map_err(|e| StoreError::Corrupt(format!("job id {s:?}: {e}")))
-}
-
-fn unsigned(n: i64) -> Result<u32, StoreError> {
-    u32::try_from(n).map_err(|e| StoreError::Corrupt(format!("{n} is not a count: {e}")))
 }
 
 impl SqliteStore {

@@ -90,3 +90,8 @@ use db_now;
 fn lease_modifier(lease: Duration) -> String {
     format!("+{:.3} seconds", lease.as_secs_f64())
 }
+
+/// A count or position as stored, back as an unsigned number.
+fn unsigned(n: i64) -> Result<u32, StoreError> {
+    u32::try_from(n).map_err(|e| StoreError::Corrupt(format!("{n} is not a count: {e}")))
+}

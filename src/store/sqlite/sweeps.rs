@@ -6,7 +6,7 @@ use std::time::Duration;
 use chrono::{DateTime, Utc};
 use uuid::Uuid;
 
-use super::{SqliteStore, db_now, lease_modifier, timestamp};
+use super::{SqliteStore, db_now, lease_modifier, timestamp, unsigned};
 use crate::store::{ClaimedTask, JobFailure, StoreError, abandoned_task};
 
 #[derive(sqlx::FromRow)]
@@ -16,10 +16,6 @@ struct TaskRow {
     first_run: i64,
     end_run: i64,
     attempts: i64,
-}
-
-fn unsigned(n: i64) -> Result<u32, StoreError> {
-    u32::try_from(n).map_err(|e| StoreError::Corrupt(format!("{n} is not a count: {e}")))
 }
 
 impl SqliteStore {

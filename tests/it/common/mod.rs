@@ -316,6 +316,41 @@ impl Process {
         let _ = self.child.kill();
         let _ = self.child.wait();
     }
+
+    pub fn id(&self) -> u32 {
+        self.child.id()
+    }
+
+    /// Its exit status, once it has exited.
+    pub fn try_wait(&mut self) -> Option<std::process::ExitStatus> {
+        self.child.try_wait().expect("the child's status")
+    }
+}
+
+/// `tbis serve` on a free loopback port over the SQLite file `db`, with
+/// `workers` workers and 2 s leases (a killed process's work runs again
+/// soon).
+pub fn serve_on_sqlite(db: &std::path::Path, workers: u32) -> Process {
+    Process::spawn(&[
+        "serve",
+        "--addr",
+        "127.0.0.1:0",
+        "--workers",
+        &workers.to_string(),
+        "--lease-seconds",
+        "2",
+        "--poll-interval-ms",
+        "200",
+        "--database-url",
+        &format!("sqlite://{}", db.display()),
+    ])
+}
+
+/// GETs `url`, expects 200, returns the JSON body.
+pub async fn get_json(client: &Client, url: String) -> Value {
+    let resp = client.get(&url).send().await.expect("GET");
+    assert_eq!(resp.status(), 200, "{url}");
+    resp.json().await.expect("a JSON body")
 }
 
 impl Drop for Process {
