@@ -8,7 +8,8 @@ use reqwest::Client;
 use serde_json::{Value, json};
 
 use crate::common::{
-    Process, TestApp, eventually, expect_problem, fast_spec, get_json, job, serve_on_sqlite, submit,
+    Process, TestApp, eventually, expect_problem, fast_spec, get_json, job, postgres_database,
+    serve_on_sqlite, submit,
 };
 
 /// HSLM-A1 and A2 over a coarse beam on the modal solver, `speeds`
@@ -364,4 +365,53 @@ async fn a_sweep_survives_kill_9_without_losing_or_repeating_a_finished_run() {
     assert_eq!(a.union(&b).count(), 42, "every run stored once");
     let report = get_json(&client, format!("http://{addr}/v1/jobs/{id}/sweep")).await;
     assert_eq!(report["rows"].as_array().unwrap().len(), 40);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn worker_processes_on_postgres_share_a_sweep() {
+    let Some(url) = postgres_database("worker_processes_on_postgres_share_a_sweep").await else {
+        return;
+    };
+    let api = Process::spawn(&[
+        "serve",
+        "--addr",
+        "127.0.0.1:0",
+        "--workers",
+        "0",
+        "--database-url",
+        &url,
+    ]);
+    let addr = api.addr().await;
+    let workers: Vec<Process> = (0..2)
+        .map(|_| {
+            Process::spawn(&[
+                "worker",
+                "--workers",
+                "1",
+                "--poll-interval-ms",
+                "200",
+                "--database-url",
+                &url,
+            ])
+        })
+        .collect();
+    let client = Client::new();
+    let queued = submit(&client, addr, &sweep_spec(6, 10.0)).await;
+    let id = queued["id"].as_str().unwrap().to_owned();
+    eventually("the sweep succeeded", || {
+        let (client, id) = (client.clone(), id.clone());
+        async move { (job(&client, addr, &id).await["status"] == "succeeded").then_some(()) }
+    })
+    .await;
+    let stored: Vec<Vec<u64>> = workers.iter().map(|w| stored_runs(w, &id)).collect();
+    assert!(
+        stored.iter().all(|runs| !runs.is_empty()),
+        "each process ran part of the sweep: {stored:?}"
+    );
+    let all: BTreeSet<u64> = stored.iter().flatten().copied().collect();
+    assert_eq!(all.len(), 14, "every run once: {stored:?}");
+    assert_eq!(stored.iter().map(Vec::len).sum::<usize>(), 14);
+    let report = get_json(&client, format!("http://{addr}/v1/jobs/{id}/sweep")).await;
+    assert_eq!(report["rows"].as_array().unwrap().len(), 12);
+    assert!(report["results_run"]["train"].is_string(), "{report}");
 }
