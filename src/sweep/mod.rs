@@ -100,9 +100,15 @@ fn governed_by_minimum(quantity: &str) -> bool {
 
 /// The single-run spec of a sweep run with the probes the peaks need: a
 /// beam at `i L / 8`; a plate along both rails every 1.5 m (the twist) and
-/// across the mid-span (the default probes); every span.
+/// across the mid-span (the default probes); every span. Moving forces
+/// start with the first axle at the deck (no lead-in).
 pub fn run_spec(sweep: &Spec, run: &SweepRun) -> Spec {
     let mut spec = sweep.sweep_run(run.train, run.speed_kmh);
+    // Moving forces leave the deck at rest until the first axle arrives:
+    // the lead-in changes no peak, only the cost.
+    if matches!(spec.train, TrainSpec::MovingForces(_)) {
+        spec.analysis.lead_in = 0.0;
+    }
     let b = &spec.bridge;
     let mut probes = Vec::new();
     for span in 0..b.spans {
