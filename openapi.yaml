@@ -901,7 +901,7 @@ components:
           type: string
           enum: [direct, modal]
           default: direct
-          description: '`direct`: every bridge DOF integrated, the span''s effective matrix factored once per run (the reference). `modal`: the lowest modes of a span (see `modal`), the modes above dropped (`results.modal.residual_flexibility` says whether their quasi-static flexibility was added; not yet in jobs); bridge accelerations come from the modes kept only (`results.modal.acceleration_band_hz`). Much faster, and its deck is reused across speeds; choose `direct` to check a modal result or when accelerations above the kept band matter.'
+          description: '`direct`: every bridge DOF integrated, the span''s effective matrix factored once per run (the reference). `modal`: the lowest modes of a span (see `modal`) and the quasi-static residual flexibility of the modes above (`results.modal.residual_flexibility`): in the deflection under the wheels and at the probes, and as the convective acceleration of the residual bowl a wheel carries along. Deck accelerations and contact forces cover the band up to the highest mode kept (`results.modal.acceleration_band_hz`); within it they agree with `direct` on the paper's beam and plate (deck accelerations within 2 %, contact forces within 1 % of their dynamic part). Much faster, and its deck is reused across speeds; choose `direct` to check a modal result or when content above the band matters.'
         modal:
           type: object
           additionalProperties: false
@@ -1044,8 +1044,8 @@ components:
             frequencies_hz:
               type: array
               items: { type: number }
-            acceleration_band_hz: { type: number, description: 'Bridge accelerations cover [0, this] Hz: the highest mode kept.' }
-            residual_flexibility: { type: boolean, description: 'Whether the quasi-static flexibility of the modes left out is in the displacements and the wheel–rail coupling.' }
+            acceleration_band_hz: { type: number, description: 'Bridge accelerations and contact forces cover [0, this] Hz: the highest mode kept. Compare them with a `direct` run low-passed at this frequency.' }
+            residual_flexibility: { type: boolean, description: 'Whether the quasi-static flexibility of the modes left out is in the displacements, the wheel–rail coupling and (its convective part) the accelerations; true for jobs.' }
         series:
           type: array
           items: { type: string }

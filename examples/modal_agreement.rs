@@ -1,11 +1,13 @@
 //! Modal against direct at the paper's resolution (issue 9's agreement
 //! table): the paper's beam and plate cases (4 sprung cars, German
 //! irregularity), a moving-force train with the same axle loads on each, and
-//! the sprung cases on 3 spans.
+//! the sprung cases on 3 spans. Bridge accelerations and contact forces are
+//! compared as they are and within the modal run's acceleration band (both
+//! runs low-passed there: `agreement_in_band`).
 //!
 //!     cargo run --release --example modal_agreement
 
-use tbis::reference::agreement::agreement;
+use tbis::reference::agreement::{agreement, agreement_in_band};
 use tbis::solver::{Control, simulate};
 use tbis::spec::Spec;
 
@@ -65,9 +67,9 @@ fn main() {
         ),
     ];
     println!(
-        "| case | modes (band Hz) | displacement / peak | bridge acc. peak | carbody acc. peak | contact force / dynamic part | direct s | modal s |"
+        "| case | modes (band Hz) | displacement / peak | bridge acc. peak | in band | carbody acc. peak | contact force / dynamic part | in band | direct s | modal s |"
     );
-    println!("|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
     for (name, json) in cases {
         let started = std::time::Instant::now();
         let (spec, direct) = run(&json);
@@ -85,14 +87,17 @@ fn main() {
             .collect();
         let a = agreement(&modal, &direct, &statics);
         let m = modal.results.modal.as_ref().expect("modal results");
+        let b = agreement_in_band(&modal, &direct, &statics, m.acceleration_band_hz);
         println!(
-            "| {name} | {} ({:.0}) | {:.3} % | {:.2} % | {:.2} % | {:.2} % | {direct_s:.1} | {modal_s:.1} |",
+            "| {name} | {} ({:.0}) | {:.3} % | {:.2} % | {:.2} % | {:.2} % | {:.2} % | {:.2} % | {direct_s:.1} | {modal_s:.1} |",
             m.modes,
             m.acceleration_band_hz,
             100.0 * a.displacement,
             100.0 * a.bridge_acceleration_peak,
+            100.0 * b.bridge_acceleration_peak,
             100.0 * a.carbody_acceleration_peak,
             100.0 * a.contact_force,
+            100.0 * b.contact_force,
         );
     }
 }

@@ -2,6 +2,7 @@
 //! (modal against direct): each relative to the reference run's own scale.
 
 use crate::solver::SimulationOutput;
+use crate::sweep::low_pass_zero_phase;
 
 /// The worst of each measure over probes, cars and contact points.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -80,4 +81,30 @@ pub fn agreement(
         carbody_acceleration_peak: worst("carbody_acceleration", &peak_ratio),
         contact_force,
     }
+}
+
+/// [`agreement`] with the bridge accelerations and contact forces of both
+/// runs low-passed at `band_hz` first (`low_pass_zero_phase`): the measures
+/// within the band a modal run's accelerations cover
+/// (`results.modal.acceleration_band_hz`). Displacements and carbody
+/// accelerations are compared as they are.
+pub fn agreement_in_band(
+    run: &SimulationOutput,
+    reference: &SimulationOutput,
+    static_forces: &[f64],
+    band_hz: f64,
+) -> Agreement {
+    let filtered = |out: &SimulationOutput| {
+        let mut out = out.clone();
+        let dt = out.results.dt * out.results.every as f64;
+        for s in &mut out.series {
+            if s.name == "bridge_acceleration" || s.name == "contact_force" {
+                for c in &mut s.columns {
+                    c.values = low_pass_zero_phase(&c.values, dt, band_hz);
+                }
+            }
+        }
+        out
+    };
+    agreement(&filtered(run), &filtered(reference), static_forces)
 }

@@ -89,6 +89,8 @@ struct Kinematics {
     r_ddot: f64,
     /// Span the point is on, if it is on the bridge.
     span: Option<usize>,
+    /// `[x, y]` on that span, m.
+    local: [f64; 2],
 }
 
 /// Displacement, velocity and acceleration of every DOF: bridge spans one
@@ -123,7 +125,30 @@ struct CoupledSystem<'a> {
     /// `W = G E A_v^-1 E^T G` over all contact points: how the train couples
     /// two wheels, constant for the run.
     train_coupling: DMatrix<f64>,
+    /// `W_k = G E A_v^-1 E^T K`: the same through the primary spring alone
+    /// (what a quasi-static residual deflection drives).
+    spring_coupling: DMatrix<f64>,
     probe_rows: Vec<(usize, InterpolationRow)>,
+}
+
+/// Binds the contact points of `set` now on the bridge to `deck`.
+fn bind_contacts(
+    deck: &mut dyn DeckResponse,
+    set: &ContactSet,
+    speed: f64,
+) -> Result<(), SolveError> {
+    let bound: Vec<BoundRow<'_>> = set
+        .active
+        .iter()
+        .map(|&c| (set.kinematics[c].span.expect("active"), &set.rows[c]))
+        .collect();
+    deck.bind(&bound)?;
+    let positions: Vec<[f64; 2]> = set
+        .active
+        .iter()
+        .map(|&c| set.kinematics[c].local)
+        .collect();
+    deck.locate(&positions, speed)
 }
 
 /// `u_v[z] + lever u_v[phi]` of the bogie point above a contact (0 for a moving force).
@@ -167,6 +192,10 @@ impl<'a> CoupledSystem<'a> {
             let (ci, cj) = (&contacts[i], &contacts[j]);
             ci.g * cj.g * bogie_dot(&ci.point, &cj.f)
         });
+        let spring_coupling = DMatrix::from_fn(contacts.len(), contacts.len(), |i, j| {
+            let (ci, cj) = (&contacts[i], &contacts[j]);
+            ci.g * cj.point.stiffness * bogie_dot(&ci.point, &cj.f)
+        });
         let mut probe_rows = Vec::with_capacity(problem.probes.len());
         for probe in &problem.probes {
             let mut row = InterpolationRow::new();
@@ -182,6 +211,7 @@ impl<'a> CoupledSystem<'a> {
             a_v_inv,
             contacts,
             train_coupling,
+            spring_coupling,
             probe_rows,
         })
     }
@@ -199,16 +229,17 @@ impl<'a> CoupledSystem<'a> {
             let span = (0.0..bridge_length)
                 .contains(&x)
                 .then(|| ((x / length) as usize).min(p.spans - 1));
+            let y = p.rail_y[contact.point.rail.index()];
+            let local = span.map_or(0.0, |s| (x - s as f64 * length).clamp(0.0, length));
             set.kinematics[c] = Kinematics {
                 r,
                 r_dot: p.speed * slope,
                 r_ddot: p.speed * p.speed * curvature,
                 span,
+                local: [local, y],
             };
             set.rows[c].clear();
-            if let Some(s) = span {
-                let local = (x - s as f64 * length).clamp(0.0, length);
-                let y = p.rail_y[contact.point.rail.index()];
+            if span.is_some() {
                 p.span.deflection_row(local, y, &mut set.rows[c])?;
                 set.active.push(c);
             }
@@ -276,12 +307,7 @@ impl<'a> CoupledSystem<'a> {
     ) -> Result<DVector<f64>, SolveError> {
         let nm = &self.nm;
         deck.predict(at_rest);
-        let bound: Vec<BoundRow<'_>> = set
-            .active
-            .iter()
-            .map(|&c| (set.kinematics[c].span.expect("active"), &set.rows[c]))
-            .collect();
-        deck.bind(&bound)?;
+        bind_contacts(deck, set, self.problem.speed)?;
 
         // Train history and forcing (paper Eq. 57) and C_vb (a1 u_b + a4 v_b + a5 a_b),
         // C_vb = -c e^T N.
@@ -322,10 +348,13 @@ impl<'a> CoupledSystem<'a> {
         }
 
         // Known loads on the deck under each wheel, t_c (paper Eq. 58 and the
-        // wheel-mass and damping history terms), and the flexibility
-        // H = U^T A_b^-1 U between wheels on the same span.
+        // wheel-mass and damping history terms), the flexibility H = U^T A_b^-1 U
+        // between wheels on the same span, and the quasi-static residual R of a
+        // deck that leaves DOFs out (deck.rs).
         let mut load = DVector::zeros(na);
         let mut h = DMatrix::zeros(na, na);
+        let mut r = DMatrix::zeros(na, na);
+        let mut s_r = DMatrix::zeros(na, na);
         for (i, &c) in active.iter().enumerate() {
             let p = &self.contacts[c].point;
             let k = set.kinematics[c];
@@ -341,47 +370,57 @@ impl<'a> CoupledSystem<'a> {
                     let value = deck.flexibility(i, j);
                     h[(i, j)] = value;
                     h[(j, i)] = value;
+                    let value = deck.residual_flexibility(i, j);
+                    r[(i, j)] = value;
+                    r[(j, i)] = value;
+                    s_r[(i, j)] = p.wheel_mass * deck.residual_acceleration(i, j);
+                    s_r[(j, i)] =
+                        self.contacts[d].point.wheel_mass * deck.residual_acceleration(j, i);
                 }
             }
         }
 
-        // (I + H (D - W)) y = U^T x_b0 + H t + H G E x_v0, W = G E A_v^-1 E^T G.
-        let mut rhs = &h * &load;
-        let mut g_ex = DVector::zeros(na);
+        // The deck deflection under the wheels is y = y_m + y_r: y_m = y_0 + H f
+        // of the dynamic DOFs, under the wheel mass and the primary damper and
+        // spring, and y_r = R f, under the spring only; the wheel mass also
+        // feels the residual's convective acceleration S f. With x_v = x_v0 +
+        // A_v^-1 E^T (G y_m + K y_r) the net upward loads are
+        // f = t + G E x_v0 - (D - W) y_m - (K - W_k) y_r - M S f,
+        // W = G E A_v^-1 E^T G, W_k = G E A_v^-1 E^T K, M the wheel masses, so
+        // (I + (D - W) H + (K - W_k) R + M S) f = t + G E x_v0 - (D - W) y_0.
         let mut d_minus_w = DMatrix::zeros(na, na);
+        let mut k_minus_wk = DMatrix::zeros(na, na);
+        let mut rhs = load;
         for (i, &c) in active.iter().enumerate() {
             let ci = &self.contacts[c];
-            rhs[i] += history[i][2];
-            g_ex[i] = ci.g * bogie_dot(&ci.point, x_v0.as_slice());
+            rhs[i] += ci.g * bogie_dot(&ci.point, x_v0.as_slice());
             for (j, &d) in active.iter().enumerate() {
                 let coupling = self.train_coupling[(c, d)];
+                let spring = self.spring_coupling[(c, d)];
+                let k_j = self.contacts[d].point.stiffness;
                 d_minus_w[(i, j)] = if i == j { ci.d - coupling } else { -coupling };
+                k_minus_wk[(i, j)] = if i == j { k_j - spring } else { -spring };
             }
         }
-        rhs += &h * &g_ex;
-        let y = (DMatrix::identity(na, na) + &h * &d_minus_w)
+        let y_0 = DVector::from_fn(na, |i, _| history[i][2]);
+        rhs -= &d_minus_w * &y_0;
+        let net = (DMatrix::identity(na, na) + &d_minus_w * &h + &k_minus_wk * &r + &s_r)
             .lu()
             .solve(&rhs)
             .ok_or_else(|| SolveError::Factorization("contact-space system is singular".into()))?;
+        let y_m = y_0 + &h * &net;
+        let y_r = &r * &net;
 
-        // x_v = x_v0 + A_v^-1 E^T G y.
+        // x_v = x_v0 + A_v^-1 E^T (G y_m + K y_r).
         let mut x_v = x_v0;
         for (i, &c) in active.iter().enumerate() {
             let ci = &self.contacts[c];
+            let drive = ci.g * y_m[i] + ci.point.stiffness * y_r[i];
             for (xv, f) in x_v.iter_mut().zip(&ci.f) {
-                *xv += f * ci.g * y[i];
+                *xv += f * drive;
             }
         }
-
-        // x_b = x_b0 + A_b^-1 N^T (t - z), z = D y - G E x_v.
-        let net: Vec<f64> = active
-            .iter()
-            .enumerate()
-            .map(|(i, &c)| {
-                let ci = &self.contacts[c];
-                load[i] - (ci.d * y[i] - ci.g * bogie_dot(&ci.point, x_v.as_slice()))
-            })
-            .collect();
+        let net: Vec<f64> = net.iter().copied().collect();
         deck.apply(&net);
         Ok(x_v)
     }
@@ -502,12 +541,7 @@ pub fn integrate_on(
     deck.start(&state.u_b, &state.v_b, &state.a_b)?;
     let probes: Vec<BoundRow<'_>> = system.probe_rows.iter().map(|(s, r)| (*s, r)).collect();
     deck.bind_probes(&probes)?;
-    let bound: Vec<BoundRow<'_>> = set
-        .active
-        .iter()
-        .map(|&c| (set.kinematics[c].span.expect("active"), &set.rows[c]))
-        .collect();
-    deck.bind(&bound)?;
+    bind_contacts(deck, &set, problem.speed)?;
     system.record(0, &state, &set, deck, &mut out, &mut recorder);
     let nm = problem.newmark;
     for step in 1..=problem.steps {

@@ -7,7 +7,8 @@
 //! moving span's Newmark history and its load-free new displacement `x_0`),
 //! [`DeckResponse::bind`] (the rows `N_c` of the contact points now on the
 //! deck), the dense contact system from [`DeckResponse::history`] and
-//! [`DeckResponse::flexibility`], [`DeckResponse::apply`] (the new
+//! [`DeckResponse::flexibility`] (and the quasi-static
+//! [`DeckResponse::residual_flexibility`]), [`DeckResponse::apply`] (the new
 //! displacement `x = x_0 + A^-1 N^T f`), then [`DeckResponse::advance`].
 
 use super::SolveError;
@@ -33,16 +34,43 @@ pub trait DeckResponse {
     /// and load-free new displacement under the wheel.
     fn history(&self, i: usize) -> [f64; 3];
     /// `N_i A^-1 N_j^T`: the new deflection at bound contact `i` per unit
-    /// upward load at bound contact `j` (both on the same span).
+    /// upward load at bound contact `j` (both on the same span) of the
+    /// deck's dynamic DOFs (all of them for `direct`, the modes kept for
+    /// `modal`).
     fn flexibility(&self, i: usize, j: usize) -> f64;
+    /// `N_i R N_j^T`: the quasi-static deflection at bound contact `i` per
+    /// unit upward load at bound contact `j` of what the dynamic DOFs leave
+    /// out (the residual flexibility of a modal deck's modes left out). It
+    /// has no mass and no velocity: it adds to the deflection under the
+    /// wheel, not to its velocity or acceleration. 0 for a deck that keeps
+    /// every DOF.
+    fn residual_flexibility(&self, _i: usize, _j: usize) -> f64 {
+        0.0
+    }
+    /// Tells the deck where the bound contacts are on their spans (`[x, y]`,
+    /// m) and how fast they move (m/s), for the residual's convective
+    /// acceleration. Nothing to do for a deck that keeps every DOF.
+    fn locate(&mut self, _positions: &[[f64; 2]], _speed: f64) -> Result<(), SolveError> {
+        Ok(())
+    }
+    /// `v² ∂²/∂x_j² (N_i R N_j^T)`: the acceleration at bound contact `i`
+    /// per unit upward load at bound contact `j` of the residual deflection
+    /// that load carries along as it moves at `v` (quasi-static: the
+    /// load's own rate of change is neglected). 0 for a deck that keeps
+    /// every DOF.
+    fn residual_acceleration(&self, _i: usize, _j: usize) -> f64 {
+        0.0
+    }
     /// The new displacement under the net upward loads `net[i]` at the bound
-    /// contacts: `x = x_0 + A^-1 N^T net`.
+    /// contacts: `x = x_0 + A^-1 N^T net` plus the residual `R N^T net`.
     fn apply(&mut self, net: &[f64]);
     /// Whether the new displacement is finite.
     fn is_finite(&self) -> bool;
     /// Newmark update of every span not `at_rest` to the new displacement.
     fn advance(&mut self, at_rest: &[bool]);
-    /// `[w, w', w'']` of the deck at bound contact `i` (after `advance`).
+    /// `[w, w', w'']` of the deck at bound contact `i` (after `advance`):
+    /// `w` with the residual deflection, `w''` with its convective
+    /// acceleration, `w'` without.
     fn contact_kinematics(&self, i: usize) -> [f64; 3];
     /// `[w, w'']` at probe `k`.
     fn probe(&self, k: usize) -> [f64; 2];

@@ -12,28 +12,28 @@
 //! solver exactly (Newmark commutes with the modal transformation).
 //!
 //! Residual flexibility. The modes left out respond quasi-statically to the
-//! wheel loads: their displacement on the rail-line DOFs ("the band") is
-//! `u_r = R g`, `R = K^-1 - Φ Ω^-2 Φ^T` restricted to the band and `g` the
-//! band loads of this step (`K^-1` on the band is computed once per deck).
-//! `u_r` carries no mass or damping of its own, but it is a displacement
-//! the wheels ride on, so its velocity and acceleration are those Newmark's
-//! rule gives a displacement history (`u_r` is advanced like a DOF): the
-//! wheel's inertia and the primary damper see the whole deflection under
-//! them, as in the direct solver. The new deflection under the wheels is then
-//! `y = N Φ q_0 + (N Φ diag(h) Φ^T N^T + N R N^T) f`, the same contact-space
-//! system as `direct` with this flexibility. A probe's displacement adds its
-//! own residual `N_p R g` (with `K^-1` on the probe's DOFs); its acceleration
-//! is that of the modes kept (the band reported in the results).
+//! wheel loads: their deflection under the wheels is `y_r = N R N^T f`,
+//! `R = K^-1 - Φ Ω^-2 Φ^T` on the rail-line DOFs ("the band"; `K^-1` there is
+//! computed once per deck), `f` the net wheel loads of this step. It has no
+//! mass and no history: it adds to the deflection the primary springs see
+//! (not to the velocity the dampers see), so the contact-space system of
+//! `coupled.rs` gains `R` beside the modal flexibility `N Φ diag(h) Φ^T N^T`,
+//! with no time derivative of the residual anywhere in the loop (a Newmark
+//! velocity and acceleration of `y_r`, fed to the wheel masses, grew without
+//! bound with few modes). What a wheel's mass and a probe's acceleration
+//! do see of it is its convective acceleration: the residual bowl a load
+//! carries along at speed `v` accelerates a point it passes by
+//! `v² ∂²/∂x² (N_p R N^T) f` (`locate`: a second difference of the load's
+//! rows one step's travel apart, on one support of the interpolation). On a
+//! plate at the paper's resolution this is what the modes miss near the
+//! rail lines as the wheels pass (MODEL.md, Modal superposition). A probe's
+//! displacement adds its residual `N_p R N^T f` (`K^-1` on the probe's
+//! DOFs); its acceleration is the modes kept plus that convective term,
+//! the band the results report.
 //!
-//! Known limit: with sprung cars (wheel masses on the deck) the residual's
-//! Newmark acceleration, fed back through the wheel inertia, grows at the
-//! paper's step sizes when few modes are kept (tests/it/solver_modal.rs shows
-//! it on moving forces, where it converges as intended). `PreparedBridge`
-//! therefore builds modal decks without it until the residual's kinematics
-//! are treated quasi-statically (issue 9 follow-up).
-//!
-//! Cost of a step: `O(modes x wheels)` for the modes, and the residual's
-//! `O(band x row)` per wheel: no sparse solve and no sparse product.
+//! Cost of a step: `O(modes x wheels)` for the modes, and for the residual
+//! `O(band x row)` per wheel (`R N^T` of its row) and `O(row)` per pair of
+//! wheels: no sparse solve and no sparse product.
 
 use faer::Mat;
 
@@ -205,6 +205,10 @@ struct Bound {
     span: usize,
     row: Vec<(usize, f64)>,
     phi: Vec<f64>,
+    /// `v² ∂²N/∂x²` in band columns (a central difference over one step's
+    /// travel): with `R`, the convective acceleration of the residual bowl
+    /// this contact's load carries along.
+    curvature: Vec<(usize, f64)>,
 }
 
 /// A probe: `N_p Φ` and, with the residual, `r_p` with `N_p R_full g = r_p . g`.
@@ -214,7 +218,8 @@ struct ProbeRow {
     residual: Vec<f64>,
 }
 
-/// The modal and residual state of every span over one run.
+/// The modal state of every span over one run, and the quasi-static
+/// residual under the contact points of the current step.
 pub struct ModalDeck<'a> {
     basis: &'a ModalBasis,
     span: &'a dyn SpanModel,
@@ -232,18 +237,25 @@ pub struct ModalDeck<'a> {
     hist_q: Vec<f64>,
     q0: Vec<f64>,
     q_new: Vec<f64>,
-    // Residual state on the band, `spans x band`.
-    ur: Vec<f64>,
-    vr: Vec<f64>,
-    ar: Vec<f64>,
-    hist_pr: Vec<f64>,
-    hist_qr: Vec<f64>,
-    ur_new: Vec<f64>,
-    /// Band loads of the step, `spans x band`.
-    load: Vec<f64>,
-    touched: Vec<usize>,
     bound: Vec<Bound>,
     n_bound: usize,
+    /// `R N_i^T` on the band of every bound contact, `n_bound x band`
+    /// (empty without the residual).
+    z: Vec<f64>,
+    /// `N_i R N_j^T` between the bound contacts on one span, `n_bound²`
+    /// row-major (empty without the residual).
+    residual_c: Vec<f64>,
+    /// The net upward loads of the step at the bound contacts.
+    net: Vec<f64>,
+    /// The residual deflection `N_i R N^T net` under each bound contact.
+    y_r: Vec<f64>,
+    /// `v² ∂²/∂x_j² N_i R N_j^T` between the bound contacts on one span,
+    /// `n_bound²` row-major (empty without the residual).
+    convective: Vec<f64>,
+    /// The residual's convective acceleration under each bound contact.
+    a_r: Vec<f64>,
+    /// A deflection row at a shifted position.
+    shifted: crate::model::bridge::InterpolationRow,
     probes: Vec<ProbeRow>,
 }
 
@@ -267,11 +279,6 @@ impl<'a> ModalDeck<'a> {
             .map(|(&w, &c)| 1.0 / (w * w + nm.a0 + nm.a1 * c))
             .collect();
         let sm = spans * basis.modes();
-        let sb = if basis.has_residual() {
-            spans * basis.band.len()
-        } else {
-            0
-        };
         Self {
             basis,
             span,
@@ -286,16 +293,15 @@ impl<'a> ModalDeck<'a> {
             hist_q: vec![0.0; sm],
             q0: vec![0.0; sm],
             q_new: vec![0.0; sm],
-            ur: vec![0.0; sb],
-            vr: vec![0.0; sb],
-            ar: vec![0.0; sb],
-            hist_pr: vec![0.0; sb],
-            hist_qr: vec![0.0; sb],
-            ur_new: vec![0.0; sb],
-            load: vec![0.0; sb],
-            touched: Vec::new(),
             bound: Vec::new(),
             n_bound: 0,
+            z: Vec::new(),
+            residual_c: Vec::new(),
+            net: Vec::new(),
+            y_r: Vec::new(),
+            convective: Vec::new(),
+            a_r: Vec::new(),
+            shifted: Default::default(),
             probes: Vec::new(),
         }
     }
@@ -303,19 +309,6 @@ impl<'a> ModalDeck<'a> {
     fn modes(&self, s: usize) -> std::ops::Range<usize> {
         let m = self.basis.modes();
         s * m..(s + 1) * m
-    }
-
-    fn band(&self, s: usize) -> std::ops::Range<usize> {
-        let nb = self.basis.band.len();
-        s * nb..(s + 1) * nb
-    }
-
-    fn residual_on(&self, b: &Bound, x: &[f64]) -> f64 {
-        if self.basis.has_residual() {
-            dot_row(&b.row, &x[self.band(b.span)])
-        } else {
-            0.0
-        }
     }
 }
 
@@ -402,16 +395,10 @@ impl DeckResponse for ModalDeck<'_> {
                 self.hist_q[k] = nm.damping_history(u, v, a);
                 self.q0[k] = self.h[i] * (self.hist_p[k] + self.c[i] * self.hist_q[k]);
             }
-            if self.basis.has_residual() {
-                for k in self.band(s) {
-                    let (u, v, a) = (self.ur[k], self.vr[k], self.ar[k]);
-                    self.hist_pr[k] = nm.inertia_history(u, v, a);
-                    self.hist_qr[k] = nm.damping_history(u, v, a);
-                }
-            }
         }
     }
 
+    /// Also computes `N_i R N_j^T` between the contacts on one span.
     fn bind(&mut self, contacts: &[BoundRow<'_>]) -> Result<(), SolveError> {
         if self.bound.len() < contacts.len() {
             self.bound.resize_with(contacts.len(), Bound::default);
@@ -421,83 +408,199 @@ impl DeckResponse for ModalDeck<'_> {
             self.basis.band.map_row(row, &mut b.row)?;
             self.basis.project_band(&b.row, &mut b.phi);
         }
-        self.n_bound = contacts.len();
+        let n = contacts.len();
+        self.n_bound = n;
+        self.net.clear();
+        self.net.resize(n, 0.0);
+        self.y_r.clear();
+        self.y_r.resize(n, 0.0);
+        self.a_r.clear();
+        self.a_r.resize(n, 0.0);
+        self.convective.clear();
+        for b in &mut self.bound[..n] {
+            b.curvature.clear();
+        }
+        self.residual_c.clear();
+        if let Some(r) = &self.basis.residual {
+            let nb = self.basis.band.len();
+            self.z.clear();
+            self.z.resize(n * nb, 0.0);
+            for (b, z) in self.bound[..n].iter().zip(self.z.chunks_exact_mut(nb)) {
+                // R is symmetric: column c is row c.
+                for &(c, v) in &b.row {
+                    for (o, rv) in z.iter_mut().zip(&r[c * nb..(c + 1) * nb]) {
+                        *o += v * rv;
+                    }
+                }
+            }
+            self.residual_c.resize(n * n, 0.0);
+            for i in 0..n {
+                for j in 0..=i {
+                    let (bi, bj) = (&self.bound[i], &self.bound[j]);
+                    if bi.span == bj.span {
+                        let value = dot_row(&bj.row, &self.z[i * nb..(i + 1) * nb]);
+                        self.residual_c[i * n + j] = value;
+                        self.residual_c[j * n + i] = value;
+                    }
+                }
+            }
+        }
         Ok(())
     }
 
+    /// The modes' histories and load-free deflection: the residual has no
+    /// history (it is quasi-static).
     fn history(&self, i: usize) -> [f64; 3] {
         let b = &self.bound[i];
         let modes = self.modes(b.span);
         [
-            dot(&b.phi, &self.hist_p[modes.clone()]) + self.residual_on(b, &self.hist_pr),
-            dot(&b.phi, &self.hist_q[modes.clone()]) + self.residual_on(b, &self.hist_qr),
+            dot(&b.phi, &self.hist_p[modes.clone()]),
+            dot(&b.phi, &self.hist_q[modes.clone()]),
             dot(&b.phi, &self.q0[modes]),
         ]
     }
 
+    /// The modes kept: `N_i Φ diag(h) Φ^T N_j^T`.
     fn flexibility(&self, i: usize, j: usize) -> f64 {
         let (bi, bj) = (&self.bound[i], &self.bound[j]);
-        let modal: f64 = bi
-            .phi
+        bi.phi
             .iter()
             .zip(&bj.phi)
             .zip(&self.h)
             .map(|((p, q), h)| p * h * q)
-            .sum();
-        let residual = match &self.basis.residual {
-            Some(r) => {
-                let nb = self.basis.band.len();
-                let mut sum = 0.0;
-                for &(ci, vi) in &bi.row {
-                    let line = &r[ci * nb..(ci + 1) * nb];
-                    sum += vi * bj.row.iter().map(|&(cj, vj)| line[cj] * vj).sum::<f64>();
+            .sum()
+    }
+
+    /// `curvature` of every contact, a second difference of its rows one
+    /// step's travel apart (central, else forward, else backward: the rows
+    /// must share the support of the row at `x`, since an interpolation is
+    /// not smooth where its node set changes; none at all leaves the
+    /// contact without convective acceleration), and
+    /// `S = N_i R curvature_j^T`.
+    fn locate(&mut self, positions: &[[f64; 2]], speed: f64) -> Result<(), SolveError> {
+        if self.basis.residual.is_none() {
+            return Ok(());
+        }
+        let n = self.n_bound;
+        let nb = self.basis.band.len();
+        let length = self.span.length();
+        let step = speed * self.nm.dt;
+        let scale = speed * speed / (step * step);
+        for (i, &[x, y]) in positions.iter().enumerate().take(n) {
+            let mut curvature = std::mem::take(&mut self.bound[i].curvature);
+            curvature.clear();
+            // Rows at x + k step, k = -2..=2, on the same support as the row at
+            // x (an interpolation whose node set changes is not smooth there).
+            let mut rows: [Option<Vec<(usize, f64)>>; 5] = Default::default();
+            rows[2] = Some(self.bound[i].row.clone());
+            let mut row_at =
+                |k: usize, rows: &mut [Option<Vec<(usize, f64)>>; 5]| -> Result<bool, SolveError> {
+                    if rows[k].is_none() {
+                        let at = x + (k as f64 - 2.0) * step;
+                        if !(0.0..=length).contains(&at) {
+                            return Ok(false);
+                        }
+                        self.span.deflection_row(at, y, &mut self.shifted)?;
+                        let mut row = Vec::new();
+                        self.basis.band.map_row(&self.shifted, &mut row)?;
+                        rows[k] = Some(row);
+                    }
+                    let same = |a: &[(usize, f64)], b: &[(usize, f64)]| {
+                        a.len() == b.len() && a.iter().zip(b).all(|(p, q)| p.0 == q.0)
+                    };
+                    Ok(same(
+                        rows[k].as_deref().unwrap_or(&[]),
+                        rows[2].as_deref().unwrap_or(&[]),
+                    ))
+                };
+            // Central, forward or backward second difference.
+            for stencil in [[1, 2, 3], [2, 3, 4], [0, 1, 2]] {
+                let mut usable = true;
+                for &k in &stencil {
+                    usable = usable && row_at(k, &mut rows)?;
                 }
-                sum
+                if usable {
+                    for (&k, w) in stencil.iter().zip([1.0, -2.0, 1.0]) {
+                        let row = rows[k].as_ref().expect("fetched");
+                        curvature.extend(row.iter().map(|&(c, v)| (c, scale * w * v)));
+                    }
+                    curvature.sort_unstable_by_key(|&(c, _)| c);
+                    curvature.dedup_by(|next, kept| {
+                        let same = next.0 == kept.0;
+                        if same {
+                            kept.1 += next.1;
+                        }
+                        same
+                    });
+                    break;
+                }
             }
-            None => 0.0,
-        };
-        modal + residual
+            self.bound[i].curvature = curvature;
+        }
+        self.convective.resize(n * n, 0.0);
+        for i in 0..n {
+            for j in 0..n {
+                let (bi, bj) = (&self.bound[i], &self.bound[j]);
+                if bi.span == bj.span {
+                    self.convective[i * n + j] =
+                        dot_row(&bj.curvature, &self.z[i * nb..(i + 1) * nb]);
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn residual_acceleration(&self, i: usize, j: usize) -> f64 {
+        if self.convective.is_empty() {
+            0.0
+        } else {
+            self.convective[i * self.n_bound + j]
+        }
+    }
+
+    fn residual_flexibility(&self, i: usize, j: usize) -> f64 {
+        if self.residual_c.is_empty() {
+            0.0
+        } else {
+            self.residual_c[i * self.n_bound + j]
+        }
     }
 
     fn apply(&mut self, net: &[f64]) {
         let m = self.basis.modes();
-        let nb = self.basis.band.len();
+        let n = self.n_bound;
         // Spans without a wheel keep the load-free response.
         self.q_new.copy_from_slice(&self.q0);
-        self.ur_new.fill(0.0);
-        self.load.fill(0.0);
-        for (i, &f) in net.iter().enumerate().take(self.n_bound) {
+        for (i, &f) in net.iter().enumerate().take(n) {
             let b = &self.bound[i];
             let s = b.span;
             for (k, (&p, &h)) in b.phi.iter().zip(&self.h).enumerate() {
                 self.q_new[s * m + k] += h * p * f;
             }
-            if self.basis.has_residual() {
-                for &(c, v) in &b.row {
-                    let k = s * nb + c;
-                    if self.load[k] == 0.0 {
-                        self.touched.push(k);
-                    }
-                    self.load[k] += v * f;
-                }
+        }
+        self.net[..net.len().min(n)].copy_from_slice(&net[..net.len().min(n)]);
+        if !self.residual_c.is_empty() {
+            for i in 0..n {
+                self.y_r[i] = (0..n)
+                    .map(|j| self.residual_c[i * n + j] * self.net[j])
+                    .sum();
             }
         }
-        if let Some(r) = &self.basis.residual {
-            for &k in &self.touched {
-                let (s, c) = (k / nb, k % nb);
-                let g = self.load[k];
-                // R is symmetric: column c is row c.
-                let out = &mut self.ur_new[s * nb..(s + 1) * nb];
-                for (o, rv) in out.iter_mut().zip(&r[c * nb..(c + 1) * nb]) {
-                    *o += rv * g;
-                }
+        if !self.convective.is_empty() {
+            for i in 0..n {
+                self.a_r[i] = (0..n)
+                    .map(|j| self.convective[i * n + j] * self.net[j])
+                    .sum();
             }
-            self.touched.clear();
         }
     }
 
     fn is_finite(&self) -> bool {
-        self.q_new.iter().chain(&self.ur_new).all(|v| v.is_finite())
+        self.q_new
+            .iter()
+            .chain(&self.y_r)
+            .chain(&self.a_r)
+            .all(|v| v.is_finite())
     }
 
     fn advance(&mut self, at_rest: &[bool]) {
@@ -511,44 +614,42 @@ impl DeckResponse for ModalDeck<'_> {
                     self.q_new[k],
                 );
             }
-            if self.basis.has_residual() {
-                for k in self.band(s) {
-                    nm.advance(
-                        &mut self.ur[k],
-                        &mut self.vr[k],
-                        &mut self.ar[k],
-                        self.ur_new[k],
-                    );
-                }
-            }
         }
     }
 
+    /// The residual adds to the deflection only.
     fn contact_kinematics(&self, i: usize) -> [f64; 3] {
         let b = &self.bound[i];
         let modes = self.modes(b.span);
         [
-            dot(&b.phi, &self.q[modes.clone()]) + self.residual_on(b, &self.ur),
-            dot(&b.phi, &self.qd[modes.clone()]) + self.residual_on(b, &self.vr),
-            dot(&b.phi, &self.qdd[modes]) + self.residual_on(b, &self.ar),
+            dot(&b.phi, &self.q[modes.clone()]) + self.y_r[i],
+            dot(&b.phi, &self.qd[modes.clone()]),
+            dot(&b.phi, &self.qdd[modes]) + self.a_r[i],
         ]
     }
 
+    /// The displacement adds the residual `r_p . N^T net` of the loads on
+    /// the probe's span; the acceleration is that of the modes kept.
     fn probe(&self, k: usize) -> [f64; 2] {
         let p = &self.probes[k];
         let modes = self.modes(p.span);
-        let residual = if p.residual.is_empty() {
-            0.0
-        } else {
-            dot(&p.residual, &self.load[self.band(p.span)])
-        };
+        let (mut residual, mut convective) = (0.0, 0.0);
+        if !p.residual.is_empty() {
+            for (b, &f) in self.bound[..self.n_bound].iter().zip(&self.net) {
+                if b.span == p.span {
+                    residual += f * dot_row(&b.row, &p.residual);
+                    convective += f * dot_row(&b.curvature, &p.residual);
+                }
+            }
+        }
         [
             dot(&p.phi, &self.q[modes.clone()]) + residual,
-            dot(&p.phi, &self.qdd[modes]),
+            dot(&p.phi, &self.qdd[modes]) + convective,
         ]
     }
 
-    /// `Φ q` plus the residual on the band DOFs.
+    /// `Φ q` plus the residual displacement of the last loads on the band
+    /// DOFs (it has no velocity).
     fn final_state(&self) -> (Vec<f64>, Vec<f64>) {
         let ns = self.span.dofs();
         let shapes = &self.basis.modes.shapes;
@@ -562,11 +663,18 @@ impl DeckResponse for ModalDeck<'_> {
                     v[s * ns + r] += shapes[(r, i)] * self.qd[s * m + i];
                 }
             }
-            if self.basis.has_residual() {
-                let nb = self.basis.band.len();
-                for (b, &dof) in self.basis.band.dofs.iter().enumerate() {
-                    u[s * ns + dof] += self.ur[s * nb + b];
-                    v[s * ns + dof] += self.vr[s * nb + b];
+        }
+        if self.basis.has_residual() {
+            let nb = self.basis.band.len();
+            for (i, (b, &f)) in self.bound[..self.n_bound].iter().zip(&self.net).enumerate() {
+                for (&dof, z) in self
+                    .basis
+                    .band
+                    .dofs
+                    .iter()
+                    .zip(&self.z[i * nb..(i + 1) * nb])
+                {
+                    u[b.span * ns + dof] += z * f;
                 }
             }
         }

@@ -89,11 +89,10 @@ impl PreparedBridge {
     }
 
     /// Assembles the span, finds its frequencies and builds the operators
-    /// of `spec`'s solver. `modal` runs without the residual flexibility:
-    /// with wheel masses on the deck its Newmark-differentiated acceleration
-    /// is not yet stable (see `modal.rs`), so only the modes kept are used.
+    /// of `spec`'s solver; a modal basis keeps the quasi-static residual
+    /// flexibility of the modes left out (see `modal.rs`).
     pub fn prepare(spec: &Spec) -> Result<Self, SolveError> {
-        Self::prepare_with(spec, false)
+        Self::prepare_with(spec, true)
     }
 
     /// [`Self::prepare`], choosing whether the modal basis keeps the

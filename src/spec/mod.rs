@@ -343,8 +343,8 @@ pub enum DampingModel {
 pub enum SolverKind {
     /// Every bridge DOF, the span's effective matrix factored once.
     Direct,
-    /// The lowest modes of a span (jobs do not yet add the residual
-    /// flexibility of the modes left out: see `solver::modal`).
+    /// The lowest modes of a span plus the quasi-static residual of the
+    /// modes left out (see `solver::modal`).
     Modal,
 }
 

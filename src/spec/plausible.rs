@@ -11,7 +11,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::validate::Checker;
-use super::{BridgeModelKind, IrregularitySpec, SolverKind, Spec, TrainSpec};
+use super::{IrregularitySpec, Spec, TrainSpec};
 use crate::design::{self, Edition};
 
 /// A value that runs but is outside engineering ranges.
@@ -114,16 +114,6 @@ pub(super) fn warnings(spec: &Spec) -> Vec<Warning> {
             "/analysis/dx"
         };
         check_time_step(&spec.sweep_run(0, slowest), pointer, &mut out);
-    }
-    if spec.analysis.solver == SolverKind::Modal && spec.bridge.model == BridgeModelKind::Plate {
-        warn(
-            &mut out,
-            "/analysis/solver",
-            "the modal solver is validated against direct on beams only: on a plate its \
-             displacements agree within 0.4 %, but its deck accelerations and contact forces \
-             do not yet (41 % and 3 % off at 12 modes); use \"direct\" for those"
-                .into(),
-        );
     }
     out
 }

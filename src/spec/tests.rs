@@ -1146,16 +1146,13 @@ fn a_sweeps_step_is_checked_at_its_slowest_speed() {
 }
 
 #[test]
-fn the_modal_solver_on_a_plate_is_warned_about_and_on_a_beam_is_not() {
-    let plate = warnings_of(r#"{"bridge": {"model": "plate"}, "analysis": {"solver": "modal"}}"#);
-    assert_warning(
-        &plate,
-        "/analysis/solver",
-        "validated against direct on beams only",
-    );
-    let beam = warnings_of(r#"{"bridge": {"model": "beam"}, "analysis": {"solver": "modal"}}"#);
-    assert!(
-        beam.iter().all(|w| w.pointer != "/analysis/solver"),
-        "{beam:?}"
-    );
+fn the_modal_solver_carries_no_warning_on_a_plate_or_a_beam() {
+    // The plate's modal accelerations and contact forces agree with direct
+    // within the band its results report (tests/it/solver_modal.rs).
+    for model in ["plate", "beam"] {
+        let w = warnings_of(&format!(
+            r#"{{"bridge": {{"model": "{model}"}}, "analysis": {{"solver": "modal"}}}}"#
+        ));
+        assert!(w.iter().all(|w| w.pointer != "/analysis/solver"), "{w:?}");
+    }
 }
