@@ -2,7 +2,6 @@
 
 use uuid::Uuid;
 
-use crate::spec::Problem;
 use crate::store::StoreError;
 
 #[derive(Debug, thiserror::Error)]
@@ -11,14 +10,12 @@ pub enum JobError {
     NotFound(Uuid),
     #[error("job {job} has no series {name:?}")]
     UnknownSeries { job: Uuid, name: String },
+    #[error("job {0} is a single run, not a sweep: it has no sweep report")]
+    NotASweep(Uuid),
     /// The request does not fit the job's state (cancel a finished job,
     /// delete a running one, results of an unfinished one).
     #[error("{0}")]
     Conflict(String),
-    /// A valid spec this service does not run (yet), refused before it is
-    /// queued rather than run as something else.
-    #[error("{}: {}", .0.pointer, .0.detail)]
-    NotRunnable(Problem),
     #[error(transparent)]
     Store(#[from] StoreError),
     #[error("internal error: {0}")]

@@ -5,23 +5,24 @@
 //! how rows are stored.
 
 mod filter;
+mod runs;
 
 use serde::{Deserialize, Serialize};
 
 use crate::design::{self, Edition};
 use crate::model::presets;
 use crate::solver::output::{Probe, SimulationOutput};
-use crate::solver::{Control, SolveError, simulate};
+use crate::solver::{BridgeCache, Control, SolveError, simulate_on};
 use crate::spec::{
     AnalysisSpec, BridgeModelKind, IrregularitySpec, ProbeSpec, Spec, SweepRun, TrainSpec,
 };
 
-/// Why a sweep spec is refused by `POST /v1/jobs` and `tbis run`: its runs are
-/// not yet tasks the workers claim, and running it as a single crossing
+/// Why `tbis run` refuses a sweep spec: running it as a single crossing
 /// would answer another question.
-pub const NOT_RUN_BY_THE_SERVICE: &str = "is a valid design check, but the job service and `tbis run` do not run sweeps yet: run it in-process with `cargo run --release --example design_check -- SPEC.json`";
+pub const NOT_RUN_BY_THE_CLI: &str = "is a sweep: submit it to the service (`POST /v1/jobs`), or run it in-process with `cargo run --release --example design_check -- SPEC.json`";
 
 pub use filter::low_pass_zero_phase;
+pub use runs::{RUNS_PER_TASK, RunOutcome, deciding_run, report, run, run_count, tasks};
 
 /// Crawl speed of the static response of [`static_peak`], km/h: the speed
 /// parameter `v / (2 n0 L)` of the paper's beam is then 0.005, so the
@@ -63,6 +64,19 @@ pub const QUANTITIES: [&str; 6] = [
     "min_contact_force",
     "dynamic_factor",
 ];
+
+/// What a quantity of [`QUANTITIES`] is called, and its SI unit (empty
+/// for the dimensionless dynamic factor).
+pub fn quantity_title(name: &str) -> (&'static str, &'static str) {
+    match name {
+        "max_deck_displacement" => ("Max deck displacement", "m"),
+        "max_deck_acceleration" => ("Max deck acceleration", "m/s^2"),
+        "max_deck_twist" => ("Max deck twist over 3 m", "m"),
+        "max_carbody_acceleration" => ("Max carbody acceleration", "m/s^2"),
+        "min_contact_force" => ("Min contact force", "N"),
+        _ => ("Dynamic factor φ'dyn", ""),
+    }
+}
 
 impl SweepRow {
     /// The value of a quantity of [`QUANTITIES`].
@@ -133,6 +147,7 @@ pub fn run_spec(sweep: &Spec, run: &SweepRun) -> Spec {
 pub fn static_peak(
     sweep: &Spec,
     run: &SweepRun,
+    bridges: &BridgeCache,
     control: &mut dyn FnMut(f64) -> Control,
 ) -> Result<f64, SolveError> {
     let mut spec = run_spec(sweep, run);
@@ -147,22 +162,32 @@ pub fn static_peak(
         tail: 0.0,
         ..spec.analysis
     };
-    let out = simulate(&spec, control)?;
+    let out = simulate_cached(&spec, bridges, control)?;
     Ok(peak_abs(&out, "bridge_displacement"))
 }
 
-/// One sweep run reduced to its row; `static_peak` is the train's
-/// [`static_peak`] (computed once per train).
+/// A run on a bridge from `bridges` (built once per deck).
+fn simulate_cached(
+    spec: &Spec,
+    bridges: &BridgeCache,
+    control: &mut dyn FnMut(f64) -> Control,
+) -> Result<SimulationOutput, SolveError> {
+    let (bridge, origin) = bridges.get_or_prepare(spec)?;
+    simulate_on(&bridge, origin, spec, control)
+}
+
+/// One sweep run reduced to its row (without `dynamic_factor`, which needs
+/// the train's [`static_peak`]: see [`report`]), and its output.
 pub fn run_row(
     sweep: &Spec,
     run: &SweepRun,
-    static_peak: Option<f64>,
+    bridges: &BridgeCache,
     control: &mut dyn FnMut(f64) -> Control,
 ) -> Result<(SweepRow, SimulationOutput), SolveError> {
     let spec = run_spec(sweep, run);
-    let out = simulate(&spec, control)?;
+    let out = simulate_cached(&spec, bridges, control)?;
     let edition = sweep.design.map_or(Edition::default(), |d| d.edition);
-    let row = row_of(&spec, &out, run, static_peak, edition);
+    let row = row_of(&spec, &out, run, None, edition);
     Ok((row, out))
 }
 
@@ -276,6 +301,21 @@ pub struct EnvelopeRow {
     pub dynamic_factor: Option<f64>,
 }
 
+impl EnvelopeRow {
+    /// The value of a quantity of [`QUANTITIES`].
+    pub fn quantity(&self, name: &str) -> Option<f64> {
+        match name {
+            "max_deck_displacement" => self.max_deck_displacement,
+            "max_deck_acceleration" => self.max_deck_acceleration,
+            "max_deck_twist" => self.max_deck_twist,
+            "max_carbody_acceleration" => self.max_carbody_acceleration,
+            "min_contact_force" => self.min_contact_force,
+            "dynamic_factor" => self.dynamic_factor,
+            _ => None,
+        }
+    }
+}
+
 /// A resonance speed `v_i = n0 D / i` of an HSLM train inside the range.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Resonance {
@@ -296,6 +336,9 @@ pub struct Governing {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Check {
     pub check: &'static str,
+    /// The row quantity the check compares (none for `damping`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub quantity: Option<&'static str>,
     pub value: f64,
     pub limit: f64,
     pub passed: bool,
@@ -421,10 +464,11 @@ fn checks(
     };
     let e = d.edition;
     let mut out = Vec::new();
-    let mut against = |check: &'static str, quantity: &str, rule: design::Ruled<f64>| {
+    let mut against = |check: &'static str, quantity: &'static str, rule: design::Ruled<f64>| {
         if let Some(g) = governing.get(quantity) {
             out.push(Check {
                 check,
+                quantity: Some(quantity),
                 value: g.value,
                 limit: rule.value,
                 passed: g.value <= rule.value,
@@ -469,6 +513,7 @@ fn checks(
     let value = sweep.bridge.damping_ratio;
     out.push(Check {
         check: "damping",
+        quantity: None,
         value,
         limit,
         passed: value <= limit + 1e-12,
