@@ -173,6 +173,8 @@ async fn two_workers_share_a_sweep_and_its_report_agrees_with_its_rows() {
 
     // Resonance speeds v_i = n0 D / i inside 250..300 km/h, n0 from the kept run.
     let index = get_json(&client, format!("{base}/v1/jobs/{id}/results")).await;
+    // Every run of the process shares its prepared deck, the rerun too.
+    assert_eq!(index["timing"]["bridge"], "reused", "{}", index["timing"]);
     let n0 = index["frequencies_hz"][0].as_f64().unwrap();
     let mut expected = Vec::new();
     for (train, d) in [("HSLM-A1", 18.0), ("HSLM-A2", 19.0)] {
