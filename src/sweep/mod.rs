@@ -193,18 +193,13 @@ pub fn run_row(
     let spec = run_spec(sweep, run);
     let out = simulate_cached(&spec, bridges, control)?;
     let edition = sweep.design.map_or(Edition::default(), |d| d.edition);
-    let row = row_of(&spec, &out, run, None, edition);
+    let row = row_of(&spec, &out, run, edition);
     Ok((row, out))
 }
 
-/// The peaks of a finished run.
-pub fn row_of(
-    spec: &Spec,
-    out: &SimulationOutput,
-    run: &SweepRun,
-    static_peak: Option<f64>,
-    edition: Edition,
-) -> SweepRow {
+/// The peaks of a finished run (`dynamic_factor` is left to [`report`],
+/// which has the train's static crawl).
+fn row_of(spec: &Spec, out: &SimulationOutput, run: &SweepRun, edition: Edition) -> SweepRow {
     let f = &out.results.frequencies_hz;
     let f1 = f.first().copied().unwrap_or(0.0);
     // The third lowest frequency of the span stands in for f3.
@@ -235,9 +230,7 @@ pub fn row_of(
             None
         },
         min_contact_force: sprung.then_some(s.min_contact_force),
-        dynamic_factor: static_peak
-            .and_then(|st| design::dynamic_factor(edition, displacement, st))
-            .map(|r| r.value),
+        dynamic_factor: None,
     }
 }
 
