@@ -257,13 +257,7 @@ impl Jobs {
         let Some(runs) = job.runs.filter(|_| spec.sweep.is_some()) else {
             return Err(JobError::NotASweep(id));
         };
-        let outcomes = self
-            .store()
-            .sweep_rows(id)
-            .await?
-            .iter()
-            .map(|(_, row)| serde_json::from_str(row))
-            .collect::<Result<Vec<sweep::RunOutcome>, _>>()?;
+        let outcomes = self.stored_outcomes(id).await?;
         let runs_done = outcomes.len();
         let report = sweep::report(&spec, outcomes);
         let stored = match job.status {
@@ -279,6 +273,15 @@ impl Jobs {
             report,
             document,
         })
+    }
+
+    /// Every stored run of a sweep job, decoded.
+    async fn stored_outcomes(&self, id: Uuid) -> Result<Vec<sweep::RunOutcome>, JobError> {
+        let rows = self.store().sweep_rows(id).await?;
+        Ok(rows
+            .iter()
+            .map(|(_, row)| serde_json::from_str(row))
+            .collect::<Result<_, _>>()?)
     }
 
     /// Whether the store answers, how big it is and how deep the queue.

@@ -23,7 +23,6 @@ use chrono::Utc;
 use tokio::sync::watch;
 use tokio::task::JoinHandle;
 use tracing::Instrument;
-use uuid::Uuid;
 
 use super::blocking::spawn_blocking_in_span;
 use super::{JobFailure, Jobs, RunControl, RunKey};
@@ -254,9 +253,14 @@ impl Worker {
         let callback_control = Arc::clone(&control);
         let work: Box<dyn FnOnce() -> Result<Encoded, SolveError> + Send> = if spec.sweep.is_some()
         {
-            let outcomes = match self.stored_outcomes(job.id).await {
+            let outcomes = match self.jobs.stored_outcomes(job.id).await {
                 Ok(outcomes) => outcomes,
-                Err(failure) => return Ending::Failed(failure),
+                Err(e) => {
+                    return Ending::Failed(JobFailure {
+                        title: "the sweep's stored runs could not be read".to_owned(),
+                        detail: e.to_string(),
+                    });
+                }
             };
             // The job's progress counts its runs, all done by now.
             control.set_progress(1.0);
@@ -298,26 +302,6 @@ impl Worker {
         }
     }
 
-    /// Every stored run of a sweep, decoded.
-    async fn stored_outcomes(&self, id: Uuid) -> Result<Vec<sweep::RunOutcome>, JobFailure> {
-        let rows = self
-            .jobs
-            .store()
-            .sweep_rows(id)
-            .await
-            .map_err(|e| JobFailure {
-                title: "the sweep's runs could not be read".to_owned(),
-                detail: e.to_string(),
-            })?;
-        rows.iter()
-            .map(|(_, row)| serde_json::from_str(row))
-            .collect::<Result<_, _>>()
-            .map_err(|e| JobFailure {
-                title: "a stored sweep run could not be read".to_owned(),
-                detail: e.to_string(),
-            })
-    }
-
     /// Runs the runs of a sweep task not yet stored, storing each as it
     /// finishes, and records how the task ended.
     async fn execute_task(&mut self, claim: &Claim, task: &ClaimedTask) {
@@ -339,13 +323,15 @@ impl Worker {
             }
         };
         let todo: Vec<u32> = task.runs.clone().filter(|r| !stored.contains(r)).collect();
+        let spec = Arc::new(spec);
+        let run_spec = Arc::clone(&spec);
         let control = Arc::new(RunControl::default());
         let callback_control = Arc::clone(&control);
         let bridges = Arc::clone(&self.bridges);
         let (sender, receiver) = tokio::sync::mpsc::unbounded_channel::<StoredRun>();
         let work = move || -> Result<(), (u32, SolveError)> {
             for run in todo {
-                let outcome = sweep::run(&spec, run as usize, &bridges, &mut |_| {
+                let outcome = sweep::run(&run_spec, run as usize, &bridges, &mut |_| {
                     callback_control.control()
                 })
                 .map_err(|e| (run, e))?;
@@ -384,7 +370,11 @@ impl Worker {
                 ..
             } => {
                 let mut failure = failure_of(&e);
-                failure.detail = format!("{}: {}", describe_run(&task.spec, run), failure.detail);
+                failure.detail = format!(
+                    "{}: {}",
+                    sweep::run_label(&spec, run as usize),
+                    failure.detail
+                );
                 tracing::warn!(title = %failure.title, detail = %failure.detail, "a sweep run failed");
                 retrying(|| store.fail_sweep(task, &failure, Utc::now())).await
             }
@@ -661,24 +651,6 @@ pub(super) fn sweep_document(
         map.extend(report);
     }
     document
-}
-
-/// "HSLM-A3 at 300 km/h" (or "the static crawl of HSLM-A3") for run
-/// `run` of the sweep in `spec_json`.
-fn describe_run(spec_json: &str, run: u32) -> String {
-    let Ok(spec) = serde_json::from_str::<Spec>(spec_json) else {
-        return format!("run {run}");
-    };
-    let runs = spec.sweep_runs();
-    match runs.get(run as usize) {
-        Some(r) => format!("{} at {} km/h", r.label, r.speed_kmh),
-        None => runs
-            .iter()
-            .find(|r| r.train + runs.len() == run as usize)
-            .map_or(format!("run {run}"), |r| {
-                format!("the static crawl of {}", r.label)
-            }),
-    }
 }
 
 fn unreadable_spec(e: &serde_json::Error) -> JobFailure {

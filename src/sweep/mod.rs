@@ -22,7 +22,7 @@ use crate::spec::{
 pub const NOT_RUN_BY_THE_CLI: &str = "is a sweep: submit it to the service (`POST /v1/jobs`), or run it in-process with `cargo run --release --example design_check -- SPEC.json`";
 
 pub use filter::low_pass_zero_phase;
-pub use runs::{RUNS_PER_TASK, RunOutcome, deciding_run, report, run, run_count, tasks};
+pub use runs::{RUNS_PER_TASK, RunOutcome, deciding_run, report, run, run_count, run_label, tasks};
 
 /// Crawl speed of the static response of [`static_peak`], km/h: the speed
 /// parameter `v / (2 n0 L)` of the paper's beam is then 0.005, so the

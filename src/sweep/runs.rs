@@ -45,6 +45,24 @@ pub fn tasks(sweep: &Spec) -> Vec<Range<usize>> {
         .collect()
 }
 
+/// What index `index` of a sweep is: a sweep run, or the static crawl of
+/// a train (given by its first run); `None` past the last.
+enum Indexed {
+    Dynamic(SweepRun),
+    Static(SweepRun),
+}
+
+fn indexed(sweep: &Spec, index: usize) -> Option<Indexed> {
+    let mut runs = sweep.sweep_runs();
+    if index < runs.len() {
+        return Some(Indexed::Dynamic(runs.swap_remove(index)));
+    }
+    let train = index - runs.len();
+    runs.into_iter()
+        .find(|r| r.train == train)
+        .map(Indexed::Static)
+}
+
 /// Runs index `index` of the sweep on a bridge from `bridges`.
 pub fn run(
     sweep: &Spec,
@@ -52,21 +70,34 @@ pub fn run(
     bridges: &BridgeCache,
     control: &mut dyn FnMut(f64) -> Control,
 ) -> Result<RunOutcome, SolveError> {
-    let runs = sweep.sweep_runs();
-    if let Some(run) = runs.get(index) {
-        let (row, out) = run_row(sweep, run, bridges, control)?;
-        let n0 = out.results.frequencies_hz.first().copied().unwrap_or(0.0);
-        return Ok(RunOutcome::Dynamic { row, n0 });
-    }
-    let train = index - runs.len();
-    let Some(first) = runs.iter().find(|r| r.train == train) else {
-        return Err(SolveError::ModelContract(format!(
+    match indexed(sweep, index) {
+        Some(Indexed::Dynamic(run)) => {
+            let (row, out) = run_row(sweep, &run, bridges, control)?;
+            let n0 = out.results.frequencies_hz.first().copied().unwrap_or(0.0);
+            Ok(RunOutcome::Dynamic { row, n0 })
+        }
+        Some(Indexed::Static(first)) => {
+            let peak = static_peak(sweep, &first, bridges, control)?;
+            Ok(RunOutcome::Static {
+                train: first.train,
+                peak,
+            })
+        }
+        None => Err(SolveError::ModelContract(format!(
             "run {index} is not one of the {} runs of this sweep",
             run_count(sweep)
-        )));
-    };
-    let peak = static_peak(sweep, first, bridges, control)?;
-    Ok(RunOutcome::Static { train, peak })
+        ))),
+    }
+}
+
+/// Index `index` of the sweep for people: "HSLM-A3 at 300 km/h", or "the
+/// static crawl of HSLM-A3".
+pub fn run_label(sweep: &Spec, index: usize) -> String {
+    match indexed(sweep, index) {
+        Some(Indexed::Dynamic(r)) => format!("{} at {} km/h", r.label, r.speed_kmh),
+        Some(Indexed::Static(r)) => format!("the static crawl of {}", r.label),
+        None => format!("run {index}"),
+    }
 }
 
 /// The report of the outcomes stored so far: the rows with their dynamic

@@ -140,3 +140,26 @@ fn the_example_design_specs_are_valid_sweeps() {
         assert!(spec.design.is_some(), "{name}");
     }
 }
+
+#[test]
+fn runs_are_the_trains_at_every_speed_then_one_static_crawl_per_train() {
+    let s = sweep();
+    assert_eq!(run_count(&s), 2 * 3 + 2);
+    assert_eq!(RUNS_PER_TASK, 8);
+    assert_eq!(tasks(&s), vec![(0..8)], "eight runs are one task");
+    let labels: Vec<String> = (0..9).map(|i| run_label(&s, i)).collect();
+    assert_eq!(
+        labels,
+        [
+            "HSLM-A1 at 200 km/h",
+            "HSLM-A1 at 250 km/h",
+            "HSLM-A1 at 300 km/h",
+            "ICE3 at 200 km/h",
+            "ICE3 at 250 km/h",
+            "ICE3 at 300 km/h",
+            "the static crawl of HSLM-A1",
+            "the static crawl of ICE3",
+            "run 8",
+        ]
+    );
+}
