@@ -143,6 +143,16 @@ struct SweepQuery {
     quantity: Option<String>,
 }
 
+/// A curve from its `(speed, value)` points.
+fn speed_curve(label: &str, points: impl Iterator<Item = (f64, f64)>) -> SpeedCurve<'_> {
+    let (speeds, values) = points.unzip();
+    SpeedCurve {
+        label,
+        speeds,
+        values,
+    }
+}
+
 /// `GET /v1/jobs/{id}/plots/sweep.svg?quantity=max_deck_acceleration`: a
 /// sweep's peaks against speed over the runs finished so far: a curve per
 /// train, the envelope, the limit of the check on that quantity and the
@@ -169,33 +179,27 @@ async fn sweep(
             trains.push(&row.train);
         }
     }
-    let curve = |label: &'static str, points: Vec<(f64, f64)>| SpeedCurve {
-        label,
-        speeds: points.iter().map(|p| p.0).collect(),
-        values: points.iter().map(|p| p.1).collect(),
-    };
     let curves: Vec<SpeedCurve<'_>> = trains
         .iter()
         .map(|&train| {
-            let points: Vec<(f64, f64)> = report
-                .rows
-                .iter()
-                .filter(|r| r.train == train)
-                .filter_map(|r| Some((r.speed_kmh, r.quantity(quantity)?)))
-                .collect();
-            SpeedCurve {
-                label: train,
-                speeds: points.iter().map(|p| p.0).collect(),
-                values: points.iter().map(|p| p.1).collect(),
-            }
+            speed_curve(
+                train,
+                report
+                    .rows
+                    .iter()
+                    .filter(|r| r.train == train)
+                    .filter_map(|r| Some((r.speed_kmh, r.quantity(quantity)?))),
+            )
         })
         .filter(|c| !c.values.is_empty())
         .collect();
-    let envelope: Vec<(f64, f64)> = report
-        .envelope
-        .iter()
-        .filter_map(|e| Some((e.speed_kmh, e.quantity(quantity)?)))
-        .collect();
+    let envelope = speed_curve(
+        "envelope",
+        report
+            .envelope
+            .iter()
+            .filter_map(|e| Some((e.speed_kmh, e.quantity(quantity)?))),
+    );
     let (title, unit) = sweeps::quantity_title(quantity);
     let check = report.checks.iter().find(|c| c.quantity == Some(quantity));
     let limit_label = check.map(|c| format!("limit {}, {}", c.limit, c.clause));
@@ -204,7 +208,7 @@ async fn sweep(
         quantity_title: title,
         unit,
         curves,
-        envelope: (!envelope.is_empty()).then(|| curve("envelope", envelope)),
+        envelope: (!envelope.values.is_empty()).then_some(envelope),
         limit: check.zip(limit_label.as_deref()).map(|(c, l)| (c.limit, l)),
         resonances: report
             .resonances

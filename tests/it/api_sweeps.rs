@@ -9,7 +9,7 @@ use serde_json::{Value, json};
 
 use crate::common::{
     Process, TestApp, eventually, expect_problem, fast_spec, get_json, job, postgres_database,
-    serve_on_sqlite, submit,
+    serve_api_only, serve_on_sqlite, submit,
 };
 
 /// HSLM-A1 and A2 over a coarse beam on the modal solver, `speeds`
@@ -374,15 +374,7 @@ async fn worker_processes_on_postgres_share_a_sweep() {
     let Some(url) = postgres_database("worker_processes_on_postgres_share_a_sweep").await else {
         return;
     };
-    let api = Process::spawn(&[
-        "serve",
-        "--addr",
-        "127.0.0.1:0",
-        "--workers",
-        "0",
-        "--database-url",
-        &url,
-    ]);
+    let api = serve_api_only(&url);
     let addr = api.addr().await;
     let workers: Vec<Process> = (0..2)
         .map(|_| {

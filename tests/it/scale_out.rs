@@ -12,7 +12,8 @@ use std::sync::atomic::{AtomicI64, Ordering};
 use std::time::Duration;
 
 use crate::common::{
-    Process, eventually, fast_spec, job, long_spec, postgres_database, read_events, submit,
+    Process, eventually, fast_spec, job, long_spec, postgres_database, read_events, serve_api_only,
+    submit,
 };
 use reqwest::Client;
 use serde_json::Value;
@@ -25,15 +26,7 @@ async fn three_workers_survive_a_kill_9_without_losing_or_repeating_work() {
         return;
     };
     let client = Client::new();
-    let api = Process::spawn(&[
-        "serve",
-        "--addr",
-        "127.0.0.1:0",
-        "--workers",
-        "0",
-        "--database-url",
-        &url,
-    ]);
+    let api = serve_api_only(&url);
     let addr = api.addr().await;
     let lease = LEASE_SECONDS.to_string();
     let mut workers: Vec<Process> = (0..3)

@@ -346,6 +346,20 @@ pub fn serve_on_sqlite(db: &std::path::Path, workers: u32) -> Process {
     ])
 }
 
+/// `tbis serve --workers 0` (the API alone) on a free loopback port over
+/// `database_url`.
+pub fn serve_api_only(database_url: &str) -> Process {
+    Process::spawn(&[
+        "serve",
+        "--addr",
+        "127.0.0.1:0",
+        "--workers",
+        "0",
+        "--database-url",
+        database_url,
+    ])
+}
+
 /// GETs `url`, expects 200, returns the JSON body.
 pub async fn get_json(client: &Client, url: String) -> Value {
     let resp = client.get(&url).send().await.expect("GET");
