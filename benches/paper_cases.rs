@@ -168,7 +168,7 @@ async fn sweep_over_http(json: &str) -> (u64, f64) {
     let dir = tempfile::tempdir().expect("a temp dir");
     let url = format!("sqlite://{}", dir.path().join("bench.db").display());
     let mut config = ServeConfig::new("127.0.0.1:0".parse().expect("an address"), url);
-    config.poll_interval_ms = 100;
+    config.queue.poll_interval_ms = 100;
     let server = Server::start(&config).await.expect("the server starts");
     let base = format!("http://{}", server.local_addr());
     let client = reqwest::Client::new();

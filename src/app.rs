@@ -42,18 +42,24 @@ pub async fn run(config: ServeConfig) -> anyhow::Result<()> {
 
 /// Runs `tbis worker` until SIGTERM or Ctrl-C: claims and runs jobs, no HTTP.
 pub async fn run_worker(config: WorkerConfig) -> anyhow::Result<()> {
-    let store = Store::connect(&config.database_url)
+    let store = Store::connect(&config.queue.database_url)
         .await
-        .with_context(|| format!("opening the database {}", redact(&config.database_url)))?;
+        .with_context(|| {
+            format!(
+                "opening the database {}",
+                redact(&config.queue.database_url)
+            )
+        })?;
     let jobs = Jobs::new(store.clone());
     let (shutdown, stop) = watch::channel(false);
     let retention = config
+        .queue
         .retention_days
         .map(|days| jobs.start_retention(days, stop.clone()));
     let workers = WorkerPool::start(&jobs, config.worker_settings(), stop);
     tracing::info!(
         workers = config.workers,
-        lease_seconds = config.lease_seconds,
+        lease_seconds = config.queue.lease_seconds,
         database = store.backend(),
         "worker started"
     );
@@ -98,9 +104,14 @@ impl Server {
     /// Opens the store, binds, starts the workers and the HTTP server.
     pub async fn start(config: &ServeConfig) -> anyhow::Result<Server> {
         let cors = Cors::parse(&config.cors_origin).map_err(anyhow::Error::msg)?;
-        let store = Store::connect(&config.database_url)
+        let store = Store::connect(&config.queue.database_url)
             .await
-            .with_context(|| format!("opening the database {}", redact(&config.database_url)))?;
+            .with_context(|| {
+                format!(
+                    "opening the database {}",
+                    redact(&config.queue.database_url)
+                )
+            })?;
         let jobs = Jobs::new(store.clone());
 
         let listener = TcpListener::bind(config.addr)
@@ -111,6 +122,7 @@ impl Server {
         let (shutdown, stop) = watch::channel(false);
         let workers = WorkerPool::start(&jobs, config.worker_settings(), stop.clone());
         let retention = config
+            .queue
             .retention_days
             .map(|days| jobs.start_retention(days, stop.clone()));
         let settings = HttpSettings {

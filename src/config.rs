@@ -36,10 +36,6 @@ pub struct ServeConfig {
     #[arg(long, env = "TBIS_ADDR", default_value = "127.0.0.1:8080")]
     pub addr: SocketAddr,
 
-    /// `sqlite://FILE` (created if missing) or `postgres://USER@HOST/DB`.
-    #[arg(long, env = "TBIS_DATABASE_URL", default_value = "sqlite://tbis.db")]
-    pub database_url: String,
-
     /// Jobs run at once (0: serve the API only; `tbis worker` runs them).
     #[arg(long, env = "TBIS_WORKERS", default_value_t = 2,
           value_parser = clap::value_parser!(u16).range(0..=64))]
@@ -52,6 +48,29 @@ pub struct ServeConfig {
     /// Largest accepted request body, bytes (a `profile` irregularity can be big).
     #[arg(long, env = "TBIS_BODY_LIMIT", default_value_t = 8 * 1024 * 1024)]
     pub body_limit: usize,
+
+    #[command(flatten)]
+    pub queue: QueueConfig,
+}
+
+/// Settings of `tbis worker`.
+#[derive(Debug, Clone, Args)]
+pub struct WorkerConfig {
+    /// Jobs run at once (one per core is the usual choice).
+    #[arg(long, env = "TBIS_WORKERS", default_value_t = 2,
+          value_parser = clap::value_parser!(u16).range(1..=64))]
+    pub workers: u16,
+
+    #[command(flatten)]
+    pub queue: QueueConfig,
+}
+
+/// The database and the queue, as `serve` and `worker` both take them.
+#[derive(Debug, Clone, Args)]
+pub struct QueueConfig {
+    /// `sqlite://FILE` (created if missing) or `postgres://USER@HOST/DB`.
+    #[arg(long, env = "TBIS_DATABASE_URL", default_value = "sqlite://tbis.db")]
+    pub database_url: String,
 
     /// How often idle workers look for queued jobs besides being woken, ms.
     #[arg(long, env = "TBIS_POLL_INTERVAL_MS", default_value_t = 1000,
@@ -81,54 +100,10 @@ pub struct ServeConfig {
     pub retention_days: Option<u32>,
 }
 
-/// Settings of `tbis worker`.
-#[derive(Debug, Clone, Args)]
-pub struct WorkerConfig {
-    /// `sqlite://FILE` (created if missing) or `postgres://USER@HOST/DB`.
-    #[arg(long, env = "TBIS_DATABASE_URL", default_value = "sqlite://tbis.db")]
-    pub database_url: String,
-
-    /// Jobs run at once (one per core is the usual choice).
-    #[arg(long, env = "TBIS_WORKERS", default_value_t = 2,
-          value_parser = clap::value_parser!(u16).range(1..=64))]
-    pub workers: u16,
-
-    /// How often idle workers look for queued jobs besides being woken, ms.
-    #[arg(long, env = "TBIS_POLL_INTERVAL_MS", default_value_t = 1000,
-          value_parser = clap::value_parser!(u64).range(10..))]
-    pub poll_interval_ms: u64,
-
-    /// Claims of one job (its worker died while running it) before it is failed.
-    #[arg(long, env = "TBIS_MAX_ATTEMPTS", default_value_t = 3,
-          value_parser = clap::value_parser!(u32).range(1..))]
-    pub max_attempts: u32,
-
-    /// How long a claim holds a job without a heartbeat, s.
-    #[arg(long, env = "TBIS_LEASE_SECONDS", default_value_t = 30,
-          value_parser = clap::value_parser!(u64).range(1..=86_400))]
-    pub lease_seconds: u64,
-
-    /// Delete finished jobs this many days after they finished; off when not given.
-    #[arg(long, env = "TBIS_RETENTION_DAYS",
-          value_parser = clap::value_parser!(u32).range(1..))]
-    pub retention_days: Option<u32>,
-
-    /// Memory for prepared bridges (assembled decks, modes, factors) that
-    /// later jobs on the same deck reuse, MiB (0: keep none).
-    #[arg(long, env = "TBIS_BRIDGE_CACHE_MIB", default_value_t = DEFAULT_BRIDGE_CACHE_MIB)]
-    pub bridge_cache_mib: u64,
-}
-
 impl WorkerConfig {
     /// The pool's settings.
     pub fn worker_settings(&self) -> WorkerSettings {
-        worker_settings(
-            self.workers,
-            self.poll_interval_ms,
-            self.lease_seconds,
-            self.max_attempts,
-            self.bridge_cache_mib,
-        )
+        self.queue.worker_settings(self.workers)
     }
 }
 
@@ -141,48 +116,40 @@ impl ServeConfig {
     pub fn new(addr: SocketAddr, database_url: impl Into<String>) -> Self {
         Self {
             addr,
-            database_url: database_url.into(),
             workers: 2,
             cors_origin: Vec::new(),
             body_limit: 8 * 1024 * 1024,
-            poll_interval_ms: 1000,
-            max_attempts: 3,
-            lease_seconds: 30,
-            retention_days: None,
-            bridge_cache_mib: DEFAULT_BRIDGE_CACHE_MIB,
+            queue: QueueConfig {
+                database_url: database_url.into(),
+                poll_interval_ms: 1000,
+                max_attempts: 3,
+                lease_seconds: 30,
+                retention_days: None,
+                bridge_cache_mib: DEFAULT_BRIDGE_CACHE_MIB,
+            },
         }
     }
 
     /// The pool's settings.
     pub fn worker_settings(&self) -> WorkerSettings {
-        worker_settings(
-            self.workers,
-            self.poll_interval_ms,
-            self.lease_seconds,
-            self.max_attempts,
-            self.bridge_cache_mib,
-        )
+        self.queue.worker_settings(self.workers)
     }
 }
 
-/// The pool's settings from the flags `serve` and `worker` share.
-fn worker_settings(
-    workers: u16,
-    poll_interval_ms: u64,
-    lease_seconds: u64,
-    max_attempts: u32,
-    bridge_cache_mib: u64,
-) -> WorkerSettings {
-    WorkerSettings {
-        workers: usize::from(workers),
-        poll_interval: Duration::from_millis(poll_interval_ms),
-        lease: LeaseTerms {
-            lease: Duration::from_secs(lease_seconds),
-            max_attempts,
-        },
-        bridges: Arc::new(BridgeCache::new(
-            bridge_cache_mib.saturating_mul(1024 * 1024),
-        )),
+impl QueueConfig {
+    /// The settings of a pool of `workers`.
+    fn worker_settings(&self, workers: u16) -> WorkerSettings {
+        WorkerSettings {
+            workers: usize::from(workers),
+            poll_interval: Duration::from_millis(self.poll_interval_ms),
+            lease: LeaseTerms {
+                lease: Duration::from_secs(self.lease_seconds),
+                max_attempts: self.max_attempts,
+            },
+            bridges: Arc::new(BridgeCache::new(
+                self.bridge_cache_mib.saturating_mul(1024 * 1024),
+            )),
+        }
     }
 }
 
@@ -207,12 +174,12 @@ mod tests {
             panic!("not serve")
         };
         assert_eq!(cfg.addr.to_string(), "127.0.0.1:8080");
-        assert_eq!(cfg.database_url, "sqlite://tbis.db");
+        assert_eq!(cfg.queue.database_url, "sqlite://tbis.db");
         assert_eq!(cfg.workers, 2);
         assert!(cfg.cors_origin.is_empty());
-        assert_eq!(cfg.bridge_cache_mib, DEFAULT_BRIDGE_CACHE_MIB);
-        assert_eq!(cfg.lease_seconds, 30);
-        assert_eq!(cfg.retention_days, None);
+        assert_eq!(cfg.queue.bridge_cache_mib, DEFAULT_BRIDGE_CACHE_MIB);
+        assert_eq!(cfg.queue.lease_seconds, 30);
+        assert_eq!(cfg.queue.retention_days, None);
     }
 
     #[test]
@@ -234,7 +201,7 @@ mod tests {
         let settings = cfg.worker_settings();
         assert_eq!(settings.workers, 4);
         assert_eq!(settings.lease.lease, Duration::from_secs(5));
-        assert_eq!(cfg.database_url, "postgres://db/tbis");
+        assert_eq!(cfg.queue.database_url, "postgres://db/tbis");
         assert!(Cli::try_parse_from(["tbis", "worker", "--workers", "0"]).is_err());
     }
 

@@ -63,7 +63,7 @@ impl TestApp {
         let database_url = format!("sqlite://{}", dir.path().join("tbis.db").display());
         let mut config = ServeConfig::new("127.0.0.1:0".parse().unwrap(), database_url);
         config.workers = workers;
-        config.poll_interval_ms = 200;
+        config.queue.poll_interval_ms = 200;
         let server = Server::start(&config).await.expect("server starts");
         TestApp {
             addr: server.local_addr(),
