@@ -8,6 +8,7 @@ pub mod direct;
 pub mod eigen;
 pub mod linear;
 pub mod modal;
+pub mod moving_load;
 pub mod newmark;
 pub mod output;
 pub mod prepared;
@@ -19,7 +20,7 @@ use crate::model::irregularity::IrregularityError;
 pub use output::BridgeOrigin;
 pub use output::SimulationOutput;
 pub use prepared::{BridgeCache, PreparedBridge};
-pub use simulation::{simulate, simulate_on};
+pub use simulation::{moving_force_response, simulate, simulate_on};
 
 /// What a progress callback tells the solver.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

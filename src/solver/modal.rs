@@ -43,7 +43,7 @@ use super::eigen::{EigenError, Modes, lowest_modes, modes_through};
 use super::linear::{Ordering, SymmetricFactor, symmetric_spmv_add};
 use super::newmark::Newmark;
 use super::output::RayleighCoefficients;
-use crate::model::bridge::SpanModel;
+use crate::model::bridge::{InterpolationRow, SpanModel};
 
 /// Which modes of a span are kept.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -205,6 +205,51 @@ impl ModalBasis {
         self.modes.omegas.len()
     }
 
+    /// `N Φ`: the modes kept where a deflection row of the span interpolates.
+    pub fn project(&self, row: &InterpolationRow) -> Vec<f64> {
+        (0..self.modes())
+            .map(|i| row.iter().map(|&(d, v)| v * self.modes.shapes[(d, i)]).sum())
+            .collect()
+    }
+
+    /// A deflection row on a rail line in band columns.
+    pub fn band_row(
+        &self,
+        row: &InterpolationRow,
+        out: &mut Vec<(usize, f64)>,
+    ) -> Result<(), SolveError> {
+        self.band.map_row(row, out)
+    }
+
+    /// `r` on the band with `N_c R_full N^T = (N_c on the band) . r` for
+    /// the deflection row `N` of a point anywhere on the span (`phi` its
+    /// [`Self::project`]): the residual deflection on the rail lines under a
+    /// unit load there, `(K^-1 N^T)_band - Φ_band Ω^-2 (N Φ)^T`. `None`
+    /// without the residual.
+    pub fn residual_towards(&self, row: &InterpolationRow, phi: &[f64]) -> Option<Vec<f64>> {
+        let factor = self.stiffness.as_ref()?;
+        let m = self.modes();
+        let mut x = vec![0.0; self.modes.shapes.nrows()];
+        for &(d, v) in row {
+            x[d] += v;
+        }
+        factor.solve_in_place(&mut x);
+        let w = self.omegas();
+        Some(
+            self.band
+                .dofs
+                .iter()
+                .enumerate()
+                .map(|(b, &dof)| {
+                    let modal: f64 = (0..m)
+                        .map(|i| self.phi_band[b * m + i] * phi[i] / (w[i] * w[i]))
+                        .sum();
+                    x[dof] - modal
+                })
+                .collect(),
+        )
+    }
+
     /// `N Φ` of a row on the band (`row` in band columns).
     fn project_band(&self, row: &[(usize, f64)], out: &mut Vec<f64>) {
         let m = self.modes();
@@ -361,38 +406,13 @@ impl DeckResponse for ModalDeck<'_> {
     }
 
     fn bind_probes(&mut self, probes: &[BoundRow<'_>]) -> Result<(), SolveError> {
-        let shapes = &self.basis.modes.shapes;
-        let m = self.basis.modes();
-        let ns = self.span.dofs();
         self.probes.clear();
         for &(span, row) in probes {
-            let phi: Vec<f64> = (0..m)
-                .map(|i| row.iter().map(|&(d, v)| v * shapes[(d, i)]).sum())
-                .collect();
-            let residual = match &self.basis.stiffness {
-                Some(factor) => {
-                    // r_p = (K^-1 N_p^T)_band - Φ_band Ω^-2 (N_p Φ)^T.
-                    let mut x = vec![0.0; ns];
-                    for &(d, v) in row {
-                        x[d] += v;
-                    }
-                    factor.solve_in_place(&mut x);
-                    let w = self.basis.omegas();
-                    self.basis
-                        .band
-                        .dofs
-                        .iter()
-                        .enumerate()
-                        .map(|(b, &dof)| {
-                            let modal: f64 = (0..m)
-                                .map(|i| self.basis.phi_band[b * m + i] * phi[i] / (w[i] * w[i]))
-                                .sum();
-                            x[dof] - modal
-                        })
-                        .collect()
-                }
-                None => Vec::new(),
-            };
+            let phi = self.basis.project(row);
+            let residual = self
+                .basis
+                .residual_towards(row, &phi)
+                .unwrap_or_default();
             self.probes.push(ProbeRow {
                 span,
                 phi,

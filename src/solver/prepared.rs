@@ -4,7 +4,7 @@
 //! modal: the modes and the residual flexibility, which do not), and a
 //! process-wide cache of them bounded in bytes.
 
-use std::sync::Arc;
+use std::sync::{Arc, Mutex, PoisonError};
 use std::time::Instant;
 
 use super::SolveError;
@@ -12,11 +12,17 @@ use super::damping::rayleigh_coefficients;
 use super::direct::DirectOperators;
 use super::eigen::lowest_circular_frequencies;
 use super::modal::{ModalBasis, ModeSelection};
+use super::moving_load::RailTables;
+use super::output::Probe;
 use super::newmark::Newmark;
 use super::output::{BridgeOrigin, RayleighCoefficients};
 use super::simulation::span_model;
 use crate::model::bridge::SpanModel;
 use crate::spec::{DEFAULT_MAX_FREQUENCY_HZ, SolverKind, Spec};
+
+/// Probe sets whose moving-force tables a prepared bridge keeps (a sweep
+/// uses one).
+const KEPT_RAIL_TABLES: usize = 2;
 
 /// How many natural frequencies of a span are reported.
 const REPORTED_FREQUENCIES: usize = 6;
@@ -35,6 +41,9 @@ pub struct PreparedBridge {
     omegas: Vec<f64>,
     rayleigh: RayleighCoefficients,
     operators: Operators,
+    rail_y: [f64; 2],
+    /// The moving-force tables of the probe sets run last (modal only).
+    rail_tables: Mutex<Vec<Arc<RailTables>>>,
     /// Wall time of the phases of the preparation, s.
     pub assembly_s: f64,
     pub eigen_s: f64,
@@ -147,6 +156,8 @@ impl PreparedBridge {
             omegas,
             rayleigh,
             operators,
+            rail_y: spec.track.rail_y,
+            rail_tables: Mutex::new(Vec::new()),
             assembly_s,
             eigen_s,
             operators_s,
@@ -175,6 +186,39 @@ impl PreparedBridge {
 
     pub fn operators(&self) -> &Operators {
         &self.operators
+    }
+
+    /// The modal deck's moving-force tables for `probes` on `spans` spans,
+    /// built on first use (concurrent callers wait for one build).
+    pub fn rail_tables(
+        &self,
+        spans: usize,
+        probes: &[Probe],
+    ) -> Result<Arc<RailTables>, SolveError> {
+        let Operators::Modal(basis) = &self.operators else {
+            return Err(SolveError::ModelContract(
+                "moving-force tables need a modal deck".into(),
+            ));
+        };
+        let mut kept = self
+            .rail_tables
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner);
+        if let Some(t) = kept.iter().find(|t| t.fits(spans, probes)) {
+            return Ok(Arc::clone(t));
+        }
+        let tables = Arc::new(RailTables::new(
+            basis,
+            self.span(),
+            self.rail_y,
+            spans,
+            probes,
+        )?);
+        if kept.len() >= KEPT_RAIL_TABLES {
+            kept.remove(0);
+        }
+        kept.push(Arc::clone(&tables));
+        Ok(tables)
     }
 
     /// Memory held (approximate: the matrices, factors and dense blocks), bytes.

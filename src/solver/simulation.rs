@@ -1,5 +1,6 @@
 //! The typed façade: a validated [`Spec`] in, a [`SimulationOutput`] out.
 
+use std::sync::Arc;
 use std::time::Instant;
 
 use std::f64::consts::TAU;
@@ -7,6 +8,7 @@ use std::f64::consts::TAU;
 use super::coupled::{Problem, integrate_on};
 use super::direct::DirectDeck;
 use super::modal::{ModalDamping, ModalDeck};
+use super::moving_load::{MovingForces, ProbeResponse, RailTables, respond};
 use super::newmark::Newmark;
 use super::output::{
     BridgeOrigin, ModalResults, Probe, ResultsIndex, SERIES, SimulationOutput, Timing,
@@ -19,7 +21,7 @@ use crate::model::irregularity::{InterferenceLevel, Modulation, RailIrregularity
 use crate::model::plate::{PlateParameters, PlateSpan};
 use crate::spec::{
     BridgeModelKind, DampingModel, IrregularitySpec, ModulationSpec, RailsSpec, ShearIntegration,
-    Spec,
+    Spec, TrainSpec,
 };
 
 /// The span model a spec describes.
@@ -221,3 +223,37 @@ pub fn simulate_on(
         series,
     })
 }
+
+/// The modal response to a moving-force run, straight from the modal
+/// recursion (`solver::moving_load`: no contact system, no histories
+/// recorded), on a modal deck; `None` for a direct deck or sprung cars.
+pub fn moving_force_response(
+    spec: &Spec,
+    bridge: &PreparedBridge,
+    quasi_static: bool,
+) -> Result<Option<(Arc<RailTables>, ProbeResponse)>, SolveError> {
+    let (Operators::Modal(_), TrainSpec::MovingForces(_)) = (bridge.operators(), &spec.train) else {
+        return Ok(None);
+    };
+    let span = bridge.span();
+    let probes = probes(spec, span);
+    let tables = bridge.rail_tables(spec.bridge.spans, &probes)?;
+    let grid = spec.time_grid();
+    let contacts = spec.train().contact_points();
+    let run = MovingForces {
+        contacts: &contacts,
+        spans: spec.bridge.spans,
+        speed: grid.speed,
+        start_position: grid.start_position,
+        steps: grid.steps,
+        dt: grid.dt,
+        damping: match spec.bridge.damping_model {
+            DampingModel::Rayleigh => ModalDamping::Rayleigh(bridge.rayleigh()),
+            DampingModel::Modal => ModalDamping::Uniform(spec.bridge.damping_ratio),
+        },
+        quasi_static,
+    };
+    let response = respond(&tables, span.length(), &run)?;
+    Ok(Some((tables, response)))
+}
+

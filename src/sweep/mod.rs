@@ -11,10 +11,13 @@ use serde::{Deserialize, Serialize};
 
 use crate::design::{self, Edition};
 use crate::model::presets;
+use std::f64::consts::TAU;
+
 use crate::solver::output::{Probe, SimulationOutput};
-use crate::solver::{BridgeCache, Control, SolveError, simulate_on};
+use crate::solver::{BridgeCache, Control, SolveError, moving_force_response, simulate_on};
 use crate::spec::{
-    AnalysisSpec, BridgeModelKind, IrregularitySpec, ProbeSpec, Spec, SweepRun, TrainSpec,
+    AnalysisSpec, BridgeModelKind, IrregularitySpec, ProbeSpec, Spec, SweepRun,
+    TrainSpec,
 };
 
 /// Why `tbis run` refuses a sweep spec: running it as a single crossing
@@ -150,6 +153,8 @@ pub fn run_spec(sweep: &Spec, run: &SweepRun) -> Spec {
 
 /// Largest `|w|` over the probes of the same train crossing at
 /// [`STATIC_SPEED_KMH`] without irregularity, m (the `y_stat` of `φ'_dyn`).
+/// Moving forces on a modal deck take the exact static response along the
+/// same crossing instead (every mode in equilibrium with the loads).
 pub fn static_peak(
     sweep: &Spec,
     run: &SweepRun,
@@ -168,70 +173,131 @@ pub fn static_peak(
         tail: 0.0,
         ..spec.analysis
     };
-    let out = simulate_cached(&spec, bridges, control)?;
+    let (bridge, origin) = bridges.get_or_prepare(&spec)?;
+    if let Some((_, response)) = moving_force_response(&spec, &bridge, true)? {
+        return Ok(max_abs(&response.displacement));
+    }
+    let out = simulate_on(&bridge, origin, &spec, control)?;
     Ok(peak_abs(&out, "bridge_displacement"))
 }
 
-/// A run on a bridge from `bridges` (built once per deck).
-fn simulate_cached(
-    spec: &Spec,
-    bridges: &BridgeCache,
-    control: &mut dyn FnMut(f64) -> Control,
-) -> Result<SimulationOutput, SolveError> {
-    let (bridge, origin) = bridges.get_or_prepare(spec)?;
-    simulate_on(&bridge, origin, spec, control)
-}
-
 /// One sweep run reduced to its row (without `dynamic_factor`, which needs
-/// the train's [`static_peak`]: see [`report`]), and its output.
+/// the train's [`static_peak`]: see [`report`]), and the first frequency
+/// of the span, Hz.
 pub fn run_row(
     sweep: &Spec,
     run: &SweepRun,
     bridges: &BridgeCache,
     control: &mut dyn FnMut(f64) -> Control,
-) -> Result<(SweepRow, SimulationOutput), SolveError> {
+) -> Result<(SweepRow, f64), SolveError> {
     let spec = run_spec(sweep, run);
-    let out = simulate_cached(&spec, bridges, control)?;
     let edition = sweep.design.map_or(Edition::default(), |d| d.edition);
-    let row = row_of(&spec, &out, run, edition);
-    Ok((row, out))
+    let (bridge, origin) = bridges.get_or_prepare(&spec)?;
+    let n0 = bridge.omegas().first().map_or(0.0, |w| w / TAU);
+    let band = acceleration_band(edition, bridge.omegas());
+    let row = match moving_force_response(&spec, &bridge, false)? {
+        Some((tables, response)) => {
+            let acceleration = response.acceleration(&tables, band);
+            let np = response.probes;
+            let d = &response.displacement;
+            Peaks {
+                displacement: max_abs(d),
+                acceleration: max_abs(&acceleration),
+                twist: (spec.bridge.model == BridgeModelKind::Plate).then(|| {
+                    max_twist(&spec, tables.probes(), response.samples, |n, p| d[n * np + p])
+                }),
+                carbody: None,
+                min_contact_force: None,
+            }
+        }
+        None => {
+            let out = simulate_on(&bridge, origin, &spec, control)?;
+            peaks_of(&spec, &out, band)
+        }
+    };
+    Ok((row.into_row(run), n0))
 }
 
-/// The peaks of a finished run (`dynamic_factor` is left to [`report`],
-/// which has the train's static crawl).
-fn row_of(spec: &Spec, out: &SimulationOutput, run: &SweepRun, edition: Edition) -> SweepRow {
-    let f = &out.results.frequencies_hz;
-    let f1 = f.first().copied().unwrap_or(0.0);
-    // The third lowest frequency of the span stands in for f3.
-    let f3 = f.get(2).copied().unwrap_or(f1);
-    let band = design::acceleration_band(edition, f1, f3).value;
+/// The EN band of the deck acceleration (EN 1990 A2.4.4.2.1(4)P) from the
+/// span's lowest circular frequencies, Hz; the third stands in for f3.
+fn acceleration_band(edition: Edition, omegas: &[f64]) -> f64 {
+    let f1 = omegas.first().map_or(0.0, |w| w / TAU);
+    let f3 = omegas.get(2).map_or(f1, |w| w / TAU);
+    design::acceleration_band(edition, f1, f3).value
+}
+
+/// A run's peaks, before they become a [`SweepRow`].
+struct Peaks {
+    displacement: f64,
+    acceleration: f64,
+    twist: Option<f64>,
+    carbody: Option<f64>,
+    min_contact_force: Option<f64>,
+}
+
+impl Peaks {
+    fn into_row(self, run: &SweepRun) -> SweepRow {
+        SweepRow {
+            train: run.label.clone(),
+            speed_kmh: run.speed_kmh,
+            max_deck_displacement: self.displacement,
+            max_deck_acceleration: self.acceleration,
+            max_deck_twist: self.twist,
+            max_carbody_acceleration: self.carbody,
+            min_contact_force: self.min_contact_force,
+            dynamic_factor: None,
+        }
+    }
+}
+
+/// The peaks of a finished run, its accelerations low-passed at `band` Hz.
+fn peaks_of(spec: &Spec, out: &SimulationOutput, band: f64) -> Peaks {
     let acceleration = series(out, "bridge_acceleration").map_or(0.0, |s| {
         s.columns
             .iter()
             .map(|c| {
-                low_pass_zero_phase(&c.values, out.results.dt * out.results.every as f64, band)
-                    .iter()
-                    .fold(0f64, |m, v| m.max(v.abs()))
+                max_abs(&low_pass_zero_phase(
+                    &c.values,
+                    out.results.dt * out.results.every as f64,
+                    band,
+                ))
             })
             .fold(0.0, f64::max)
     });
-    let displacement = peak_abs(out, "bridge_displacement");
     let sprung = matches!(spec.train, TrainSpec::Sprung(_));
     let s = &out.results.summary;
-    SweepRow {
-        train: run.label.clone(),
-        speed_kmh: run.speed_kmh,
-        max_deck_displacement: displacement,
-        max_deck_acceleration: acceleration,
-        max_deck_twist: (spec.bridge.model == BridgeModelKind::Plate).then(|| max_twist(spec, out)),
-        max_carbody_acceleration: if sprung {
+    let twist = || {
+        let Some(d) = series(out, "bridge_displacement") else {
+            return 0.0;
+        };
+        let probes: Vec<Probe> = d
+            .columns
+            .iter()
+            .map(|c| {
+                c.probe.unwrap_or(Probe {
+                    span: usize::MAX,
+                    x: f64::NAN,
+                    y: f64::NAN,
+                })
+            })
+            .collect();
+        max_twist(spec, &probes, d.t.len(), |n, p| d.columns[p].values[n])
+    };
+    Peaks {
+        displacement: peak_abs(out, "bridge_displacement"),
+        acceleration,
+        twist: (spec.bridge.model == BridgeModelKind::Plate).then(twist),
+        carbody: if sprung {
             s.max_abs_carbody_acceleration
         } else {
             None
         },
         min_contact_force: sprung.then_some(s.min_contact_force),
-        dynamic_factor: None,
     }
+}
+
+fn max_abs(values: &[f64]) -> f64 {
+    values.iter().fold(0f64, |m, v| m.max(v.abs()))
 }
 
 fn series<'a>(out: &'a SimulationOutput, name: &str) -> Option<&'a crate::solver::output::Series> {
@@ -247,20 +313,20 @@ fn peak_abs(out: &SimulationOutput, name: &str) -> f64 {
     })
 }
 
-/// Largest `|(w_L - w_R)(x + 3) - (w_L - w_R)(x)|` over time and the rail
-/// probes of every span (EN 1990 A2.4.4.2.2: twist over a 3 m length).
-fn max_twist(spec: &Spec, out: &SimulationOutput) -> f64 {
-    let Some(s) = series(out, "bridge_displacement") else {
-        return 0.0;
-    };
+/// Largest `|(w_L - w_R)(x + 3) - (w_L - w_R)(x)|` over the samples and
+/// the rail probes of every span (EN 1990 A2.4.4.2.2: twist over a 3 m
+/// length); `value(n, p)` the displacement of probe `p` at sample `n`.
+fn max_twist(
+    spec: &Spec,
+    probes: &[Probe],
+    samples: usize,
+    value: impl Fn(usize, usize) -> f64,
+) -> f64 {
     let [left, right] = spec.track.rail_y;
-    let at = |probe: &Probe, span: usize, x: f64, y: f64| {
-        probe.span == span && (probe.x - x).abs() < 1e-9 && (probe.y - y).abs() < 1e-9
-    };
     let column = |span: usize, x: f64, y: f64| {
-        s.columns
+        probes
             .iter()
-            .find(|c| c.probe.is_some_and(|p| at(&p, span, x, y)))
+            .position(|p| p.span == span && (p.x - x).abs() < 1e-9 && (p.y - y).abs() < 1e-9)
     };
     let mut worst: f64 = 0.0;
     for span in 0..spec.bridge.spans {
@@ -279,8 +345,8 @@ fn max_twist(spec: &Spec, out: &SimulationOutput) -> f64 {
             let [Some(a), Some(b), Some(c), Some(d)] = cols else {
                 continue;
             };
-            for k in 0..s.t.len() {
-                let twist = (c.values[k] - d.values[k]) - (a.values[k] - b.values[k]);
+            for k in 0..samples {
+                let twist = (value(k, c) - value(k, d)) - (value(k, a) - value(k, b));
                 worst = worst.max(twist.abs());
             }
         }

@@ -72,8 +72,7 @@ pub fn run(
 ) -> Result<RunOutcome, SolveError> {
     match indexed(sweep, index) {
         Some(Indexed::Dynamic(run)) => {
-            let (row, out) = run_row(sweep, &run, bridges, control)?;
-            let n0 = out.results.frequencies_hz.first().copied().unwrap_or(0.0);
+            let (row, n0) = run_row(sweep, &run, bridges, control)?;
             Ok(RunOutcome::Dynamic { row, n0 })
         }
         Some(Indexed::Static(first)) => {

@@ -12,14 +12,16 @@ use crate::common::{
     serve_api_only, serve_on_sqlite, submit,
 };
 
-/// HSLM-A1 and A2 over a coarse beam on the modal solver, `speeds`
-/// km/h apart from 250: `2 * speeds` runs and two static crawls.
-fn sweep_spec(speeds: usize, step: f64) -> Value {
+/// HSLM-A1 and A2 over a coarse beam, `speeds` km/h apart from 250: `2 *
+/// speeds` runs and two static crawls. On the direct solver a run takes
+/// tens of milliseconds, long enough to share, cancel and kill a sweep
+/// mid-way; on the modal one about a millisecond.
+fn sweep_spec(speeds: usize, step: f64, solver: &str) -> Value {
     json!({
         "name": "sweep test",
         "bridge": {"model": "beam", "beam": {"elements_per_span": 16}, "damping_ratio": 0.01},
         "irregularity": {"kind": "none"},
-        "analysis": {"solver": "modal"},
+        "analysis": {"solver": solver},
         "sweep": {
             "trains": [{"kind": "preset", "name": "HSLM-A1"}, {"kind": "preset", "name": "HSLM-A2"}],
             "speeds_kmh": {"from": 250, "to": 250.0 + step * (speeds - 1) as f64, "step": step}
@@ -45,7 +47,7 @@ async fn two_workers_share_a_sweep_and_its_report_agrees_with_its_rows() {
     let client = Client::new();
     let base = format!("http://{addr}");
 
-    let queued = submit(&client, addr, &sweep_spec(6, 10.0)).await;
+    let queued = submit(&client, addr, &sweep_spec(6, 10.0, "direct")).await;
     assert_eq!(
         queued["sweep"],
         json!({"runs": 14, "runs_done": 0, "eta_seconds": null}),
@@ -270,7 +272,7 @@ async fn two_workers_share_a_sweep_and_its_report_agrees_with_its_rows() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_cancelled_sweep_stops_every_run() {
     let app = TestApp::spawn_with(2).await;
-    let queued = app.submit(&sweep_spec(40, 1.0)).await;
+    let queued = app.submit(&sweep_spec(40, 1.0, "direct")).await;
     let id = queued["id"].as_str().unwrap().to_owned();
     app.wait_for(&id, "some runs done", |j| {
         j["sweep"]["runs_done"].as_u64() >= Some(2)
@@ -313,6 +315,65 @@ async fn a_cancelled_sweep_stops_every_run() {
     app.shutdown().await;
 }
 
+/// On the modal solver the rows come from the exact modal recursion and
+/// the kept run from the coupled loop (Newmark, the job's histories): its
+/// displacement peak is the row's to that loop's second-order error
+/// (1e-4 here), and every row's dynamic increment `φ'_dyn = w / y_stat -
+/// 1` comes from one static peak `y_stat` per train.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_modal_sweep_keeps_the_deciding_run_that_its_row_reports() {
+    let app = TestApp::spawn_with(2).await;
+    let queued = app.submit(&sweep_spec(6, 10.0, "modal")).await;
+    let id = queued["id"].as_str().unwrap().to_owned();
+    app.wait_status(&id, "succeeded").await;
+    let report: Value = app
+        .get(&format!("/v1/jobs/{id}/sweep"))
+        .await
+        .json()
+        .await
+        .unwrap();
+    let rows = report["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 12, "{report}");
+    for train in ["HSLM-A1", "HSLM-A2"] {
+        let statics: Vec<f64> = rows
+            .iter()
+            .filter(|r| r["train"] == train)
+            .map(|r| {
+                let phi = r["dynamic_factor"].as_f64().unwrap();
+                r["max_deck_displacement"].as_f64().unwrap() / (1.0 + phi)
+            })
+            .collect();
+        assert_eq!(statics.len(), 6);
+        assert!(
+            statics.iter().all(|s| (s - statics[0]).abs() <= 1e-12 * statics[0]),
+            "{train}: {statics:?}"
+        );
+    }
+    let kept = &report["results_run"];
+    let row = rows
+        .iter()
+        .find(|r| r["train"] == kept["train"] && r["speed_kmh"] == kept["speed_kmh"])
+        .unwrap();
+    let series: Value = app
+        .get(&format!("/v1/jobs/{id}/results/bridge_displacement"))
+        .await
+        .json()
+        .await
+        .unwrap();
+    let history_peak = series["columns"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| peak(&c["values"]))
+        .fold(0.0, f64::max);
+    let stored = row["max_deck_displacement"].as_f64().unwrap();
+    assert!(
+        (history_peak - stored).abs() <= 1e-4 * stored,
+        "{history_peak} vs {stored}"
+    );
+    app.shutdown().await;
+}
+
 /// Runs stored by a process, from its `sweep run stored` debug lines.
 fn stored_runs(process: &Process, id: &str) -> Vec<u64> {
     process
@@ -331,7 +392,7 @@ async fn a_sweep_survives_kill_9_without_losing_or_repeating_a_finished_run() {
     let mut first = serve_on_sqlite(&db, 1);
     let addr = first.addr().await;
     let client = Client::new();
-    let queued = submit(&client, addr, &sweep_spec(20, 2.0)).await;
+    let queued = submit(&client, addr, &sweep_spec(20, 2.0, "direct")).await;
     let id = queued["id"].as_str().unwrap().to_owned();
     eventually("some runs stored", || {
         let runs = stored_runs(&first, &id).len();
@@ -390,7 +451,7 @@ async fn worker_processes_on_postgres_share_a_sweep() {
         })
         .collect();
     let client = Client::new();
-    let queued = submit(&client, addr, &sweep_spec(6, 10.0)).await;
+    let queued = submit(&client, addr, &sweep_spec(6, 10.0, "direct")).await;
     let id = queued["id"].as_str().unwrap().to_owned();
     eventually("the sweep succeeded", || {
         let (client, id) = (client.clone(), id.clone());

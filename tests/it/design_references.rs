@@ -150,3 +150,52 @@ fn hslm_a5_at_334_kmh_peaks_after_the_train_has_left_and_truncation_misses_it() 
         exact.acceleration
     );
 }
+
+/// A design-check sweep run (moving forces on the modal beam: the modal
+/// recursion of `solver::moving_load`) against the exact modal solution.
+/// The row's displacement is the largest over its probes at `i L / 8`
+/// (reference: 7 modes, the rest below 1e-4 of the static part); its
+/// acceleration counts the modes up to the EN band, here the lowest three
+/// (f3 = 37 Hz). HSLM-A1 at its first resonance and HSLM-A10 off it, 1 %
+/// modal damping: within 1 %.
+#[test]
+fn sweep_runs_on_the_modal_beam_match_the_modal_solution() {
+    use tbis::solver::BridgeCache;
+    use tbis::sweep::{RunOutcome, run_spec};
+    let beam = run("HSLM-A1", 200.0, 0.02, 0.0).beam;
+    let n0 = beam.circular_frequency(1) / (2.0 * std::f64::consts::PI);
+    for (preset, speed_kmh) in [("HSLM-A1", n0 * 18.0 * 3.6), ("HSLM-A10", 250.0)] {
+        let json = format!(
+            r#"{{"bridge": {{"model": "beam", "damping_model": "modal", "damping_ratio": 0.01}},
+                "analysis": {{"solver": "modal"}}, "irregularity": {{"kind": "none"}},
+                "sweep": {{"trains": [{{"kind": "preset", "name": "{preset}"}}],
+                           "speeds_kmh": [{speed_kmh}]}}}}"#
+        );
+        let sweep = Spec::parse(json.as_bytes()).expect("test specs are valid");
+        let bridges = BridgeCache::new(1 << 30);
+        let Ok(RunOutcome::Dynamic { row, .. }) = tbis::sweep::run(&sweep, 0, &bridges, &mut |_| Control::Continue)
+        else {
+            panic!("the first index of a sweep is a dynamic run");
+        };
+        let spec = run_spec(&sweep, &sweep.sweep_runs()[0]);
+        let grid = spec.time_grid();
+        let tbis::model::train::Train::MovingForces { axles } = spec.train() else {
+            panic!("HSLM presets are moving forces");
+        };
+        let forces: Vec<(f64, f64)> = axles.iter().map(|a| (a.offset, a.force)).collect();
+        let times = || (0..=grid.steps).map(|n| n as f64 * grid.dt);
+        let (mut w, mut a) = (0f64, 0f64);
+        for i in 1..8 {
+            let x = beam.length * i as f64 / 8.0;
+            let peaks = |modes| {
+                let start = grid.start_position;
+                beam.peaks(&forces, grid.speed, start, x, times(), modes, |_| 0.01)
+            };
+            w = w.max(peaks(7).displacement);
+            a = a.max(peaks(3).acceleration);
+        }
+        let at = format!("{preset} at {speed_kmh:.1} km/h");
+        assert_within(&format!("{at}: displacement"), row.max_deck_displacement, w, 0.01);
+        assert_within(&format!("{at}: acceleration"), row.max_deck_acceleration, a, 0.01);
+    }
+}
