@@ -20,14 +20,21 @@
 //!
 //! The mode shapes and the residual towards the probes are tabulated along
 //! each rail line once per deck and probe set ([`RailTables`]: values at
-//! `TABLE_INTERVALS + 1` equally spaced points, interpolated linearly,
-//! error `h²/8 max|f''|`), so a run evaluates no row of the span model: it
-//! costs `O(samples × contacts on the deck × (modes + probes))` for the
-//! loads, `O(samples × modes)` for the recursion and `O(samples × modes ×
-//! probes)` for the probes.
+//! `TABLE_INTERVALS + 1` equally spaced points), and resampled per run at
+//! the distance a load travels in one step, `v dt`: every load then sits
+//! at a fixed fraction between two resampled points for its whole
+//! crossing, so its contribution to every mode and probe is one
+//! contiguous `axpy` over the samples it spends on a span (linear
+//! interpolation throughout, error `h²/8 max|f''|` with `h = v dt`). A run
+//! evaluates no row of the span model: it costs `O(contacts × samples on a
+//! span × (modes + probes))` for the loads, `O(samples × modes)` for the
+//! recursion and `O(samples × modes × probes)` for the probes, all but the
+//! recursion vectorised over the samples.
 
 use std::f64::consts::TAU;
-use std::ops::Range;
+
+use faer::linalg::matmul::matmul;
+use faer::{Accum, MatMut, MatRef, Par};
 
 use super::SolveError;
 use super::modal::{ModalBasis, ModalDamping};
@@ -39,26 +46,26 @@ use crate::model::train::ContactPoint;
 /// paper's 32 m span, next to its 0.5 m elements or node spacing).
 pub const TABLE_INTERVALS: usize = 2048;
 
+/// The table index of both rails' sum (after the rails' own, 0 and 1).
+const BOTH_RAILS: usize = 2;
+
 /// A modal deck's modes, and its residual flexibility towards a set of
 /// probes, along both rail lines; and the modes at the probes.
 pub struct RailTables {
-    /// The probes, in the caller's order.
     probes: Vec<Probe>,
+    spans: usize,
     modes: usize,
     /// Circular frequencies of the modes, rad/s.
     omegas: Vec<f64>,
-    spacing: f64,
-    /// `φ_i` along each rail: `phi[rail][k * modes + i]` at `x = k h`.
-    phi: [Vec<f64>; 2],
-    /// `N(x_k) R N_p^T` along each rail: `residual[rail][k * probes + p]`
-    /// (internal probe order); empty without the residual.
-    residual: [Vec<f64>; 2],
-    /// `N_p Φ`: `probe_phi[i * probes + p]` (internal probe order).
+    length: f64,
+    /// `φ_i` along each rail and their sum ([`BOTH_RAILS`]):
+    /// `phi[table][i * points + k]` at `x = k L / TABLE_INTERVALS`.
+    phi: [Vec<f64>; 3],
+    /// `N(x_k) R N_p^T` along each rail and their sum:
+    /// `residual[table][p * points + k]`; empty without the residual.
+    residual: [Vec<f64>; 3],
+    /// `N_p Φ`: `probe_phi[p * modes + i]`.
     probe_phi: Vec<f64>,
-    /// Internal probe indices of each span's probes.
-    span_probes: Vec<Range<usize>>,
-    /// The caller's index of each internal probe (probes grouped by span).
-    order: Vec<usize>,
 }
 
 impl RailTables {
@@ -73,62 +80,50 @@ impl RailTables {
     ) -> Result<Self, SolveError> {
         let m = basis.omegas().len();
         let length = span.length();
-        let spacing = length / TABLE_INTERVALS as f64;
-        let mut order: Vec<usize> = (0..probes.len()).collect();
-        order.sort_by_key(|&p| probes[p].span);
-        let span_probes = (0..spans)
-            .map(|s| {
-                let start = order.partition_point(|&p| probes[p].span < s);
-                let end = order.partition_point(|&p| probes[p].span <= s);
-                start..end
-            })
-            .collect();
-
-        let np = probes.len();
-        let mut probe_phi = vec![0.0; m * np];
-        let mut towards = Vec::with_capacity(np);
+        let points = TABLE_INTERVALS + 1;
+        let mut probe_phi = Vec::with_capacity(m * probes.len());
+        let mut towards = Vec::with_capacity(probes.len());
         let mut row = InterpolationRow::new();
-        for (internal, &p) in order.iter().enumerate() {
-            span.deflection_row(probes[p].x, probes[p].y, &mut row)?;
+        for probe in probes {
+            span.deflection_row(probe.x, probe.y, &mut row)?;
             let phi = basis.project(&row);
-            for (i, v) in phi.iter().enumerate() {
-                probe_phi[i * np + internal] = *v;
-            }
             towards.extend(basis.residual_towards(&row, &phi));
+            probe_phi.extend(phi);
         }
 
-        let mut phi = [Vec::new(), Vec::new()];
-        let mut residual = [Vec::new(), Vec::new()];
+        let mut phi = [Vec::new(), Vec::new(), Vec::new()];
+        let mut residual = [Vec::new(), Vec::new(), Vec::new()];
         let mut band_row = Vec::new();
         for (rail, &y) in rail_y.iter().enumerate() {
-            phi[rail].reserve((TABLE_INTERVALS + 1) * m);
-            if !towards.is_empty() {
-                residual[rail].reserve((TABLE_INTERVALS + 1) * np);
-            }
-            for k in 0..=TABLE_INTERVALS {
-                let x = (k as f64 * spacing).min(length);
+            phi[rail] = vec![0.0; m * points];
+            residual[rail] = vec![0.0; towards.len() * points];
+            for k in 0..points {
+                let x = (k as f64 * length / TABLE_INTERVALS as f64).min(length);
                 span.deflection_row(x, y, &mut row)?;
-                phi[rail].extend(basis.project(&row));
+                for (i, v) in basis.project(&row).into_iter().enumerate() {
+                    phi[rail][i * points + k] = v;
+                }
                 if !towards.is_empty() {
                     basis.band_row(&row, &mut band_row)?;
-                    residual[rail].extend(
-                        towards
-                            .iter()
-                            .map(|r: &Vec<f64>| band_row.iter().map(|&(b, v)| v * r[b]).sum::<f64>()),
-                    );
+                    for (p, r) in towards.iter().enumerate() {
+                        residual[rail][p * points + k] =
+                            band_row.iter().map(|&(b, v)| v * r[b]).sum();
+                    }
                 }
             }
         }
+        let sum = |t: &[Vec<f64>; 3]| t[0].iter().zip(&t[1]).map(|(l, r)| l + r).collect();
+        phi[BOTH_RAILS] = sum(&phi);
+        residual[BOTH_RAILS] = sum(&residual);
         Ok(Self {
             probes: probes.to_vec(),
+            spans,
             modes: m,
             omegas: basis.omegas().to_vec(),
-            spacing,
+            length,
             phi,
             residual,
             probe_phi,
-            span_probes,
-            order,
         })
     }
 
@@ -139,20 +134,38 @@ impl RailTables {
 
     /// Whether these tables were made for `probes` on `spans` spans.
     pub fn fits(&self, spans: usize, probes: &[Probe]) -> bool {
-        self.span_probes.len() == spans && self.probes == probes
+        self.spans == spans && self.probes == probes
     }
 
     /// Memory held, bytes.
     pub fn bytes(&self) -> usize {
         let values: usize = self.phi.iter().chain(&self.residual).map(Vec::len).sum();
-        8 * (values + self.probe_phi.len() + self.order.len())
+        8 * (values + self.probe_phi.len())
     }
 
-    /// The table interval of `x` on a span and the weight of its right end.
-    fn locate(&self, x: f64) -> (usize, f64) {
-        let u = x / self.spacing;
-        let k = (u.max(0.0) as usize).min(TABLE_INTERVALS - 1);
-        (k, (u - k as f64).clamp(0.0, 1.0))
+    fn has_residual(&self) -> bool {
+        !self.residual[0].is_empty()
+    }
+
+    /// Table `table`'s functions (`phi` or `residual`), each resampled at
+    /// `j h`, `j = 0..=L / h + 1` (0 past the span's end).
+    fn resampled(&self, values: &[f64], h: f64) -> (Vec<f64>, usize) {
+        let points = TABLE_INTERVALS + 1;
+        let count = (self.length / h).floor() as usize + 2;
+        let scale = TABLE_INTERVALS as f64 / self.length;
+        let mut out = vec![0.0; values.len() / points * count];
+        for (f, o) in values.chunks_exact(points).zip(out.chunks_exact_mut(count)) {
+            for (j, o) in o.iter_mut().enumerate() {
+                let u = j as f64 * h * scale;
+                if u > TABLE_INTERVALS as f64 {
+                    break;
+                }
+                let k = (u as usize).min(TABLE_INTERVALS - 1);
+                let w = u - k as f64;
+                *o = (1.0 - w) * f[k] + w * f[k + 1];
+            }
+        }
+        (out, count)
     }
 }
 
@@ -196,11 +209,43 @@ impl ExactStep {
     }
 }
 
+/// A downward force moving along one rail line, or along both with the
+/// same force on each (a moving-force axle: one table for both).
+struct RailLoad {
+    offset: f64,
+    /// N on each rail it is on.
+    force: f64,
+    /// The table: a rail's index, or [`BOTH_RAILS`].
+    table: usize,
+}
+
+/// The contact points as rail loads, pairing the two rails of an axle.
+fn rail_loads(contacts: &[ContactPoint]) -> Vec<RailLoad> {
+    let mut loads = Vec::with_capacity(contacts.len());
+    let mut i = 0;
+    while i < contacts.len() {
+        let c = &contacts[i];
+        let pair = contacts.get(i + 1).filter(|d| {
+            d.offset == c.offset && d.static_force == c.static_force && d.rail != c.rail
+        });
+        loads.push(RailLoad {
+            offset: c.offset,
+            force: c.static_force,
+            table: if pair.is_some() {
+                BOTH_RAILS
+            } else {
+                c.rail.index()
+            },
+        });
+        i += if pair.is_some() { 2 } else { 1 };
+    }
+    loads
+}
+
 /// One run of moving forces over the deck.
 pub struct MovingForces<'a> {
     /// The train's contact points (moving forces: `static_force` only).
     pub contacts: &'a [ContactPoint],
-    pub spans: usize,
     /// m/s
     pub speed: f64,
     /// Position of the first axle at `t = 0`, m.
@@ -215,182 +260,222 @@ pub struct MovingForces<'a> {
 }
 
 /// The probes' response at every sample `n = 0..=steps` (`t = n dt`).
+/// Its buffers are reused by [`respond_into`] (a sweep's runs are alike).
+#[derive(Default)]
 pub struct ProbeResponse {
     pub samples: usize,
-    pub probes: usize,
-    /// `displacement[n * probes + p]`, m (the caller's probe order).
+    /// `displacement[p * samples + n]`, m.
     pub displacement: Vec<f64>,
-    /// `q_i''` of every span's modes: `[(s * modes + i) * samples + n]`.
+    /// `q_i` of every span's modes: `[(s * modes + i) * samples + n]`
+    /// (first the generalised forces).
+    modal_displacement: Vec<f64>,
+    /// `q_i''`, the same layout.
     modal_acceleration: Vec<f64>,
 }
 
 impl ProbeResponse {
-    /// The probes' accelerations counting every mode up to `band_hz` (EN
-    /// 1990 A2.4.4.2.1(4)P; the residual stands for modes above those
-    /// kept), `[n * probes + p]`, m/s², the caller's probe order.
-    pub fn acceleration(&self, tables: &RailTables, band_hz: f64) -> Vec<f64> {
+    /// Probe `p`'s acceleration history counting every mode up to
+    /// `band_hz` (EN 1990 A2.4.4.2.1(4)P; the residual stands for modes
+    /// above those kept), m/s², into `out`.
+    pub fn acceleration(&self, tables: &RailTables, p: usize, band_hz: f64, out: &mut Vec<f64>) {
         let n = self.samples;
-        let m = tables.modes;
-        let mut kept = self.modal_acceleration.clone();
-        for (k, history) in kept.chunks_exact_mut(n).enumerate() {
-            if tables.omegas[k % m] / TAU > band_hz {
-                history.fill(0.0);
-            }
-        }
-        let mut internal = vec![0.0; n * tables.order.len()];
-        project_into(tables, n, &kept, &mut internal);
-        reorder(tables, n, internal)
-    }
-}
-
-/// Adds `Σ_i N_p φ_i x_{s,i}[n]` to `out[n * probes + p]` (internal
-/// probe order) for the modal histories `x` (`[(s * modes + i) * samples + n]`).
-fn project_into(tables: &RailTables, samples: usize, x: &[f64], out: &mut [f64]) {
-    let np = tables.order.len();
-    for (s, range) in tables.span_probes.iter().enumerate() {
-        if range.is_empty() {
-            continue;
-        }
-        for i in 0..tables.modes {
-            let history = &x[(s * tables.modes + i) * samples..][..samples];
-            let phi = &tables.probe_phi[i * np..][range.clone()];
-            for (n, &q) in history.iter().enumerate() {
-                if q != 0.0 {
-                    let row = &mut out[n * np..][range.clone()];
-                    for (o, p) in row.iter_mut().zip(phi) {
-                        *o += q * p;
-                    }
-                }
+        out.clear();
+        out.resize(n, 0.0);
+        let (m, span) = (tables.modes, tables.probes[p].span);
+        for i in (0..m).filter(|&i| tables.omegas[i] / TAU <= band_hz) {
+            let phi = tables.probe_phi[p * m + i];
+            let history = &self.modal_acceleration[(span * m + i) * n..][..n];
+            for (o, a) in out.iter_mut().zip(history) {
+                *o += phi * a;
             }
         }
     }
 }
 
-/// Internal probe order to the caller's.
-fn reorder(tables: &RailTables, samples: usize, internal: Vec<f64>) -> Vec<f64> {
-    if tables.order.iter().enumerate().all(|(a, &b)| a == b) {
-        return internal;
-    }
-    let np = tables.order.len();
-    let mut out = vec![0.0; internal.len()];
-    for n in 0..samples {
-        for (a, &b) in tables.order.iter().enumerate() {
-            out[n * np + b] = internal[n * np + a];
-        }
-    }
-    out
+/// The response of the tabulated deck to `run` at the tables' probes.
+pub fn respond(tables: &RailTables, run: &MovingForces<'_>) -> Result<ProbeResponse, SolveError> {
+    let mut response = ProbeResponse::default();
+    respond_into(tables, run, &mut response)?;
+    Ok(response)
 }
 
-/// The response of `basis` to `run` at the probes of `tables`.
-pub fn respond(
+/// [`respond`] into the buffers of `response`.
+pub fn respond_into(
     tables: &RailTables,
-    length: f64,
     run: &MovingForces<'_>,
-) -> Result<ProbeResponse, SolveError> {
+    response: &mut ProbeResponse,
+) -> Result<(), SolveError> {
     if run.contacts.iter().any(|c| c.bogie.is_some()) {
         return Err(SolveError::ModelContract(
             "moving-force response of a train with vehicle DOFs".into(),
         ));
     }
-    let m = tables.modes;
-    let sm = run.spans * m;
+    let (m, spans, length) = (tables.modes, tables.spans, tables.length);
     let samples = run.steps + 1;
-    let np = tables.order.len();
+    let np = tables.probes.len();
     let dt = run.dt;
-    let bridge_length = length * run.spans as f64;
+    let bridge_length = length * spans as f64;
+    let h = run.speed * dt;
+    let loads = rail_loads(run.contacts);
+    let mut used = [false; 3];
+    for l in &loads {
+        used[l.table] = true;
+    }
+    let resample = |t: &[Vec<f64>; 3]| -> [(Vec<f64>, usize); 3] {
+        std::array::from_fn(|i| {
+            if used[i] {
+                tables.resampled(&t[i], h)
+            } else {
+                (Vec::new(), 0)
+            }
+        })
+    };
+    let (phi, residual) = (resample(&tables.phi), resample(&tables.residual));
 
-    // Generalised forces (sample-major) and the residual at the probes.
-    let mut force = vec![0.0; samples * sm];
-    let mut displacement = vec![0.0; samples * np];
-    let step_travel = run.speed * dt;
-    for c in run.contacts {
-        let rail = c.rail.index();
-        let (phi, residual) = (&tables.phi[rail], &tables.residual[rail]);
-        let x_at = |n: usize| run.start_position + run.speed * (n as f64 * dt) - c.offset;
+    // Generalised forces and the probes' residual, mode- and probe-major.
+    let reset = |v: &mut Vec<f64>, len: usize| {
+        v.clear();
+        v.resize(len, 0.0);
+    };
+    response.samples = samples;
+    let (force, displacement) = (&mut response.modal_displacement, &mut response.displacement);
+    reset(force, spans * m * samples);
+    reset(displacement, np * samples);
+    for load in &loads {
+        let x_at = |n: usize| run.start_position + run.speed * (n as f64 * dt) - load.offset;
         // The coupled loop's own test of being on the bridge, from the first
         // sample that can pass it.
-        let first = ((c.offset - run.start_position) / step_travel).floor() - 1.0;
+        let first = ((load.offset - run.start_position) / h).floor() - 1.0;
         let mut n = if first > 0.0 { first as usize } else { 0 };
+        while n < samples && x_at(n) < 0.0 {
+            n += 1;
+        }
+        // One span at a time: the samples on it and the load's fixed
+        // fraction between two resampled points.
         while n < samples {
             let x = x_at(n);
             if x >= bridge_length {
                 break;
             }
-            if x >= 0.0 {
-                let s = ((x / length) as usize).min(run.spans - 1);
-                let (k, w) = tables.locate((x - s as f64 * length).clamp(0.0, length));
-                let p = -c.static_force;
-                let (a, b) = (p * (1.0 - w), p * w);
-                let f = &mut force[n * sm + s * m..][..m];
-                for ((o, l), r) in f.iter_mut().zip(&phi[k * m..]).zip(&phi[(k + 1) * m..]) {
+            let s = ((x / length) as usize).min(spans - 1);
+            let end = (s + 1) as f64 * length;
+            let mut count = 0;
+            while n + count < samples && x_at(n + count) < end.min(bridge_length) {
+                count += 1;
+            }
+            let u = ((x - s as f64 * length) / h).max(0.0);
+            let (j, w) = (u as usize, u.fract());
+            let (a, b) = (-load.force * (1.0 - w), -load.force * w);
+            let add = |out: &mut [f64], f: &[f64]| {
+                let len = out.len().min(f.len().saturating_sub(j + 1));
+                let (l, r) = (&f[j..][..len], &f[j + 1..][..len]);
+                for ((o, l), r) in out[..len].iter_mut().zip(l).zip(r) {
                     *o += a * l + b * r;
                 }
-                let range = tables.span_probes[s].clone();
-                if !residual.is_empty() && !range.is_empty() {
-                    let out = &mut displacement[n * np..][range.clone()];
-                    let (l, r) = (
-                        &residual[k * np..][range.clone()],
-                        &residual[(k + 1) * np..][range],
-                    );
-                    for ((o, l), r) in out.iter_mut().zip(l).zip(r) {
-                        *o += a * l + b * r;
+            };
+            let (table, points) = (&phi[load.table].0, phi[load.table].1);
+            for i in 0..m {
+                add(
+                    &mut force[(s * m + i) * samples + n..][..count],
+                    &table[i * points..][..points],
+                );
+            }
+            let (table, points) = (&residual[load.table].0, residual[load.table].1);
+            if tables.has_residual() {
+                for (p, probe) in tables.probes.iter().enumerate() {
+                    if probe.span == s {
+                        add(
+                            &mut displacement[p * samples + n..][..count],
+                            &table[p * points..][..points],
+                        );
                     }
                 }
             }
-            n += 1;
+            n += count;
         }
     }
 
+    // Each mode in place: the force history becomes the displacement's.
+    // All modes of a span advance together (independent recursions).
+    let q = force;
+    let modal_acceleration = &mut response.modal_acceleration;
+    reset(modal_acceleration, spans * m * samples);
     let omegas = &tables.omegas;
-    // Both mode-major: `[k * samples + n]`, k = s * modes + i.
-    let mut q = vec![0.0; samples * sm];
-    let mut modal_acceleration = vec![0.0; samples * sm];
-    for k in 0..sm {
-        let (omega, force) = (omegas[k % m], |n: usize| force[n * sm + k]);
-        let (q, a) = (
-            &mut q[k * samples..][..samples],
-            &mut modal_acceleration[k * samples..][..samples],
-        );
-        if run.quasi_static {
-            for (n, q) in q.iter_mut().enumerate() {
-                *q = force(n) / (omega * omega);
+    if run.quasi_static {
+        for (k, q) in q.chunks_exact_mut(samples).enumerate() {
+            let stiffness = omegas[k % m] * omegas[k % m];
+            for q in q.iter_mut() {
+                *q /= stiffness;
             }
-            continue;
         }
-        let c = run.damping.coefficient(omega);
-        let step = ExactStep::new(omega, c, dt);
-        // At rest at t = 0; the force there (if any) accelerates the mode.
-        let (mut u, mut v) = (0.0, 0.0);
-        a[0] = force(0);
-        for n in 1..samples {
-            let (f0, f1) = (force(n - 1), force(n));
-            if u == 0.0 && v == 0.0 && f0 == 0.0 && f1 == 0.0 {
-                continue;
+    } else {
+        let c: Vec<f64> = omegas.iter().map(|&w| run.damping.coefficient(w)).collect();
+        let steps: Vec<ExactStep> = (0..m)
+            .map(|i| ExactStep::new(omegas[i], c[i], dt))
+            .collect();
+        for s in 0..spans {
+            let block = s * m * samples..(s + 1) * m * samples;
+            let (q, a) = (&mut q[block.clone()], &mut modal_acceleration[block]);
+            // At rest at t = 0; the force there (if any) accelerates the mode.
+            let (mut u, mut v) = (vec![0.0; m], vec![0.0; m]);
+            let mut f0: Vec<f64> = (0..m).map(|i| q[i * samples]).collect();
+            for i in 0..m {
+                a[i * samples] = f0[i];
+                q[i * samples] = 0.0;
             }
-            (u, v) = step.advance(u, v, f0, f1);
-            q[n] = u;
-            a[n] = f1 - c * v - omega * omega * u;
+            for n in 1..samples {
+                for i in 0..m {
+                    let f1 = q[i * samples + n];
+                    (u[i], v[i]) = steps[i].advance(u[i], v[i], f0[i], f1);
+                    q[i * samples + n] = u[i];
+                    a[i * samples + n] = f1 - c[i] * v[i] - omegas[i] * omegas[i] * u[i];
+                    f0[i] = f1;
+                }
+            }
         }
     }
-    project_into(tables, samples, &q, &mut displacement);
+
+    // w_p += Σ_i (N_p φ_i) q_i: one product per run of probes on one span.
+    let phi = MatRef::from_column_major_slice(&tables.probe_phi, m, np);
+    let mut start = 0;
+    while start < np {
+        let s = tables.probes[start].span;
+        let len = tables.probes[start..]
+            .iter()
+            .take_while(|p| p.span == s)
+            .count();
+        let modes =
+            MatRef::from_column_major_slice(&q[s * m * samples..][..m * samples], samples, m);
+        let out = MatMut::from_column_major_slice_mut(
+            &mut displacement[start * samples..][..len * samples],
+            samples,
+            len,
+        );
+        matmul(
+            out,
+            Accum::Add,
+            modes,
+            phi.subcols(start, len),
+            1.0,
+            Par::Seq,
+        );
+        start += len;
+    }
     if displacement.iter().any(|v| !v.is_finite()) {
         return Err(SolveError::Diverged {
             step: run.steps,
             t: run.steps as f64 * dt,
         });
     }
-    Ok(ProbeResponse {
-        samples,
-        probes: np,
-        displacement: reorder(tables, samples, displacement),
-        modal_acceleration,
-    })
+    Ok(())
 }
 
 #[cfg(test)]
 mod tests {
     use crate::solver::output::SimulationOutput;
-    use crate::solver::{BridgeOrigin, Control, PreparedBridge, moving_force_response, simulate_on};
+    use crate::solver::{
+        BridgeOrigin, Control, PreparedBridge, moving_force_response, simulate_on,
+    };
     use crate::spec::Spec;
 
     const TRAIN: &str = r#""train": {"kind": "moving_forces", "speed_kmh": 250, "axles": [
@@ -424,12 +509,19 @@ mod tests {
             Control::Continue
         })
         .unwrap();
-        let (tables, response) = moving_force_response(&spec, &bridge, false)
+        let mut response = super::ProbeResponse::default();
+        let tables = moving_force_response(&spec, &bridge, false, &mut response)
             .unwrap()
             .expect("moving forces on a modal deck");
-        let acceleration = response.acceleration(&tables, f64::INFINITY);
-        let np = response.probes;
-        assert_eq!(response.samples, out.series[0].t.len());
+        let n = response.samples;
+        assert_eq!(n, out.series[0].t.len());
+        let np = tables.probes().len();
+        let mut acceleration = Vec::with_capacity(np * n);
+        let mut history = Vec::new();
+        for p in 0..np {
+            response.acceleration(&tables, p, f64::INFINITY, &mut history);
+            acceleration.extend_from_slice(&history);
+        }
         let worst = |name: &str, fast: &[f64]| {
             (0..np)
                 .map(|p| {
@@ -438,8 +530,8 @@ mod tests {
                     assert!(peak > 0.0, "{name} at probe {p} is zero");
                     let worst = slow
                         .iter()
-                        .enumerate()
-                        .map(|(n, v)| (fast[n * np + p] - v).abs())
+                        .zip(&fast[p * n..][..n])
+                        .map(|(v, f)| (f - v).abs())
                         .fold(0f64, f64::max);
                     worst / peak
                 })
@@ -458,9 +550,8 @@ mod tests {
     /// The coupled loop on a modal deck (Newmark, its contact system the
     /// identity for moving forces) converges to the exact recursion at
     /// Newmark's second order: halving the step divides the difference by
-    /// 3.5 to 4.5, so nothing else (the tables' interpolation at h = L /
-    /// 2048, the probes' order regrouped by span, on and off the rail
-    /// lines, the residual) differs. On the plate the accelerations only
+    /// 3.5 to 4.5, so nothing else (the tables' interpolation, probes on
+    /// both spans, on and off the rail lines, the residual) differs. On the plate the accelerations only
     /// agree to 5 %: its RPIM interpolation jumps where a node enters a
     /// support domain, which the loop samples at its steps and the table
     /// spreads over one interval.
@@ -473,7 +564,10 @@ mod tests {
         let beam_probes = r#"[{"span": 1, "x": 16, "y": 1.0}, {"span": 0, "x": 9.3, "y": 1.0}]"#;
         let rate = |coarse: f64, fine: f64, what: &str| {
             let ratio = coarse / fine;
-            assert!((3.5..=4.5).contains(&ratio), "{what}: {coarse:e} then {fine:e}");
+            assert!(
+                (3.5..=4.5).contains(&ratio),
+                "{what}: {coarse:e} then {fine:e}"
+            );
         };
         for residual in [true, false] {
             let [w0, a0] = difference(beam, beam_probes, 0.1, residual);
@@ -509,7 +603,10 @@ mod tests {
                 - (-zeta * omega * t).exp()
                     * ((wd * t).cos() + zeta / (1.0 - zeta * zeta).sqrt() * (wd * t).sin()))
                 / (omega * omega);
-            assert!((q - exact).abs() < 1e-10 / (omega * omega), "step at {t}: {q} against {exact}");
+            assert!(
+                (q - exact).abs() < 1e-10 / (omega * omega),
+                "step at {t}: {q} against {exact}"
+            );
         }
         let step = super::ExactStep::new(omega, 0.0, dt);
         let (mut q, mut v, alpha) = (0.0, 0.0, 3.0);
@@ -517,7 +614,10 @@ mod tests {
             let t = n as f64 * dt;
             (q, v) = step.advance(q, v, alpha * (t - dt), alpha * t);
             let exact = alpha / (omega * omega) * (t - (omega * t).sin() / omega);
-            assert!((q - exact).abs() < 1e-10 * alpha / (omega * omega), "ramp at {t}: {q} against {exact}");
+            assert!(
+                (q - exact).abs() < 1e-10 * alpha / (omega * omega),
+                "ramp at {t}: {q} against {exact}"
+            );
         }
     }
 
@@ -539,13 +639,19 @@ mod tests {
         let exact = 100000.0 * b.span_length.powi(3) / (48.0 * ei);
         for (residual, tolerance) in [(true, 1e-6), (false, f64::INFINITY)] {
             let bridge = PreparedBridge::prepare_with(&spec, residual).unwrap();
-            let (_, response) = moving_force_response(&spec, &bridge, true).unwrap().unwrap();
+            let mut response = super::ProbeResponse::default();
+            moving_force_response(&spec, &bridge, true, &mut response)
+                .unwrap()
+                .expect("moving forces on a modal deck");
             let peak = response.displacement.iter().fold(0f64, |m, v| m.max(-v));
             let error = (peak - exact).abs() / exact;
             if residual {
                 assert!(error < tolerance, "{peak} against {exact}: {error:e}");
             } else {
-                assert!(error > 1e-3, "modes alone: {peak} against {exact}: {error:e}");
+                assert!(
+                    error > 1e-3,
+                    "modes alone: {peak} against {exact}: {error:e}"
+                );
             }
         }
     }

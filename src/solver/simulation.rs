@@ -8,7 +8,7 @@ use std::f64::consts::TAU;
 use super::coupled::{Problem, integrate_on};
 use super::direct::DirectDeck;
 use super::modal::{ModalDamping, ModalDeck};
-use super::moving_load::{MovingForces, ProbeResponse, RailTables, respond};
+use super::moving_load::{MovingForces, ProbeResponse, RailTables, respond_into};
 use super::newmark::Newmark;
 use super::output::{
     BridgeOrigin, ModalResults, Probe, ResultsIndex, SERIES, SimulationOutput, Timing,
@@ -226,13 +226,16 @@ pub fn simulate_on(
 
 /// The modal response to a moving-force run, straight from the modal
 /// recursion (`solver::moving_load`: no contact system, no histories
-/// recorded), on a modal deck; `None` for a direct deck or sprung cars.
+/// recorded), on a modal deck, into `response`: the tables of the run's
+/// probes, or `None` for a direct deck or sprung cars.
 pub fn moving_force_response(
     spec: &Spec,
     bridge: &PreparedBridge,
     quasi_static: bool,
-) -> Result<Option<(Arc<RailTables>, ProbeResponse)>, SolveError> {
-    let (Operators::Modal(_), TrainSpec::MovingForces(_)) = (bridge.operators(), &spec.train) else {
+    response: &mut ProbeResponse,
+) -> Result<Option<Arc<RailTables>>, SolveError> {
+    let (Operators::Modal(_), TrainSpec::MovingForces(_)) = (bridge.operators(), &spec.train)
+    else {
         return Ok(None);
     };
     let span = bridge.span();
@@ -242,7 +245,6 @@ pub fn moving_force_response(
     let contacts = spec.train().contact_points();
     let run = MovingForces {
         contacts: &contacts,
-        spans: spec.bridge.spans,
         speed: grid.speed,
         start_position: grid.start_position,
         steps: grid.steps,
@@ -253,7 +255,6 @@ pub fn moving_force_response(
         },
         quasi_static,
     };
-    let response = respond(&tables, span.length(), &run)?;
-    Ok(Some((tables, response)))
+    respond_into(&tables, &run, response)?;
+    Ok(Some(tables))
 }
-

@@ -13,11 +13,11 @@ use crate::design::{self, Edition};
 use crate::model::presets;
 use std::f64::consts::TAU;
 
+use crate::solver::moving_load::ProbeResponse;
 use crate::solver::output::{Probe, SimulationOutput};
 use crate::solver::{BridgeCache, Control, SolveError, moving_force_response, simulate_on};
 use crate::spec::{
-    AnalysisSpec, BridgeModelKind, IrregularitySpec, ProbeSpec, Spec, SweepRun,
-    TrainSpec,
+    AnalysisSpec, BridgeModelKind, IrregularitySpec, ProbeSpec, Spec, SweepRun, TrainSpec,
 };
 
 /// Why `tbis run` refuses a sweep spec: running it as a single crossing
@@ -101,6 +101,12 @@ fn governed_by_minimum(quantity: &str) -> bool {
     quantity == "min_contact_force"
 }
 
+thread_local! {
+    /// The buffers of the modal moving-force runs of this thread (a
+    /// sweep's runs are alike: reusing them spares the allocator).
+    static RESPONSE: std::cell::RefCell<ProbeResponse> = Default::default();
+}
+
 /// The single-run spec of a sweep run with the probes the peaks need: a
 /// beam at `i L / 8`; a plate along both rails every 1.5 m (the twist) and
 /// across the mid-span (the default probes); every span. Moving forces
@@ -174,8 +180,12 @@ pub fn static_peak(
         ..spec.analysis
     };
     let (bridge, origin) = bridges.get_or_prepare(&spec)?;
-    if let Some((_, response)) = moving_force_response(&spec, &bridge, true)? {
-        return Ok(max_abs(&response.displacement));
+    let modal = RESPONSE.with_borrow_mut(|response| {
+        let tables = moving_force_response(&spec, &bridge, true, response)?;
+        Ok::<_, SolveError>(tables.map(|_| max_abs(&response.displacement)))
+    })?;
+    if let Some(peak) = modal {
+        return Ok(peak);
     }
     let out = simulate_on(&bridge, origin, &spec, control)?;
     Ok(peak_abs(&out, "bridge_displacement"))
@@ -195,21 +205,29 @@ pub fn run_row(
     let (bridge, origin) = bridges.get_or_prepare(&spec)?;
     let n0 = bridge.omegas().first().map_or(0.0, |w| w / TAU);
     let band = acceleration_band(edition, bridge.omegas());
-    let row = match moving_force_response(&spec, &bridge, false)? {
-        Some((tables, response)) => {
-            let acceleration = response.acceleration(&tables, band);
-            let np = response.probes;
-            let d = &response.displacement;
-            Peaks {
-                displacement: max_abs(d),
-                acceleration: max_abs(&acceleration),
-                twist: (spec.bridge.model == BridgeModelKind::Plate).then(|| {
-                    max_twist(&spec, tables.probes(), response.samples, |n, p| d[n * np + p])
-                }),
-                carbody: None,
-                min_contact_force: None,
-            }
-        }
+    let modal = RESPONSE.with_borrow_mut(|response| {
+        let Some(tables) = moving_force_response(&spec, &bridge, false, response)? else {
+            return Ok::<_, SolveError>(None);
+        };
+        let (n, d) = (response.samples, &response.displacement);
+        let mut history = Vec::new();
+        let acceleration = (0..tables.probes().len())
+            .map(|p| {
+                response.acceleration(&tables, p, band, &mut history);
+                max_abs(&history)
+            })
+            .fold(0.0, f64::max);
+        Ok(Some(Peaks {
+            displacement: max_abs(d),
+            acceleration,
+            twist: (spec.bridge.model == BridgeModelKind::Plate)
+                .then(|| max_twist(&spec, tables.probes(), n, |k, p| d[p * n + k])),
+            carbody: None,
+            min_contact_force: None,
+        }))
+    })?;
+    let row = match modal {
+        Some(peaks) => peaks,
         None => {
             let out = simulate_on(&bridge, origin, &spec, control)?;
             peaks_of(&spec, &out, band)
