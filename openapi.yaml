@@ -677,7 +677,7 @@ components:
         max_deck_twist: { type: number, nullable: true, x-unit: m, description: 'Over 3 m between the two rails; plate decks only.' }
         max_carbody_acceleration: { type: number, nullable: true, x-unit: m/s^2, description: Sprung trains only. }
         min_contact_force: { type: number, nullable: true, x-unit: N, description: Sprung trains only. }
-        dynamic_factor: { type: number, nullable: true, description: "phi'_dyn of the displacement against the same train's static crawl (null until that crawl is done)." }
+        dynamic_factor: { type: number, nullable: true, description: "phi'_dyn of the displacement against the same train's static response (its static crawl; exact for moving forces on the modal solver), null until that crawl is done." }
     SweepEnvelopeRow:
       type: object
       description: The most adverse value over trains at one speed (the minimum for `min_contact_force`).

@@ -421,10 +421,9 @@ impl Worker {
                 outcome = &mut solve => {
                     // Runs sent just before the work returned.
                     if let Some(receiver) = runs.as_mut() {
-                        while let Ok(run) = receiver.try_recv() {
-                            if !self.store_run(claim, run).await {
-                                return Supervised::LeaseLost;
-                            }
+                        let finished = waiting(receiver, Vec::new());
+                        if !finished.is_empty() && !self.store_runs(claim, finished).await {
+                            return Supervised::LeaseLost;
                         }
                     }
                     return match outcome {
@@ -433,7 +432,9 @@ impl Worker {
                     };
                 }
                 Some(run) = next_run(&mut runs) => {
-                    if !self.store_run(claim, run).await {
+                    // With every run finished meanwhile: one transaction.
+                    let finished = waiting(runs.as_mut().expect("a run came"), vec![run]);
+                    if !self.store_runs(claim, finished).await {
                         control.request_stop();
                         return Supervised::LeaseLost;
                     }
@@ -478,17 +479,19 @@ impl Worker {
         }
     }
 
-    /// Stores one finished sweep run; `false` when the task is no longer
-    /// this attempt's (or the job no longer running), or the store keeps
-    /// refusing (the run is then redone after the lease expires).
-    async fn store_run(&self, claim: &Claim, (run, row): StoredRun) -> bool {
+    /// Stores finished sweep runs; `false` when the task is no longer this
+    /// attempt's (or the job no longer running), or the store keeps
+    /// refusing (the runs are then redone after the lease expires).
+    async fn store_runs(&self, claim: &Claim, runs: Vec<StoredRun>) -> bool {
         let Claim::Task(task) = claim else {
             return false;
         };
         let store = self.jobs.store();
-        let stored = retrying(|| store.store_run(task, run, &row)).await == Some(true);
+        let stored = retrying(|| store.store_runs(task, &runs)).await == Some(true);
         if stored {
-            tracing::debug!(run, "sweep run stored");
+            for (run, _) in &runs {
+                tracing::debug!(run, "sweep run stored");
+            }
         }
         stored
     }
@@ -591,6 +594,17 @@ async fn next_run(
         Some(receiver) => receiver.recv().await,
         None => std::future::pending().await,
     }
+}
+
+/// `runs` and every run already waiting in `receiver`.
+fn waiting(
+    receiver: &mut tokio::sync::mpsc::UnboundedReceiver<StoredRun>,
+    mut runs: Vec<StoredRun>,
+) -> Vec<StoredRun> {
+    while let Ok(run) = receiver.try_recv() {
+        runs.push(run);
+    }
+    runs
 }
 
 /// The end of a sweep: its report from the stored runs, and the deciding

@@ -442,16 +442,16 @@ impl Store {
         dispatch!(self, s => s.runs_stored(task).await)
     }
 
-    /// Stores a finished run and counts it in the job's progress (one
-    /// transaction). `false` when the attempt no longer holds the task or
-    /// the job is no longer running.
-    pub async fn store_run(
+    /// Stores finished runs (`(run, row)`) and counts them in the job's
+    /// progress (one transaction). `false`, and nothing stored, when the
+    /// attempt no longer holds the task, the job is no longer running or
+    /// a run was already stored.
+    pub async fn store_runs(
         &self,
         task: &ClaimedTask,
-        run: u32,
-        row_json: &str,
+        runs: &[(u32, String)],
     ) -> Result<bool, StoreError> {
-        dispatch!(self, s => s.store_run(task, run, row_json).await)
+        dispatch!(self, s => s.store_runs(task, runs).await)
     }
 
     /// Marks a task done. `false` when the attempt no longer holds it.

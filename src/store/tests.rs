@@ -458,16 +458,17 @@ async fn a_sweep_is_shared_by_task_and_claimed_as_a_job_once_every_task_is_done(
             store.task_heartbeat(t, LONG.lease).await.unwrap(),
             Some(false)
         );
-        for run in t.runs.clone() {
-            assert!(
-                store
-                    .store_run(t, run, &format!("{{\"run\":{run}}}"))
-                    .await
-                    .unwrap()
-            );
-        }
-        // A run is stored once.
-        assert!(!store.store_run(t, t.runs.start, "{}").await.unwrap());
+        // The first run alone, the rest in one batch.
+        let rows: Vec<(u32, String)> = t
+            .runs
+            .clone()
+            .map(|run| (run, format!("{{\"run\":{run}}}")))
+            .collect();
+        assert!(store.store_runs(t, &rows[..1]).await.unwrap());
+        assert!(store.store_runs(t, &rows[1..]).await.unwrap());
+        // A run is stored once: a batch holding a stored one stores nothing.
+        let again = [(t.runs.end + 100, "{}".to_owned()), rows[0].clone()];
+        assert!(!store.store_runs(t, &again).await.unwrap());
     }
     let job = store.get_job(id).await.unwrap().unwrap();
     assert_eq!(job.runs_done, 7);
@@ -514,7 +515,12 @@ async fn an_expired_task_is_claimed_again_and_keeps_its_stored_runs(db: Db) {
         .await
         .unwrap()
         .unwrap();
-    assert!(store.store_run(&first, 1, "{}").await.unwrap());
+    assert!(
+        store
+            .store_runs(&first, &[(1, "{}".to_owned())])
+            .await
+            .unwrap()
+    );
     assert!(
         store
             .claim_task(short(3), Utc::now())
@@ -532,7 +538,12 @@ async fn an_expired_task_is_claimed_again_and_keeps_its_stored_runs(db: Db) {
     assert_eq!((second.job_id, second.task, second.attempt), (id, 0, 2));
     assert_eq!(store.runs_stored(&second).await.unwrap(), [1]);
     // The first attempt lost the task: it can neither store nor finish.
-    assert!(!store.store_run(&first, 2, "{}").await.unwrap());
+    assert!(
+        !store
+            .store_runs(&first, &[(2, "{}".to_owned())])
+            .await
+            .unwrap()
+    );
     assert_eq!(
         store.task_heartbeat(&first, LONG.lease).await.unwrap(),
         None
@@ -568,7 +579,12 @@ async fn a_task_that_keeps_losing_its_lease_fails_the_sweep(db: Db) {
     let job = store.get_job(id).await.unwrap().unwrap();
     assert_eq!(job.status, JobStatus::Failed);
     assert!(job.error.unwrap().detail.contains("1 times"));
-    assert!(!store.store_run(&task, 0, "{}").await.unwrap());
+    assert!(
+        !store
+            .store_runs(&task, &[(0, "{}".to_owned())])
+            .await
+            .unwrap()
+    );
 }
 
 async fn cancelling_a_sweep_between_runs_is_immediate(db: Db) {
@@ -584,7 +600,12 @@ async fn cancelling_a_sweep_between_runs_is_immediate(db: Db) {
         store.task_heartbeat(&task, LONG.lease).await.unwrap(),
         Some(true)
     );
-    assert!(!store.store_run(&task, 0, "{}").await.unwrap());
+    assert!(
+        !store
+            .store_runs(&task, &[(0, "{}".to_owned())])
+            .await
+            .unwrap()
+    );
     assert!(store.claim_task(LONG, Utc::now()).await.unwrap().is_none());
     assert!(claim(&store, LONG).await.is_none());
 }

@@ -118,39 +118,41 @@ impl PgStore {
         runs.into_iter().map(unsigned).collect()
     }
 
-    pub(crate) async fn store_run(
+    pub(crate) async fn store_runs(
         &self,
         task: &ClaimedTask,
-        run: u32,
-        row_json: &str,
+        runs: &[(u32, String)],
     ) -> Result<bool, StoreError> {
         let id = task.job_id;
         let mut tx = self.pool.begin().await?;
-        let stored = sqlx::query(
-            "INSERT INTO sweep_rows (job_id, run, row) \
-             SELECT $1, $2, $3 WHERE EXISTS ( \
-                 SELECT 1 FROM sweep_tasks t JOIN jobs j ON j.id = t.job_id \
-                 WHERE t.job_id = $1 AND t.task = $4 AND t.attempts = $5 \
-                   AND t.status = 'running' AND j.status = 'running') \
-             ON CONFLICT DO NOTHING",
-        )
-        .bind(id)
-        .bind(count(run))
-        .bind(row_json.to_owned())
-        .bind(count(task.task))
-        .bind(count(task.attempt))
-        .execute(&mut *tx)
-        .await?;
-        if stored.rows_affected() == 0 {
-            tx.rollback().await?;
-            return Ok(false);
+        for (run, row_json) in runs {
+            let stored = sqlx::query(
+                "INSERT INTO sweep_rows (job_id, run, row) \
+                 SELECT $1, $2, $3 WHERE EXISTS ( \
+                     SELECT 1 FROM sweep_tasks t JOIN jobs j ON j.id = t.job_id \
+                     WHERE t.job_id = $1 AND t.task = $4 AND t.attempts = $5 \
+                       AND t.status = 'running' AND j.status = 'running') \
+                 ON CONFLICT DO NOTHING",
+            )
+            .bind(id)
+            .bind(count(*run))
+            .bind(row_json.to_owned())
+            .bind(count(task.task))
+            .bind(count(task.attempt))
+            .execute(&mut *tx)
+            .await?;
+            if stored.rows_affected() == 0 {
+                tx.rollback().await?;
+                return Ok(false);
+            }
         }
         sqlx::query(
-            "UPDATE jobs SET runs_done = runs_done + 1, \
-                 progress = LEAST(1.0, (runs_done + 1)::float8 / runs), revision = revision + 1 \
+            "UPDATE jobs SET runs_done = runs_done + $2, \
+                 progress = LEAST(1.0, (runs_done + $2)::float8 / runs), revision = revision + 1 \
              WHERE id = $1",
         )
         .bind(id)
+        .bind(runs.len() as i64)
         .execute(&mut *tx)
         .await?;
         tx.commit().await?;
