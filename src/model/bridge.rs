@@ -57,4 +57,12 @@ pub trait SpanModel: Send + Sync {
     fn line_dofs(&self, y: f64) -> Vec<usize>;
     /// Lateral positions of the default probes on the mid-span line, increasing.
     fn default_probe_ys(&self) -> Vec<f64>;
+    /// A reflection of the span onto itself that its discretisation keeps,
+    /// if it has one: `mirror[d] = (e, sign)` when the reflection carries
+    /// DOF `d` onto `sign` (±1) times DOF `e`, an involution. The solver
+    /// checks `P K P^T = K` and `P M P^T = M` itself before it splits its
+    /// systems into their symmetric and antisymmetric parts.
+    fn mirror(&self) -> Option<Vec<(usize, f64)>> {
+        None
+    }
 }

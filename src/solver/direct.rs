@@ -7,23 +7,82 @@
 
 use super::SolveError;
 use super::deck::{Band, BoundRow, DeckResponse, dot_row};
-use super::linear::{Ordering, SymmetricFactor, linear_combination, symmetric_spmv_add};
+use super::linear::{Ordering, ProfileFactor, SymmetricLower};
+use super::mirror::{MirrorBasis, SYMMETRY_TOLERANCE, symmetry_error};
 use super::newmark::Newmark;
 use super::output::RayleighCoefficients;
-use crate::model::bridge::{InterpolationRow, SpanModel};
+use crate::model::bridge::SpanModel;
 
-/// Fill-reducing ordering of the span factor (see `Ordering`).
+/// Fill-reducing ordering of each block's factor (see `Ordering`).
 const ORDERING: Ordering = Ordering::Banded;
 
+/// One diagonal block of the span's operators in its mirror basis.
+struct Block {
+    range: std::ops::Range<usize>,
+    factor: ProfileFactor,
+    mass: SymmetricLower,
+    /// `A_block^-1 e_k` for the block's rail-line coordinates, column-major.
+    z: Vec<f64>,
+}
+
+/// The factor of `A_b` in the span's mirror basis: one profile Cholesky
+/// factor per block.
+pub struct SpanFactor<'a> {
+    blocks: &'a [Block],
+}
+
+impl SpanFactor<'_> {
+    /// Overwrites `t` (coordinates in the mirror basis) with `A_b^-1 t`.
+    pub fn solve_in_place(&self, t: &mut [f64]) {
+        for block in self.blocks {
+            block.factor.solve_in_place(&mut t[block.range.clone()]);
+        }
+    }
+
+    /// Stored values of the factors.
+    pub fn len_values(&self) -> usize {
+        self.blocks.iter().map(|b| b.factor.len_values()).sum()
+    }
+}
+
+/// Where a rail-line coordinate's response is stored.
+#[derive(Debug, Clone, Copy)]
+struct Column {
+    block: usize,
+    column: usize,
+}
+
 /// The constant operators of one span for one step size and damping.
+///
+/// Everything is held in the span's mirror basis (`mirror.rs`, the
+/// identity for a span without one), where `A_b` and `M` are block
+/// diagonal: the state, the factors, the mass product and `Z = A_b^-1 S`,
+/// the response to unit loads on every coordinate a rail line touches.
 pub struct DirectOperators {
-    factor: SymmetricFactor,
-    /// `Z = A_b^-1 S`: column `b` is the response to a unit load on `band.dofs[b]`.
-    z: faer::Mat<f64>,
+    basis: MirrorBasis,
+    blocks: Vec<Block>,
+    /// The response column of each coordinate (`None` off the rail lines).
+    columns: Vec<Option<Column>>,
     band: Band,
+    /// `S^T A_b^-1 S` over the rail-line DOFs (row-major, `band.len()` square):
+    /// the flexibility between two of them.
+    flexibility: Vec<f64>,
     /// `x_b0 = A_b^-1 M (P + q_in_m Q) + q_direct Q` (see `load_free_response`).
     q_in_m: f64,
     q_direct: f64,
+}
+
+/// The mirror basis of `span` if it has a mirror that its `K` and `M`
+/// keep, else the identity.
+fn mirror_basis(span: &dyn SpanModel) -> MirrorBasis {
+    span.mirror()
+        .filter(|mirror| {
+            mirror.len() == span.dofs()
+                && symmetry_error(span.stiffness(), mirror) <= SYMMETRY_TOLERANCE
+                && symmetry_error(span.mass(), mirror) <= SYMMETRY_TOLERANCE
+        })
+        .and_then(|mirror| MirrorBasis::new(&mirror))
+        .unwrap_or_else(|| MirrorBasis::identity(span.dofs()))
 }
 
 impl DirectOperators {
@@ -36,44 +95,112 @@ impl DirectOperators {
     ) -> Result<Self, SolveError> {
         let RayleighCoefficients { a: alpha, b: beta } = rayleigh;
         let (c1, c2) = (1.0 + newmark.a1 * beta, newmark.a0 + newmark.a1 * alpha);
-        let a_b = linear_combination(c1, span.stiffness(), c2, span.mass());
-        let factor = SymmetricFactor::new(&a_b, ORDERING).map_err(SolveError::Factorization)?;
+        let basis = mirror_basis(span);
         let band = Band::new(span, rail_y);
-        let mut z = faer::Mat::<f64>::zeros(span.dofs(), band.len());
-        for (b, &dof) in band.dofs.iter().enumerate() {
-            z[(dof, b)] = 1.0;
+        // The coordinates the rail-line DOFs touch, by block.
+        let mut columns: Vec<Option<Column>> = vec![None; span.dofs()];
+        let mut touched: Vec<Vec<usize>> = vec![Vec::new(); basis.blocks().len()];
+        for &dof in &band.dofs {
+            for (k, _) in basis.dof_terms(dof) {
+                if columns[k].is_none() {
+                    let block = basis
+                        .blocks()
+                        .iter()
+                        .position(|r| r.contains(&k))
+                        .expect("every coordinate is in a block");
+                    columns[k] = Some(Column {
+                        block,
+                        column: touched[block].len(),
+                    });
+                    touched[block].push(k);
+                }
+            }
         }
-        factor.solve_columns_in_place(z.as_mut());
+        let mut blocks = Vec::with_capacity(basis.blocks().len());
+        let (k, m) = (span.stiffness(), span.mass());
+        for (((range, a), mass), coordinates) in basis
+            .blocks()
+            .iter()
+            .zip(basis.diagonal_blocks(&[(c1, k), (c2, m)]))
+            .zip(basis.diagonal_blocks(&[(1.0, m)]))
+            .zip(&touched)
+        {
+            let factor = ProfileFactor::new(&a, ORDERING).map_err(SolveError::Factorization)?;
+            let local: Vec<usize> = coordinates.iter().map(|&k| k - range.start).collect();
+            let mut z = vec![0.0; range.len() * coordinates.len()];
+            factor.unit_responses(&local, &mut z);
+            blocks.push(Block {
+                range: range.clone(),
+                factor,
+                mass: SymmetricLower::new(&mass),
+                z,
+            });
+        }
+        let response = |k: usize, l: usize| -> f64 {
+            let c = columns[l].expect("a rail-line coordinate");
+            let block = &blocks[c.block];
+            if block.range.contains(&k) {
+                block.z[c.column * block.range.len() + k - block.range.start]
+            } else {
+                0.0
+            }
+        };
+        let nb = band.len();
+        let mut flexibility = vec![0.0; nb * nb];
+        for (i, &di) in band.dofs.iter().enumerate() {
+            for (j, &dj) in band.dofs.iter().enumerate() {
+                flexibility[i * nb + j] = basis
+                    .dof_terms(di)
+                    .flat_map(|(k, qk)| basis.dof_terms(dj).map(move |(l, ql)| (k, qk, l, ql)))
+                    .map(|(k, qk, l, ql)| qk * response(k, l) * ql)
+                    .sum();
+            }
+        }
         Ok(Self {
-            factor,
-            z,
+            basis,
+            blocks,
+            columns,
             band,
+            flexibility,
             q_in_m: alpha - beta * c2 / c1,
             q_direct: beta / c1,
         })
     }
 
     /// The factor of `A_b` (one solve of it is the floor of a direct step).
-    pub fn factor(&self) -> &SymmetricFactor {
-        &self.factor
+    pub fn factor(&self) -> SpanFactor<'_> {
+        SpanFactor {
+            blocks: &self.blocks,
+        }
     }
 
-    /// Memory held, bytes (the factor's values and `Z`).
+    /// Whether the span's mirror symmetry split the operators.
+    pub fn is_split(&self) -> bool {
+        self.blocks.len() > 1
+    }
+
+    /// Memory held, bytes (the factors, the mass blocks, `Z` and the flexibility).
     pub fn bytes(&self) -> usize {
-        8 * (self.factor.len_values() + self.z.nrows() * self.z.ncols()) + self.band.bytes()
+        let blocks: usize = self
+            .blocks
+            .iter()
+            .map(|b| b.factor.len_values() + b.z.len() + 2 * b.mass.len_values())
+            .sum();
+        8 * (blocks + self.flexibility.len() + 6 * self.columns.len()) + self.band.bytes()
     }
 }
 
-/// A contact point bound for one step.
+/// A contact point bound for one step: its row over the mirror basis'
+/// coordinates and over the rail-line DOFs.
 struct Bound {
     span: usize,
-    row: InterpolationRow,
+    coordinates: Vec<(usize, f64)>,
+    band: Vec<(usize, f64)>,
 }
 
-/// The state of every span DOF over one run.
+/// The state of every span DOF over one run, in the mirror basis.
 pub struct DirectDeck<'a> {
     ops: &'a DirectOperators,
-    mass: &'a faer::sparse::SparseColMat<usize, f64>,
     nm: Newmark,
     /// DOFs of one span.
     ns: usize,
@@ -84,7 +211,8 @@ pub struct DirectDeck<'a> {
     hist_q: Vec<f64>,
     x: Vec<f64>,
     scratch: Vec<f64>,
-    band_load: Vec<f64>,
+    /// Net load on each coordinate of the span being applied.
+    load: Vec<f64>,
     touched: Vec<usize>,
     bound: Vec<Bound>,
     probes: Vec<Bound>,
@@ -101,7 +229,6 @@ impl<'a> DirectDeck<'a> {
         let nb = ns * spans;
         Self {
             ops,
-            mass: span.mass(),
             nm,
             ns,
             u: vec![0.0; nb],
@@ -111,7 +238,7 @@ impl<'a> DirectDeck<'a> {
             hist_q: vec![0.0; nb],
             x: vec![0.0; nb],
             scratch: vec![0.0; ns],
-            band_load: vec![0.0; ops.band.len()],
+            load: vec![0.0; ns],
             touched: Vec::new(),
             bound: Vec::new(),
             probes: Vec::new(),
@@ -133,20 +260,28 @@ impl<'a> DirectDeck<'a> {
         }
         let out = &mut self.x[range.clone()];
         out.fill(0.0);
-        symmetric_spmv_add(self.mass, &self.scratch, 1.0, out);
-        self.ops.factor.solve_in_place(out);
+        for block in &self.ops.blocks {
+            let r = block.range.clone();
+            block
+                .mass
+                .mul_add(&self.scratch[r.clone()], &mut out[r.clone()]);
+            block.factor.solve_in_place(&mut out[r]);
+        }
         for (o, q) in out.iter_mut().zip(&self.hist_q[range]) {
             *o += self.ops.q_direct * q;
         }
     }
 
     fn bind_rows(&self, rows: &[BoundRow<'_>], out: &mut Vec<Bound>) -> Result<(), SolveError> {
-        out.clear();
-        for &(span, row) in rows {
-            out.push(Bound {
-                span,
-                row: row.clone(),
-            });
+        out.resize_with(rows.len(), || Bound {
+            span: 0,
+            coordinates: Vec::new(),
+            band: Vec::new(),
+        });
+        for (&(span, row), bound) in rows.iter().zip(out.iter_mut()) {
+            bound.span = span;
+            self.ops.basis.map_row(row, &mut bound.coordinates);
+            bound.band.clear();
         }
         Ok(())
     }
@@ -159,9 +294,13 @@ impl DeckResponse for DirectDeck<'_> {
                 "initial bridge state of the wrong size".into(),
             ));
         }
-        self.u.copy_from_slice(u);
-        self.v.copy_from_slice(v);
-        self.a.copy_from_slice(a);
+        let ns = self.ns;
+        let basis = &self.ops.basis;
+        for (from, to) in [(u, &mut self.u), (v, &mut self.v), (a, &mut self.a)] {
+            for (f, t) in from.chunks_exact(ns).zip(to.chunks_exact_mut(ns)) {
+                basis.to_coordinates(f, t);
+            }
+        }
         Ok(())
     }
 
@@ -189,13 +328,11 @@ impl DeckResponse for DirectDeck<'_> {
     }
 
     fn bind(&mut self, contacts: &[BoundRow<'_>]) -> Result<(), SolveError> {
-        for &(_, row) in contacts {
-            for &(dof, _) in row {
-                self.ops.band.column(dof)?;
-            }
-        }
         let mut bound = std::mem::take(&mut self.bound);
         self.bind_rows(contacts, &mut bound)?;
+        for (b, &(_, row)) in bound.iter_mut().zip(contacts) {
+            self.ops.band.map_row(row, &mut b.band)?;
+        }
         self.bound = bound;
         Ok(())
     }
@@ -204,19 +341,20 @@ impl DeckResponse for DirectDeck<'_> {
         let b = &self.bound[i];
         let range = self.span_range(b.span);
         [
-            dot_row(&b.row, &self.hist_p[range.clone()]),
-            dot_row(&b.row, &self.hist_q[range.clone()]),
-            dot_row(&b.row, &self.x[range]),
+            dot_row(&b.coordinates, &self.hist_p[range.clone()]),
+            dot_row(&b.coordinates, &self.hist_q[range.clone()]),
+            dot_row(&b.coordinates, &self.x[range]),
         ]
     }
 
     fn flexibility(&self, i: usize, j: usize) -> f64 {
-        let band = &self.ops.band;
+        let nb = self.ops.band.len();
+        let f = &self.ops.flexibility;
         let mut h = 0.0;
-        for &(di, vi) in &self.bound[i].row {
-            for &(dj, vj) in &self.bound[j].row {
-                let column = band.column(dj).expect("checked by bind");
-                h += vi * self.ops.z[(di, column)] * vj;
+        for &(bi, vi) in &self.bound[i].band {
+            let row = &f[bi * nb..(bi + 1) * nb];
+            for &(bj, vj) in &self.bound[j].band {
+                h += vi * row[bj] * vj;
             }
         }
         h
@@ -226,22 +364,25 @@ impl DeckResponse for DirectDeck<'_> {
     fn apply(&mut self, net: &[f64]) {
         for (i, &net_i) in net.iter().enumerate().take(self.bound.len()) {
             let span = self.bound[i].span;
-            for &(dof, value) in &self.bound[i].row {
-                let b = self.ops.band.column(dof).expect("checked by bind");
-                if self.band_load[b] == 0.0 {
-                    self.touched.push(b);
+            for &(k, value) in &self.bound[i].coordinates {
+                if self.load[k] == 0.0 {
+                    self.touched.push(k);
                 }
-                self.band_load[b] += value * net_i;
+                self.load[k] += value * net_i;
             }
             if self.bound[i + 1..].iter().all(|d| d.span != span) {
                 let range = self.span_range(span);
                 let out = &mut self.x[range];
-                for &b in &self.touched {
-                    let load_b = self.band_load[b];
-                    for (o, z) in out.iter_mut().zip(self.ops.z.col(b).iter()) {
-                        *o += z * load_b;
+                for &k in &self.touched {
+                    let load_k = self.load[k];
+                    let c = self.ops.columns[k].expect("a rail-line coordinate");
+                    let block = &self.ops.blocks[c.block];
+                    let rows = block.range.len();
+                    let z = &block.z[c.column * rows..(c.column + 1) * rows];
+                    for (o, z) in out[block.range.clone()].iter_mut().zip(z) {
+                        *o += z * load_k;
                     }
-                    self.band_load[b] = 0.0;
+                    self.load[k] = 0.0;
                 }
                 self.touched.clear();
             }
@@ -265,9 +406,9 @@ impl DeckResponse for DirectDeck<'_> {
         let b = &self.bound[i];
         let range = self.span_range(b.span);
         [
-            dot_row(&b.row, &self.u[range.clone()]),
-            dot_row(&b.row, &self.v[range.clone()]),
-            dot_row(&b.row, &self.a[range]),
+            dot_row(&b.coordinates, &self.u[range.clone()]),
+            dot_row(&b.coordinates, &self.v[range.clone()]),
+            dot_row(&b.coordinates, &self.a[range]),
         ]
     }
 
@@ -275,12 +416,21 @@ impl DeckResponse for DirectDeck<'_> {
         let p = &self.probes[k];
         let range = self.span_range(p.span);
         [
-            dot_row(&p.row, &self.u[range.clone()]),
-            dot_row(&p.row, &self.a[range]),
+            dot_row(&p.coordinates, &self.u[range.clone()]),
+            dot_row(&p.coordinates, &self.a[range]),
         ]
     }
 
     fn final_state(&self) -> (Vec<f64>, Vec<f64>) {
-        (self.u.clone(), self.v.clone())
+        let ns = self.ns;
+        let basis = &self.ops.basis;
+        let mut u = vec![0.0; self.u.len()];
+        let mut v = vec![0.0; self.v.len()];
+        for (from, to) in [(&self.u, &mut u), (&self.v, &mut v)] {
+            for (f, t) in from.chunks_exact(ns).zip(to.chunks_exact_mut(ns)) {
+                basis.to_dofs(f, t);
+            }
+        }
+        (u, v)
     }
 }

@@ -38,6 +38,85 @@ pub fn symmetric_spmv_add(a: &SparseColMat<usize, f64>, x: &[f64], alpha: f64, y
     }
 }
 
+/// A symmetric sparse matrix by its diagonal and its strict lower triangle,
+/// row by row with 32-bit column indices: a product reads each stored
+/// entry once for both triangles, a third of the bytes of full storage
+/// with 64-bit indices, which is what a product this sparse waits on.
+pub struct SymmetricLower {
+    diagonal: Vec<f64>,
+    row_start: Vec<usize>,
+    columns: Vec<u32>,
+    values: Vec<f64>,
+}
+
+impl SymmetricLower {
+    /// From full symmetric storage (only the upper triangle is read:
+    /// column `i` above the diagonal is row `i` below it).
+    pub fn new(a: &SparseColMat<usize, f64>) -> Self {
+        let n = a.nrows();
+        assert!(u32::try_from(n).is_ok(), "a span of fewer than 2^32 DOFs");
+        let a = a.as_ref();
+        let mut diagonal = vec![0.0; n];
+        let mut row_start = Vec::with_capacity(n + 1);
+        let mut columns = Vec::new();
+        let mut values = Vec::new();
+        row_start.push(0);
+        for (i, d) in diagonal.iter_mut().enumerate() {
+            let range = a.col_range(i);
+            for (&j, &v) in a.row_idx()[range.clone()].iter().zip(&a.val()[range]) {
+                match j.cmp(&i) {
+                    std::cmp::Ordering::Less => {
+                        columns.push(j as u32);
+                        values.push(v);
+                    }
+                    std::cmp::Ordering::Equal => *d += v,
+                    std::cmp::Ordering::Greater => {}
+                }
+            }
+            row_start.push(columns.len());
+        }
+        Self {
+            diagonal,
+            row_start,
+            columns,
+            values,
+        }
+    }
+
+    /// Stored entries (the diagonal and the strict lower triangle).
+    pub fn len_values(&self) -> usize {
+        self.diagonal.len() + self.values.len()
+    }
+
+    /// `y += A x`.
+    pub fn mul_add(&self, x: &[f64], y: &mut [f64]) {
+        let n = self.diagonal.len();
+        assert!(x.len() == n && y.len() == n, "vectors of the matrix's size");
+        for i in 0..n {
+            let range = self.row_start[i]..self.row_start[i + 1];
+            let xi = x[i];
+            // Four partial sums, so that the additions do not wait on one another.
+            let mut parts = [0.0; 4];
+            let mut columns = self.columns[range.clone()].chunks_exact(4);
+            let mut values = self.values[range].chunks_exact(4);
+            for (c, v) in (&mut columns).zip(&mut values) {
+                for k in 0..4 {
+                    let j = c[k] as usize;
+                    parts[k] += v[k] * x[j];
+                    y[j] += v[k] * xi;
+                }
+            }
+            let mut tail = self.diagonal[i] * xi;
+            for (&j, &v) in columns.remainder().iter().zip(values.remainder()) {
+                let j = j as usize;
+                tail += v * x[j];
+                y[j] += v * xi;
+            }
+            y[i] += (parts[0] + parts[1]) + (parts[2] + parts[3]) + tail;
+        }
+    }
+}
+
 /// `alpha A + beta B` of two matrices of the same shape.
 pub fn linear_combination(
     alpha: f64,
@@ -191,6 +270,255 @@ impl SymmetricFactor {
             MemStack::new(&mut buffer),
         );
     }
+}
+
+/// `sum a[k] b[k]` in eight interleaved parts, so that the additions do
+/// not wait on one another and the compiler can keep them in vector lanes.
+#[inline(always)]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut parts = [0.0; 8];
+    let mut a_chunks = a.chunks_exact(8);
+    let mut b_chunks = b.chunks_exact(8);
+    for (x, y) in (&mut a_chunks).zip(&mut b_chunks) {
+        for k in 0..8 {
+            parts[k] += x[k] * y[k];
+        }
+    }
+    let tail: f64 = a_chunks
+        .remainder()
+        .iter()
+        .zip(b_chunks.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    ((parts[0] + parts[1]) + (parts[2] + parts[3]))
+        + ((parts[4] + parts[5]) + (parts[6] + parts[7]))
+        + tail
+}
+
+/// `L L^T` of a symmetric positive definite matrix in profile (envelope,
+/// "skyline") storage: row `i` of `L` is stored densely from its first
+/// entry in `A` to the diagonal. A Cholesky factor fills only inside that
+/// envelope, so for a banded numbering this holds about `n x bandwidth`
+/// values, each read exactly once per triangular solve, in order: the
+/// forward solve is a dot product per row, the backward one an update
+/// along the row, both over contiguous memory. On a deck numbered across
+/// its width this beats the general supernodal solve, whose many narrow
+/// supernodes each pay a dense kernel's dispatch.
+pub struct ProfileFactor {
+    /// `forward[new] = old` of the numbering factored; `None` for the matrix's own.
+    forward: Option<Vec<usize>>,
+    /// Column of the first stored entry of each row (new numbering).
+    first: Vec<usize>,
+    /// Start of each row's values; row `i` ends with its diagonal at `start[i + 1] - 1`.
+    start: Vec<usize>,
+    values: Vec<f64>,
+}
+
+impl ProfileFactor {
+    /// Factors `a` (full symmetric storage; only its lower triangle is
+    /// read) in the numbering of `ordering`: [`Ordering::Banded`] takes the
+    /// matrix's own or the reverse Cuthill–McKee numbering, whichever has
+    /// the smaller envelope; AMD is not a profile ordering and falls back
+    /// to `Banded`.
+    pub fn new(a: &SparseColMat<usize, f64>, ordering: Ordering) -> Result<Self, String> {
+        let n = a.nrows();
+        let natural: Vec<usize> = (0..n).collect();
+        let rcm = reverse_cuthill_mckee(a);
+        let rcm_inverse = inverse_permutation(&rcm);
+        let forward = match ordering {
+            Ordering::ReverseCuthillMckee => Some(rcm),
+            Ordering::Amd | Ordering::Banded => {
+                (envelope(a, &rcm_inverse) < envelope(a, &natural)).then_some(rcm)
+            }
+        };
+        let inverse = forward.as_deref().map_or(natural, inverse_permutation);
+        let a = a.as_ref();
+        let rows = a.row_idx();
+        let vals = a.val();
+        // Envelope of the lower triangle in the new numbering.
+        let mut first: Vec<usize> = (0..n).collect();
+        for old_col in 0..n {
+            let col = inverse[old_col];
+            for &old_row in &rows[a.col_range(old_col)] {
+                let row = inverse[old_row];
+                if row >= col {
+                    first[row] = first[row].min(col);
+                }
+            }
+        }
+        let mut start = Vec::with_capacity(n + 1);
+        start.push(0);
+        for (i, &f) in first.iter().enumerate() {
+            start.push(start[i] + i + 1 - f);
+        }
+        let mut values = vec![0.0; start[n]];
+        for old_col in 0..n {
+            let col = inverse[old_col];
+            for (&old_row, &v) in rows[a.col_range(old_col)]
+                .iter()
+                .zip(&vals[a.col_range(old_col)])
+            {
+                let row = inverse[old_row];
+                if row >= col {
+                    values[start[row] + col - first[row]] += v;
+                }
+            }
+        }
+        // Row by row (Crout): L[i, j] = (A[i, j] - L[i, ..j] . L[j, ..j]) / L[j, j].
+        for i in 0..n {
+            let (done, rest) = values.split_at_mut(start[i]);
+            let row = &mut rest[..i + 1 - first[i]];
+            for j in first[i]..i {
+                let k0 = first[i].max(first[j]);
+                let row_j = &done[start[j]..start[j + 1]];
+                let s = dot(
+                    &row[k0 - first[i]..j - first[i]],
+                    &row_j[k0 - first[j]..j - first[j]],
+                );
+                let diagonal = row_j[j - first[j]];
+                row[j - first[i]] = (row[j - first[i]] - s) / diagonal;
+            }
+            let (off, diagonal) = row.split_at_mut(i - first[i]);
+            let pivot = diagonal[0] - dot(off, off);
+            if pivot.is_nan() || pivot <= 0.0 {
+                return Err(format!("non-positive pivot {pivot:e} at row {i}"));
+            }
+            diagonal[0] = pivot.sqrt();
+        }
+        Ok(Self {
+            forward,
+            first,
+            start,
+            values,
+        })
+    }
+
+    /// Stored values of the factor.
+    pub fn len_values(&self) -> usize {
+        self.values.len()
+    }
+
+    pub fn dim(&self) -> usize {
+        self.first.len()
+    }
+
+    /// Overwrites `b` with `A^-1 b`.
+    pub fn solve_in_place(&self, b: &mut [f64]) {
+        match &self.forward {
+            None => self.solve_numbered(b, 0),
+            Some(forward) => {
+                let mut y: Vec<f64> = forward.iter().map(|&old| b[old]).collect();
+                self.solve_numbered(&mut y, 0);
+                for (&old, &v) in forward.iter().zip(&y) {
+                    b[old] = v;
+                }
+            }
+        }
+    }
+
+    /// `(L L^T)^-1 y` in the factor's numbering, where `y[..zeros]` is
+    /// known to be zero (the forward solve starts after it).
+    fn solve_numbered(&self, y: &mut [f64], zeros: usize) {
+        pulp::Arch::new().dispatch(|| self.solve_numbered_inline(y, zeros));
+    }
+
+    #[inline(always)]
+    fn solve_numbered_inline(&self, y: &mut [f64], zeros: usize) {
+        let n = self.dim();
+        for i in zeros..n {
+            let row = &self.values[self.start[i]..self.start[i + 1]];
+            let (off, diagonal) = row.split_at(row.len() - 1);
+            let (before, at) = y.split_at_mut(i);
+            at[0] = (at[0] - dot(off, &before[self.first[i]..])) / diagonal[0];
+        }
+        for i in (0..n).rev() {
+            let row = &self.values[self.start[i]..self.start[i + 1]];
+            let (off, diagonal) = row.split_at(row.len() - 1);
+            let (before, at) = y.split_at_mut(i);
+            at[0] /= diagonal[0];
+            let yi = at[0];
+            for (x, l) in before[self.first[i]..].iter_mut().zip(off) {
+                *x -= yi * l;
+            }
+        }
+    }
+
+    /// The columns `A^-1 e_k` for every `k` of `ks`, into `out` (column-major,
+    /// `dim() x ks.len()`). Sixteen columns are solved together, interleaved,
+    /// so that each row of the factor is read once per sixteen.
+    pub fn unit_responses(&self, ks: &[usize], out: &mut [f64]) {
+        let n = self.dim();
+        let mut y = vec![0.0; n * GROUP];
+        let inverse = self.forward.as_deref().map(inverse_permutation);
+        let new_of = |k: usize| inverse.as_ref().map_or(k, |inverse| inverse[k]);
+        for (group, out) in ks.chunks(GROUP).zip(out.chunks_mut(n * GROUP)) {
+            y.fill(0.0);
+            for (c, &k) in group.iter().enumerate() {
+                y[new_of(k) * GROUP + c] = 1.0;
+            }
+            let zeros = group.iter().map(|&k| new_of(k)).min().unwrap_or(n);
+            pulp::Arch::new().dispatch(|| self.solve_interleaved(&mut y, zeros));
+            for (c, column) in out.chunks_exact_mut(n).enumerate() {
+                for (old, value) in column.iter_mut().enumerate() {
+                    *value = y[new_of(old) * GROUP + c];
+                }
+            }
+        }
+    }
+
+    /// `solve_numbered` of `GROUP` interleaved right-hand sides (`y[i *
+    /// GROUP + c]` is row `i` of column `c`).
+    #[inline(always)]
+    fn solve_interleaved(&self, y: &mut [f64], zeros: usize) {
+        let n = self.dim();
+        for i in zeros..n {
+            let row = &self.values[self.start[i]..self.start[i + 1]];
+            let (off, diagonal) = row.split_at(row.len() - 1);
+            let (before, at) = y.split_at_mut(i * GROUP);
+            let mut sum = [0.0; GROUP];
+            for (l, yk) in off
+                .iter()
+                .zip(before[self.first[i] * GROUP..].chunks_exact(GROUP))
+            {
+                for c in 0..GROUP {
+                    sum[c] += l * yk[c];
+                }
+            }
+            for c in 0..GROUP {
+                at[c] = (at[c] - sum[c]) / diagonal[0];
+            }
+        }
+        for i in (0..n).rev() {
+            let row = &self.values[self.start[i]..self.start[i + 1]];
+            let (off, diagonal) = row.split_at(row.len() - 1);
+            let (before, at) = y.split_at_mut(i * GROUP);
+            let mut yi = [0.0; GROUP];
+            for (a, y) in at[..GROUP].iter_mut().zip(&mut yi) {
+                *a /= diagonal[0];
+                *y = *a;
+            }
+            for (l, yk) in off
+                .iter()
+                .zip(before[self.first[i] * GROUP..].chunks_exact_mut(GROUP))
+            {
+                for c in 0..GROUP {
+                    yk[c] -= l * yi[c];
+                }
+            }
+        }
+    }
+}
+
+/// Right-hand sides [`ProfileFactor::unit_responses`] solves together.
+const GROUP: usize = 16;
+
+/// `inverse[old] = new` of `forward[new] = old`.
+fn inverse_permutation(forward: &[usize]) -> Vec<usize> {
+    let mut inverse = vec![0; forward.len()];
+    for (new, &old) in forward.iter().enumerate() {
+        inverse[old] = new;
+    }
+    inverse
 }
 
 /// Reverse Cuthill–McKee numbering of the graph of a symmetric pattern:

@@ -7,6 +7,7 @@ pub mod deck;
 pub mod direct;
 pub mod eigen;
 pub mod linear;
+pub mod mirror;
 pub mod modal;
 pub mod newmark;
 pub mod output;

@@ -22,6 +22,7 @@ use crate::spec::{DEFAULT_MAX_FREQUENCY_HZ, SolverKind, Spec};
 const REPORTED_FREQUENCIES: usize = 6;
 
 /// The constant operators of one solver.
+#[allow(clippy::large_enum_variant)] // one per prepared bridge, behind an `Arc`
 pub enum Operators {
     Direct(DirectOperators),
     Modal(ModalBasis),

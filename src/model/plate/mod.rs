@@ -321,6 +321,33 @@ impl SpanModel for PlateSpan {
         dofs
     }
 
+    /// The reflection across the centre line `y = width / 2`: node
+    /// `(ix, iy)` onto `(ix, nodes_y - 1 - iy)`. The deflection `w`, the
+    /// in-plane `u` and `theta_x` (about +y, paired with the slope along x)
+    /// keep their sign; `v` and `theta_y` (about -x, paired with the slope
+    /// across) change it. The grid, its support rectangles, the Gauss points
+    /// and the supports are all symmetric about that line.
+    fn mirror(&self) -> Option<Vec<(usize, f64)>> {
+        let grid = &self.disc.grid;
+        let mut mirror = vec![(usize::MAX, 0.0); self.dofs()];
+        for node in 0..grid.node_count() {
+            let (ix, iy) = grid.indices(node);
+            let image = grid.node(ix, grid.nodes_y - 1 - iy);
+            for &field in self.disc.layout.fields() {
+                let sign = match field {
+                    Field::W | Field::U | Field::ThetaX => 1.0,
+                    Field::V | Field::ThetaY => -1.0,
+                };
+                match (self.dof(node, field), self.dof(image, field)) {
+                    (Some(d), Some(e)) => mirror[d] = (e, sign),
+                    (None, None) => {}
+                    _ => return None,
+                }
+            }
+        }
+        Some(mirror)
+    }
+
     /// The y of every node line across the width.
     fn default_probe_ys(&self) -> Vec<f64> {
         let grid = &self.disc.grid;
