@@ -190,6 +190,33 @@ impl DirectOperators {
     }
 }
 
+/// `out += sum load z_column` over `(column, load)` of the column-major `z`
+/// (`out.len()` rows), four columns per pass over `out`.
+fn add_columns(out: &mut [f64], z: &[f64], columns: &[(usize, f64)]) {
+    let rows = out.len();
+    let column = |c: usize| &z[c * rows..(c + 1) * rows];
+    pulp::Arch::new().dispatch(|| {
+        let mut quads = columns.chunks_exact(4);
+        for q in &mut quads {
+            let (z0, z1, z2, z3) = (
+                column(q[0].0),
+                column(q[1].0),
+                column(q[2].0),
+                column(q[3].0),
+            );
+            let (l0, l1, l2, l3) = (q[0].1, q[1].1, q[2].1, q[3].1);
+            for ((((o, a), b), c), d) in out.iter_mut().zip(z0).zip(z1).zip(z2).zip(z3) {
+                *o += (l0 * a + l1 * b) + (l2 * c + l3 * d);
+            }
+        }
+        for &(c, load) in quads.remainder() {
+            for (o, z) in out.iter_mut().zip(column(c)) {
+                *o += load * z;
+            }
+        }
+    });
+}
+
 /// A contact point bound for one step: its row over the mirror basis'
 /// coordinates and over the rail-line DOFs.
 struct Bound {
@@ -214,6 +241,8 @@ pub struct DirectDeck<'a> {
     /// Net load on each coordinate of the span being applied.
     load: Vec<f64>,
     touched: Vec<usize>,
+    /// `(column, load)` of one block's touched coordinates.
+    columns: Vec<(usize, f64)>,
     bound: Vec<Bound>,
     probes: Vec<Bound>,
 }
@@ -240,6 +269,7 @@ impl<'a> DirectDeck<'a> {
             scratch: vec![0.0; ns],
             load: vec![0.0; ns],
             touched: Vec::new(),
+            columns: Vec::new(),
             bound: Vec::new(),
             probes: Vec::new(),
         }
@@ -373,15 +403,19 @@ impl DeckResponse for DirectDeck<'_> {
             if self.bound[i + 1..].iter().all(|d| d.span != span) {
                 let range = self.span_range(span);
                 let out = &mut self.x[range];
-                for &k in &self.touched {
-                    let load_k = self.load[k];
-                    let c = self.ops.columns[k].expect("a rail-line coordinate");
-                    let block = &self.ops.blocks[c.block];
-                    let rows = block.range.len();
-                    let z = &block.z[c.column * rows..(c.column + 1) * rows];
-                    for (o, z) in out[block.range.clone()].iter_mut().zip(z) {
-                        *o += z * load_k;
+                // Coordinates in order: each block's columns are then read in memory order.
+                self.touched.sort_unstable();
+                for (b, block) in self.ops.blocks.iter().enumerate() {
+                    self.columns.clear();
+                    for &k in &self.touched {
+                        let c = self.ops.columns[k].expect("a rail-line coordinate");
+                        if c.block == b {
+                            self.columns.push((c.column, self.load[k]));
+                        }
                     }
+                    add_columns(&mut out[block.range.clone()], &block.z, &self.columns);
+                }
+                for &k in &self.touched {
                     self.load[k] = 0.0;
                 }
                 self.touched.clear();
@@ -432,5 +466,159 @@ impl DeckResponse for DirectDeck<'_> {
             }
         }
         (u, v)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::bridge::{BridgeError, InterpolationRow};
+    use crate::model::plate::{PlateParameters, PlateSpan};
+    use faer::linalg::solvers::Solve;
+
+    /// A span that hides its mirror: the solver keeps the identity basis.
+    struct Unmirrored<'a>(&'a PlateSpan);
+
+    impl SpanModel for Unmirrored<'_> {
+        fn dofs(&self) -> usize {
+            self.0.dofs()
+        }
+        fn stiffness(&self) -> &faer::sparse::SparseColMat<usize, f64> {
+            self.0.stiffness()
+        }
+        fn mass(&self) -> &faer::sparse::SparseColMat<usize, f64> {
+            self.0.mass()
+        }
+        fn length(&self) -> f64 {
+            self.0.length()
+        }
+        fn width(&self) -> f64 {
+            self.0.width()
+        }
+        fn deflection_row(
+            &self,
+            x: f64,
+            y: f64,
+            row: &mut InterpolationRow,
+        ) -> Result<(), BridgeError> {
+            self.0.deflection_row(x, y, row)
+        }
+        fn line_dofs(&self, y: f64) -> Vec<usize> {
+            self.0.line_dofs(y)
+        }
+        fn default_probe_ys(&self) -> Vec<f64> {
+            self.0.default_probe_ys()
+        }
+    }
+
+    fn relative(a: f64, b: f64, scale: f64) -> f64 {
+        (a - b).abs() / scale
+    }
+
+    /// The split deck and the unsplit one, stepped side by side from rest
+    /// under the same wheel loads on off-centre rails, agree to 1e-10 of
+    /// each quantity's peak (histories, flexibilities, deflection, velocity
+    /// and acceleration under the wheels, the probe, the final state); the
+    /// unsplit factor agrees with a dense LU of `A_b` (the independent
+    /// reference).
+    #[test]
+    fn the_split_deck_steps_like_the_full_one() {
+        let plate = PlateSpan::new(PlateParameters {
+            nodes_x: 13,
+            nodes_y: 9,
+            ..PlateParameters::paper()
+        })
+        .unwrap();
+        let full_span = Unmirrored(&plate);
+        let nm = Newmark::average_acceleration(2e-3);
+        let rayleigh = RayleighCoefficients { a: 0.3, b: 2e-5 };
+        let rails = [2.5, 4.0];
+        let split = DirectOperators::new(&plate, rails, nm, rayleigh).unwrap();
+        let full = DirectOperators::new(&full_span, rails, nm, rayleigh).unwrap();
+        assert!(split.is_split() && !full.is_split());
+        assert!(2 * split.factor().len_values() < 3 * full.factor().len_values() / 2);
+
+        let n = plate.dofs();
+        let (c1, c2) = (1.0 + nm.a1 * rayleigh.b, nm.a0 + nm.a1 * rayleigh.a);
+        let a_b = super::super::linear::linear_combination(c1, plate.stiffness(), c2, plate.mass());
+        let b: Vec<f64> = (0..n).map(|i| (0.3 * i as f64).cos()).collect();
+        let dense = a_b
+            .to_dense()
+            .partial_piv_lu()
+            .solve(faer::Mat::from_fn(n, 1, |i, _| b[i]));
+        let mut x = b.clone();
+        full.factor().solve_in_place(&mut x);
+        let scale = (0..n).fold(0.0f64, |m, i| m.max(dense[(i, 0)].abs()));
+        assert!((0..n).all(|i| relative(x[i], dense[(i, 0)], scale) < 1e-10));
+
+        let mut decks = [
+            DirectDeck::new(&split, &plate, 1, nm),
+            DirectDeck::new(&full, &full_span, 1, nm),
+        ];
+        // From rest, as a run starts; the state still goes through `start`.
+        let rest = vec![0.0; n];
+        let mut probe = InterpolationRow::new();
+        plate.deflection_row(16.0, 6.5, &mut probe).unwrap();
+        for deck in &mut decks {
+            deck.start(&rest, &rest, &rest).unwrap();
+            deck.bind_probes(&[(0, &probe)]).unwrap();
+        }
+        let mut rows = vec![InterpolationRow::new(); 4];
+        let mut histories: [Vec<Vec<f64>>; 2] = [Vec::new(), Vec::new()];
+        for step in 0..30 {
+            let x = 3.0 + 0.8 * step as f64;
+            for (row, (dx, y)) in
+                rows.iter_mut()
+                    .zip([(0.0, 2.5), (0.0, 4.0), (2.5, 2.5), (2.5, 4.0)])
+            {
+                plate.deflection_row(x + dx, y, row).unwrap();
+            }
+            let bound: Vec<BoundRow<'_>> = rows.iter().map(|r| (0, r)).collect();
+            let net: Vec<f64> = (0..4)
+                .map(|i| -7e4 * (1.0 + 0.1 * (i + step) as f64))
+                .collect();
+            for (deck, history) in decks.iter_mut().zip(&mut histories) {
+                deck.predict(&[false]);
+                deck.bind(&bound).unwrap();
+                let mut out = Vec::new();
+                for i in 0..4 {
+                    out.extend(deck.history(i));
+                    out.extend((0..4).map(|j| deck.flexibility(i, j)));
+                }
+                deck.apply(&net);
+                deck.advance(&[false]);
+                for i in 0..4 {
+                    out.extend(deck.contact_kinematics(i));
+                }
+                out.extend(deck.probe(0));
+                history.push(out);
+            }
+        }
+        // Each quantity within 1e-10 of its peak over the run.
+        let quantities = histories[1][0].len();
+        for k in 0..quantities {
+            let peak = histories[1].iter().fold(0.0f64, |m, h| m.max(h[k].abs()));
+            for (step, (s, f)) in histories[0].iter().zip(&histories[1]).enumerate() {
+                assert!(
+                    relative(s[k], f[k], peak) <= 1e-10,
+                    "step {step}, quantity {k}: split {:e}, full {:e}",
+                    s[k],
+                    f[k]
+                );
+            }
+        }
+        let (us, vs) = decks[0].final_state();
+        let (uf, vf) = decks[1].final_state();
+        let scale = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        assert!(
+            us.iter()
+                .zip(&uf)
+                .all(|(s, f)| relative(*s, *f, scale(&uf)) < 1e-10)
+        );
+        assert!(
+            vs.iter()
+                .zip(&vf)
+                .all(|(s, f)| relative(*s, *f, scale(&vf)) < 1e-10)
+        );
     }
 }

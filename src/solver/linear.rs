@@ -677,6 +677,64 @@ mod tests {
     }
 
     #[test]
+    fn the_profile_factor_solves_like_a_dense_cholesky_and_the_lower_triangle_multiplies_like_the_matrix()
+     {
+        let a = deck_like(20, 7, 2);
+        let n = a.nrows();
+        let dense = a.to_dense();
+        let inverse = dense
+            .llt(Side::Lower)
+            .unwrap()
+            .solve(faer::Mat::<f64>::identity(n, n));
+        let b: Vec<f64> = (0..n).map(|i| (0.37 * i as f64).cos()).collect();
+        let reference: Vec<f64> = (0..n)
+            .map(|i| (0..n).map(|j| inverse[(i, j)] * b[j]).sum())
+            .collect();
+        let norm = reference.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let ks = [0, 5, 17, n / 2, n - 1];
+        for ordering in [Ordering::Banded, Ordering::ReverseCuthillMckee] {
+            let f = ProfileFactor::new(&a, ordering).unwrap();
+            let mut x = b.clone();
+            f.solve_in_place(&mut x);
+            let error = x
+                .iter()
+                .zip(&reference)
+                .map(|(x, r)| (x - r).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            assert!(error <= 1e-12 * norm, "{ordering:?}: {error:e} of {norm:e}");
+            let mut columns = vec![0.0; n * ks.len()];
+            f.unit_responses(&ks, &mut columns);
+            for (c, &k) in ks.iter().enumerate() {
+                for i in 0..n {
+                    let (got, want) = (columns[c * n + i], inverse[(i, k)]);
+                    assert!(
+                        (got - want).abs() <= 1e-12 * inverse.norm_max(),
+                        "{ordering:?}"
+                    );
+                }
+            }
+        }
+        // The shuffled numbering of a deck is RCM's to undo.
+        let f = ProfileFactor::new(&a, Ordering::Banded).unwrap();
+        let values = f.len_values();
+        assert!(
+            values < n * n / 4,
+            "an envelope, not a dense triangle: {values}"
+        );
+        let not_spd = linear_combination(-1.0, &a, 0.0, &a);
+        assert!(ProfileFactor::new(&not_spd, Ordering::Banded).is_err());
+
+        let lower = SymmetricLower::new(&a);
+        let mut y = vec![1.0; n];
+        lower.mul_add(&b, &mut y);
+        for i in 0..n {
+            let expected = 1.0 + (0..n).map(|j| dense[(i, j)] * b[j]).sum::<f64>();
+            assert!((y[i] - expected).abs() < 1e-12 * expected.abs().max(1.0));
+        }
+    }
+
+    #[test]
     fn a_deck_numbered_across_keeps_its_banded_numbering() {
         let a = deck_like(30, 6, 2);
         let n = a.nrows();

@@ -237,3 +237,84 @@ pub fn symmetry_error(a: &SparseColMat<usize, f64>, mirror: &[(usize, f64)]) -> 
     }
     error / largest
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::bridge::SpanModel;
+    use crate::model::plate::{PlateParameters, PlateSpan};
+    use faer::linalg::solvers::Solve;
+
+    fn plate(nodes_x: usize, nodes_y: usize) -> PlateSpan {
+        PlateSpan::new(PlateParameters {
+            nodes_x,
+            nodes_y,
+            ..PlateParameters::paper()
+        })
+        .unwrap()
+    }
+
+    #[test]
+    fn the_paper_plate_keeps_its_mirror_across_the_width_and_a_wrong_sign_breaks_it() {
+        let span = PlateSpan::new(PlateParameters::paper()).unwrap();
+        let mirror = span.mirror().unwrap();
+        let k = symmetry_error(span.stiffness(), &mirror);
+        let m = symmetry_error(span.mass(), &mirror);
+        assert!(k < 1e-12 && m < 1e-12, "K {k:e}, M {m:e}");
+        // theta_y taken as even: the check must fail by far.
+        let wrong: Vec<(usize, f64)> = mirror.iter().map(|&(e, _)| (e, 1.0)).collect();
+        assert!(symmetry_error(span.stiffness(), &wrong) > 1e-3);
+    }
+
+    #[test]
+    fn the_mirror_basis_is_orthonormal_and_its_blocks_solve_like_the_full_matrix() {
+        for (nodes_x, nodes_y) in [(9, 7), (9, 6)] {
+            let span = plate(nodes_x, nodes_y);
+            let n = span.dofs();
+            let mirror = span.mirror().unwrap();
+            let basis = MirrorBasis::new(&mirror).unwrap();
+            assert_eq!(basis.blocks().len(), 2);
+            assert_eq!(basis.blocks().iter().map(|r| r.len()).sum::<usize>(), n);
+            // Q^T Q = I: to coordinates and back is the identity.
+            let x: Vec<f64> = (0..n).map(|i| (0.7 * i as f64).sin()).collect();
+            let (mut t, mut back) = (vec![0.0; n], vec![0.0; n]);
+            basis.to_coordinates(&x, &mut t);
+            basis.to_dofs(&t, &mut back);
+            let norm = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>().sqrt();
+            assert!((norm(&t) - norm(&x)).abs() < 1e-13 * norm(&x));
+            assert!(x.iter().zip(&back).all(|(a, b)| (a - b).abs() < 1e-14));
+            // (Q diag(A_e, A_o)^-1 Q^T) b = A^-1 b against a dense LU of A.
+            let a =
+                crate::solver::linear::linear_combination(1.0, span.stiffness(), 1e5, span.mass());
+            let blocks = basis.diagonal_blocks(&[(1.0, span.stiffness()), (1e5, span.mass())]);
+            let b = x;
+            basis.to_coordinates(&b, &mut t);
+            for (range, block) in basis.blocks().iter().zip(&blocks) {
+                let dense = block.to_dense();
+                let solved =
+                    dense
+                        .partial_piv_lu()
+                        .solve(faer::Mat::from_fn(range.len(), 1, |i, _| {
+                            t[range.start + i]
+                        }));
+                for i in 0..range.len() {
+                    t[range.start + i] = solved[(i, 0)];
+                }
+            }
+            let mut split = vec![0.0; n];
+            basis.to_dofs(&t, &mut split);
+            let full = a
+                .to_dense()
+                .partial_piv_lu()
+                .solve(faer::Mat::from_fn(n, 1, |i, _| b[i]));
+            let full: Vec<f64> = (0..n).map(|i| full[(i, 0)]).collect();
+            let error: Vec<f64> = split.iter().zip(&full).map(|(s, f)| s - f).collect();
+            assert!(
+                norm(&error) < 1e-10 * norm(&full),
+                "{nodes_x} x {nodes_y}: {:e} of {:e}",
+                norm(&error),
+                norm(&full)
+            );
+        }
+    }
+}
