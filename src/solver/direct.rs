@@ -403,8 +403,11 @@ impl DeckResponse for DirectDeck<'_> {
             if self.bound[i + 1..].iter().all(|d| d.span != span) {
                 let range = self.span_range(span);
                 let out = &mut self.x[range];
-                // Coordinates in order: each block's columns are then read in memory order.
+                // Coordinates in order: each block's columns are then read in
+                // memory order. A coordinate whose load summed to 0 on the way
+                // was listed again.
                 self.touched.sort_unstable();
+                self.touched.dedup();
                 for (b, block) in self.ops.blocks.iter().enumerate() {
                     self.columns.clear();
                     for &k in &self.touched {

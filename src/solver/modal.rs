@@ -208,7 +208,11 @@ impl ModalBasis {
     /// `N Φ`: the modes kept where a deflection row of the span interpolates.
     pub fn project(&self, row: &InterpolationRow) -> Vec<f64> {
         (0..self.modes())
-            .map(|i| row.iter().map(|&(d, v)| v * self.modes.shapes[(d, i)]).sum())
+            .map(|i| {
+                row.iter()
+                    .map(|&(d, v)| v * self.modes.shapes[(d, i)])
+                    .sum()
+            })
             .collect()
     }
 
@@ -409,10 +413,7 @@ impl DeckResponse for ModalDeck<'_> {
         self.probes.clear();
         for &(span, row) in probes {
             let phi = self.basis.project(row);
-            let residual = self
-                .basis
-                .residual_towards(row, &phi)
-                .unwrap_or_default();
+            let residual = self.basis.residual_towards(row, &phi).unwrap_or_default();
             self.probes.push(ProbeRow {
                 span,
                 phi,

@@ -112,9 +112,9 @@ impl RailTables {
                 if !towards.is_empty() {
                     basis.band_row(&row, &mut band_row)?;
                     residual[rail].extend(
-                        towards
-                            .iter()
-                            .map(|r: &Vec<f64>| band_row.iter().map(|&(b, v)| v * r[b]).sum::<f64>()),
+                        towards.iter().map(|r: &Vec<f64>| {
+                            band_row.iter().map(|&(b, v)| v * r[b]).sum::<f64>()
+                        }),
                     );
                 }
             }
@@ -390,7 +390,9 @@ pub fn respond(
 #[cfg(test)]
 mod tests {
     use crate::solver::output::SimulationOutput;
-    use crate::solver::{BridgeOrigin, Control, PreparedBridge, moving_force_response, simulate_on};
+    use crate::solver::{
+        BridgeOrigin, Control, PreparedBridge, moving_force_response, simulate_on,
+    };
     use crate::spec::Spec;
 
     const TRAIN: &str = r#""train": {"kind": "moving_forces", "speed_kmh": 250, "axles": [
@@ -473,7 +475,10 @@ mod tests {
         let beam_probes = r#"[{"span": 1, "x": 16, "y": 1.0}, {"span": 0, "x": 9.3, "y": 1.0}]"#;
         let rate = |coarse: f64, fine: f64, what: &str| {
             let ratio = coarse / fine;
-            assert!((3.5..=4.5).contains(&ratio), "{what}: {coarse:e} then {fine:e}");
+            assert!(
+                (3.5..=4.5).contains(&ratio),
+                "{what}: {coarse:e} then {fine:e}"
+            );
         };
         for residual in [true, false] {
             let [w0, a0] = difference(beam, beam_probes, 0.1, residual);
@@ -509,7 +514,10 @@ mod tests {
                 - (-zeta * omega * t).exp()
                     * ((wd * t).cos() + zeta / (1.0 - zeta * zeta).sqrt() * (wd * t).sin()))
                 / (omega * omega);
-            assert!((q - exact).abs() < 1e-10 / (omega * omega), "step at {t}: {q} against {exact}");
+            assert!(
+                (q - exact).abs() < 1e-10 / (omega * omega),
+                "step at {t}: {q} against {exact}"
+            );
         }
         let step = super::ExactStep::new(omega, 0.0, dt);
         let (mut q, mut v, alpha) = (0.0, 0.0, 3.0);
@@ -517,7 +525,10 @@ mod tests {
             let t = n as f64 * dt;
             (q, v) = step.advance(q, v, alpha * (t - dt), alpha * t);
             let exact = alpha / (omega * omega) * (t - (omega * t).sin() / omega);
-            assert!((q - exact).abs() < 1e-10 * alpha / (omega * omega), "ramp at {t}: {q} against {exact}");
+            assert!(
+                (q - exact).abs() < 1e-10 * alpha / (omega * omega),
+                "ramp at {t}: {q} against {exact}"
+            );
         }
     }
 
@@ -539,13 +550,18 @@ mod tests {
         let exact = 100000.0 * b.span_length.powi(3) / (48.0 * ei);
         for (residual, tolerance) in [(true, 1e-6), (false, f64::INFINITY)] {
             let bridge = PreparedBridge::prepare_with(&spec, residual).unwrap();
-            let (_, response) = moving_force_response(&spec, &bridge, true).unwrap().unwrap();
+            let (_, response) = moving_force_response(&spec, &bridge, true)
+                .unwrap()
+                .unwrap();
             let peak = response.displacement.iter().fold(0f64, |m, v| m.max(-v));
             let error = (peak - exact).abs() / exact;
             if residual {
                 assert!(error < tolerance, "{peak} against {exact}: {error:e}");
             } else {
-                assert!(error > 1e-3, "modes alone: {peak} against {exact}: {error:e}");
+                assert!(
+                    error > 1e-3,
+                    "modes alone: {peak} against {exact}: {error:e}"
+                );
             }
         }
     }

@@ -232,7 +232,8 @@ pub fn moving_force_response(
     bridge: &PreparedBridge,
     quasi_static: bool,
 ) -> Result<Option<(Arc<RailTables>, ProbeResponse)>, SolveError> {
-    let (Operators::Modal(_), TrainSpec::MovingForces(_)) = (bridge.operators(), &spec.train) else {
+    let (Operators::Modal(_), TrainSpec::MovingForces(_)) = (bridge.operators(), &spec.train)
+    else {
         return Ok(None);
     };
     let span = bridge.span();
@@ -256,4 +257,3 @@ pub fn moving_force_response(
     let response = respond(&tables, span.length(), &run)?;
     Ok(Some((tables, response)))
 }
-

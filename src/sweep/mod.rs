@@ -16,8 +16,7 @@ use std::f64::consts::TAU;
 use crate::solver::output::{Probe, SimulationOutput};
 use crate::solver::{BridgeCache, Control, SolveError, moving_force_response, simulate_on};
 use crate::spec::{
-    AnalysisSpec, BridgeModelKind, IrregularitySpec, ProbeSpec, Spec, SweepRun,
-    TrainSpec,
+    AnalysisSpec, BridgeModelKind, IrregularitySpec, ProbeSpec, Spec, SweepRun, TrainSpec,
 };
 
 /// Why `tbis run` refuses a sweep spec: running it as a single crossing
@@ -204,7 +203,9 @@ pub fn run_row(
                 displacement: max_abs(d),
                 acceleration: max_abs(&acceleration),
                 twist: (spec.bridge.model == BridgeModelKind::Plate).then(|| {
-                    max_twist(&spec, tables.probes(), response.samples, |n, p| d[n * np + p])
+                    max_twist(&spec, tables.probes(), response.samples, |n, p| {
+                        d[n * np + p]
+                    })
                 }),
                 carbody: None,
                 min_contact_force: None,

@@ -345,7 +345,9 @@ async fn a_modal_sweep_keeps_the_deciding_run_that_its_row_reports() {
             .collect();
         assert_eq!(statics.len(), 6);
         assert!(
-            statics.iter().all(|s| (s - statics[0]).abs() <= 1e-12 * statics[0]),
+            statics
+                .iter()
+                .all(|s| (s - statics[0]).abs() <= 1e-12 * statics[0]),
             "{train}: {statics:?}"
         );
     }

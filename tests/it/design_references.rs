@@ -173,7 +173,8 @@ fn sweep_runs_on_the_modal_beam_match_the_modal_solution() {
         );
         let sweep = Spec::parse(json.as_bytes()).expect("test specs are valid");
         let bridges = BridgeCache::new(1 << 30);
-        let Ok(RunOutcome::Dynamic { row, .. }) = tbis::sweep::run(&sweep, 0, &bridges, &mut |_| Control::Continue)
+        let Ok(RunOutcome::Dynamic { row, .. }) =
+            tbis::sweep::run(&sweep, 0, &bridges, &mut |_| Control::Continue)
         else {
             panic!("the first index of a sweep is a dynamic run");
         };
@@ -195,7 +196,17 @@ fn sweep_runs_on_the_modal_beam_match_the_modal_solution() {
             a = a.max(peaks(3).acceleration);
         }
         let at = format!("{preset} at {speed_kmh:.1} km/h");
-        assert_within(&format!("{at}: displacement"), row.max_deck_displacement, w, 0.01);
-        assert_within(&format!("{at}: acceleration"), row.max_deck_acceleration, a, 0.01);
+        assert_within(
+            &format!("{at}: displacement"),
+            row.max_deck_displacement,
+            w,
+            0.01,
+        );
+        assert_within(
+            &format!("{at}: acceleration"),
+            row.max_deck_acceleration,
+            a,
+            0.01,
+        );
     }
 }
