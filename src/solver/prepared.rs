@@ -28,6 +28,7 @@ const KEPT_RAIL_TABLES: usize = 2;
 const REPORTED_FREQUENCIES: usize = 6;
 
 /// The constant operators of one solver.
+#[allow(clippy::large_enum_variant)] // one per prepared bridge, behind an `Arc`
 pub enum Operators {
     Direct(DirectOperators),
     Modal(ModalBasis),
