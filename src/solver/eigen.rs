@@ -52,6 +52,29 @@ pub fn lowest_modes(
     }
 }
 
+/// [`lowest_modes`] reusing `factor`, the factor of `K` (any ordering), on
+/// the sparse path (the dense path does not need it); `None` factors `K`.
+pub fn lowest_modes_factored(
+    k: &SparseColMat<usize, f64>,
+    m: &SparseColMat<usize, f64>,
+    factor: Option<&SymmetricFactor>,
+    count: usize,
+) -> Result<Modes, EigenError> {
+    match factor {
+        Some(factor) if k.nrows() > DENSE_LIMIT => {
+            sparse_modes_factored(k, m, factor, Wanted { count, limit: None })
+        }
+        _ => lowest_modes(k, m, count),
+    }
+}
+
+/// The factor of `K` the sparse path uses (a banded ordering: less fill
+/// than AMD on a deck), for callers that need `K^-1` too.
+pub fn stiffness_factor(k: &SparseColMat<usize, f64>) -> Result<SymmetricFactor, EigenError> {
+    SymmetricFactor::new(k, Ordering::Banded)
+        .map_err(|_| EigenError::NotPositiveDefinite("stiffness"))
+}
+
 /// The `count` lowest natural circular frequencies `omega` (rad/s), increasing.
 ///
 /// `k`, `m`: full symmetric storage (both triangles), `K` positive definite
@@ -232,9 +255,45 @@ pub fn modes_through(
     }
 }
 
+/// [`modes_through`] reusing `factor`, the factor of `K` (any ordering), on
+/// the sparse path (the dense path does not need it); `None` factors `K`.
+pub fn modes_through_factored(
+    k: &SparseColMat<usize, f64>,
+    m: &SparseColMat<usize, f64>,
+    factor: Option<&SymmetricFactor>,
+    min_count: usize,
+    max_omega: f64,
+) -> Result<Modes, EigenError> {
+    match factor {
+        Some(factor) if k.nrows() > DENSE_LIMIT => {
+            let wanted = Wanted {
+                count: min_count,
+                limit: Some(max_omega),
+            };
+            sparse_modes_factored(k, m, factor, wanted)
+        }
+        _ => modes_through(k, m, min_count, max_omega),
+    }
+}
+
 fn sparse_modes_wanted(
     k: &SparseColMat<usize, f64>,
     m: &SparseColMat<usize, f64>,
+    wanted: Wanted,
+) -> Result<Modes, EigenError> {
+    if wanted.count > k.nrows() {
+        return Err(EigenError::TooFewDofs {
+            asked: wanted.count,
+            dofs: k.nrows(),
+        });
+    }
+    sparse_modes_factored(k, m, &stiffness_factor(k)?, wanted)
+}
+
+fn sparse_modes_factored(
+    k: &SparseColMat<usize, f64>,
+    m: &SparseColMat<usize, f64>,
+    factor: &SymmetricFactor,
     wanted: Wanted,
 ) -> Result<Modes, EigenError> {
     let n = k.nrows();
@@ -250,8 +309,6 @@ fn sparse_modes_wanted(
             shapes: Mat::zeros(n, 0),
         });
     }
-    let factor = SymmetricFactor::new(k, Ordering::Banded)
-        .map_err(|_| EigenError::NotPositiveDefinite("stiffness"))?;
     let check_every = 5;
 
     // The Lanczos basis Q and M Q, column after column.

@@ -2,12 +2,15 @@
 //! symmetric positive definite factorisation of one span's effective matrix.
 
 use dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::matmul::matmul;
+use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
 use faer::perm::Perm;
+use faer::sparse::linalg::cholesky::supernodal::SupernodalLltRef;
 use faer::sparse::linalg::cholesky::{
-    LltRef, SymbolicCholesky, SymmetricOrdering, factorize_symbolic_cholesky,
+    LltRef, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering, factorize_symbolic_cholesky,
 };
 use faer::sparse::{SparseColMat, Triplet};
-use faer::{Conj, MatMut, Par, Side};
+use faer::{Accum, Conj, Mat, MatMut, Par, Side};
 
 /// `y += alpha * A x` for a *symmetric* CSC matrix in full storage: column `j`
 /// is row `j`, so each entry of `y` is a gathered dot product (sequential
@@ -191,7 +194,122 @@ impl SymmetricFactor {
             MemStack::new(&mut buffer),
         );
     }
+
+    /// `(A^-1)[dofs, dofs]`, the block of the inverse on a set of DOFs
+    /// (symmetric, exactly).
+    ///
+    /// With `P A P^T = L L^T`, entry `(i, j)` is `y_i . y_j` with `y_i = L^-1
+    /// e_(p_i)`, `p_i` the position of `dofs[i]` in the factor's order. `y_i`
+    /// is zero above `p_i`, so on a supernodal factor only the forward solve
+    /// is done, each block of [`INVERSE_BLOCK_COLUMNS`] columns (by position)
+    /// from the supernode of its first row, then the Gram products over the
+    /// rows two blocks share: on a banded deck about a third of the flops of
+    /// solving every column forward and back, and cache-sized blocks.
+    pub fn inverse_block(&self, dofs: &[usize]) -> Mat<f64> {
+        let nb = dofs.len();
+        let SymbolicCholeskyRaw::Supernodal(symbolic) = self.symbolic.raw() else {
+            // A simplicial factor (small systems): solve the columns.
+            let mut z = Mat::<f64>::zeros(self.n, nb);
+            for (c, &dof) in dofs.iter().enumerate() {
+                z[(dof, c)] = 1.0;
+            }
+            self.solve_columns_in_place(z.as_mut());
+            return Mat::from_fn(nb, nb, |i, j| {
+                // Either triangle of the solves, mirrored.
+                let (i, j) = (i.max(j), i.min(j));
+                z[(dofs[i], j)]
+            });
+        };
+        let position = |dof: usize| match self.symbolic.perm() {
+            Some(perm) => perm.arrays().1[dof],
+            None => dof,
+        };
+        let mut order: Vec<usize> = (0..nb).collect();
+        order.sort_by_key(|&c| position(dofs[c]));
+        let llt = SupernodalLltRef::new(symbolic, &self.values);
+        let begin = symbolic.supernode_begin();
+        // Forward solves: (first row of the block, L^-1 E of its columns).
+        let blocks: Vec<(usize, Mat<f64>)> = order
+            .chunks(INVERSE_BLOCK_COLUMNS)
+            .map(|columns| {
+                let first = position(dofs[columns[0]]);
+                let s0 = begin.partition_point(|&b| b <= first) - 1;
+                let r0 = begin[s0];
+                let mut y = Mat::<f64>::zeros(self.n - r0, columns.len());
+                for (c, &col) in columns.iter().enumerate() {
+                    y[(position(dofs[col]) - r0, c)] = 1.0;
+                }
+                let mut tmp = Mat::<f64>::zeros(0, columns.len());
+                for s in s0..symbolic.n_supernodes() {
+                    let node = llt.supernode(s);
+                    let l = node.val();
+                    let size = l.ncols();
+                    let (top, bottom) = l.split_at_row(size);
+                    let mut x_top = y.as_mut().subrows_mut(node.start() - r0, size);
+                    solve_lower_triangular_in_place(top, x_top.as_mut(), Par::Seq);
+                    let pattern = node.pattern();
+                    tmp.resize_with(pattern.len(), columns.len(), |_, _| 0.0);
+                    matmul(
+                        tmp.as_mut(),
+                        Accum::Replace,
+                        bottom,
+                        x_top.as_ref(),
+                        1.0,
+                        Par::Seq,
+                    );
+                    for c in 0..columns.len() {
+                        let (t, yc) = (tmp.col(c), y.col_mut(c));
+                        let yc = yc.try_as_col_major_mut().expect("a column of a Mat");
+                        let yc = yc.as_slice_mut();
+                        for (&i, v) in pattern.iter().zip(t.iter()) {
+                            yc[i - r0] -= v;
+                        }
+                    }
+                }
+                (r0, y)
+            })
+            .collect();
+        let mut out = Mat::<f64>::zeros(nb, nb);
+        let mut gram = Mat::<f64>::zeros(0, 0);
+        for (a, (ra, ya)) in blocks.iter().enumerate() {
+            for (b, (rb, yb)) in blocks.iter().enumerate().skip(a) {
+                // Blocks are sorted by first row: block b's rows start later.
+                let ya = ya.subrows(rb - ra, self.n - rb);
+                gram.resize_with(ya.ncols(), yb.ncols(), |_, _| 0.0);
+                matmul(
+                    gram.as_mut(),
+                    Accum::Replace,
+                    ya.transpose(),
+                    yb.as_ref(),
+                    1.0,
+                    Par::Seq,
+                );
+                let ca = &order[a * INVERSE_BLOCK_COLUMNS..][..ya.ncols()];
+                let cb = &order[b * INVERSE_BLOCK_COLUMNS..][..yb.ncols()];
+                for (i, &ci) in ca.iter().enumerate() {
+                    for (j, &cj) in cb.iter().enumerate() {
+                        // Within a diagonal block, one triangle of the products.
+                        if a != b || j >= i {
+                            out[(ci, cj)] = gram[(i, j)];
+                            out[(cj, ci)] = gram[(i, j)];
+                        }
+                    }
+                }
+            }
+        }
+        out
+    }
 }
+
+#[cfg(test)]
+impl SymmetricFactor {
+    fn is_supernodal(&self) -> bool {
+        matches!(self.symbolic.raw(), SymbolicCholeskyRaw::Supernodal(_))
+    }
+}
+
+/// Columns per block of [`SymmetricFactor::inverse_block`]'s forward solves.
+const INVERSE_BLOCK_COLUMNS: usize = 32;
 
 /// Reverse Cuthill–McKee numbering of the graph of a symmetric pattern:
 /// breadth-first from a pseudo-peripheral node of each component, neighbours
@@ -366,5 +484,46 @@ mod tests {
         let banded = SymmetricFactor::new(&a, Ordering::Banded).unwrap();
         let amd = SymmetricFactor::new(&a, Ordering::Amd).unwrap();
         assert!(banded.len_values() <= amd.len_values());
+    }
+
+    /// `inverse_block` against the columns of the inverse from a dense
+    /// Cholesky of the same matrix: supernodal (several blocks, DOFs in no
+    /// particular order, repeated rows of the grid) and simplicial factors,
+    /// every ordering.
+    #[test]
+    fn inverse_block_matches_a_dense_inverse() {
+        for (a, supernodal) in [(deck_like(30, 9, 4), true), (tridiagonal(40), false)] {
+            let n = a.nrows();
+            let inverse = a
+                .to_dense()
+                .llt(Side::Lower)
+                .unwrap()
+                .solve(faer::Mat::<f64>::identity(n, n));
+            let scale = inverse.norm_max();
+            let dofs: Vec<usize> = (0..n).map(|i| (i * 37 + 5) % n).step_by(3).collect();
+            assert!(dofs.len() > 2 * INVERSE_BLOCK_COLUMNS || !supernodal);
+            for ordering in [
+                Ordering::Amd,
+                Ordering::ReverseCuthillMckee,
+                Ordering::Banded,
+            ] {
+                let f = SymmetricFactor::new(&a, ordering).unwrap();
+                if ordering == Ordering::Banded {
+                    // Both paths of `inverse_block` are exercised.
+                    assert_eq!(f.is_supernodal(), supernodal);
+                }
+                let block = f.inverse_block(&dofs);
+                for (i, &di) in dofs.iter().enumerate() {
+                    for (j, &dj) in dofs.iter().enumerate() {
+                        let error = (block[(i, j)] - inverse[(di, dj)]).abs();
+                        assert!(
+                            error <= 1e-12 * scale,
+                            "{ordering:?} ({di}, {dj}): {error:e}"
+                        );
+                        assert_eq!(block[(i, j)], block[(j, i)]);
+                    }
+                }
+            }
+        }
     }
 }

@@ -35,12 +35,12 @@
 //! `O(band x row)` per wheel (`R N^T` of its row) and `O(row)` per pair of
 //! wheels: no sparse solve and no sparse product.
 
-use faer::Mat;
-
 use super::SolveError;
 use super::deck::{Band, BoundRow, DeckResponse, dot_row};
-use super::eigen::{EigenError, Modes, lowest_modes, modes_through};
-use super::linear::{Ordering, SymmetricFactor, symmetric_spmv_add};
+use super::eigen::{
+    DENSE_LIMIT, EigenError, Modes, lowest_modes_factored, modes_through_factored, stiffness_factor,
+};
+use super::linear::{SymmetricFactor, symmetric_spmv_add};
 use super::newmark::Newmark;
 use super::output::RayleighCoefficients;
 use crate::model::bridge::SpanModel;
@@ -77,13 +77,29 @@ impl ModeSelection {
     /// The lowest modes of `span` this selection needs, and at least
     /// `min_count` (one eigensolve; [`Self::keep`] then picks).
     pub fn solve(&self, span: &dyn SpanModel, min_count: usize) -> Result<Modes, EigenError> {
+        self.solve_factored(span, min_count, None)
+    }
+
+    /// [`Self::solve`] reusing `factor`, the factor of the span's `K`.
+    pub fn solve_factored(
+        &self,
+        span: &dyn SpanModel,
+        min_count: usize,
+        factor: Option<&SymmetricFactor>,
+    ) -> Result<Modes, EigenError> {
         let n = span.dofs();
         let (k, m) = (span.stiffness(), span.mass());
         match *self {
-            ModeSelection::Count(count) => lowest_modes(k, m, count.clamp(1, n).max(min_count)),
-            ModeSelection::MaxFrequency(hz) => {
-                modes_through(k, m, min_count.max(1), 2.0 * std::f64::consts::PI * hz)
+            ModeSelection::Count(count) => {
+                lowest_modes_factored(k, m, factor, count.clamp(1, n).max(min_count))
             }
+            ModeSelection::MaxFrequency(hz) => modes_through_factored(
+                k,
+                m,
+                factor,
+                min_count.max(1),
+                2.0 * std::f64::consts::PI * hz,
+            ),
         }
     }
 
@@ -126,8 +142,9 @@ impl ModalBasis {
         selection: ModeSelection,
         residual: bool,
     ) -> Result<Self, SolveError> {
-        let modes = selection.keep(&selection.solve(span, 1)?);
-        Self::with_modes(span, rail_y, modes, residual)
+        let factor = stiffness_factor_for(span, residual)?;
+        let modes = selection.keep(&selection.solve_factored(span, 1, factor.as_ref())?);
+        Self::with_factor(span, rail_y, modes, factor.filter(|_| residual))
     }
 
     /// The basis of `modes` (the lowest of the span, increasing) and, with
@@ -138,8 +155,23 @@ impl ModalBasis {
         modes: Modes,
         residual: bool,
     ) -> Result<Self, SolveError> {
-        let n = span.dofs();
-        let k = span.stiffness();
+        let factor = if residual {
+            Some(stiffness_factor(span.stiffness())?)
+        } else {
+            None
+        };
+        Self::with_factor(span, rail_y, modes, factor)
+    }
+
+    /// [`Self::with_modes`] given `stiffness`, the factor of the span's `K`
+    /// (the one the eigensolve used), for the residual; `None` leaves the
+    /// residual out. `K^-1` on the band is [`SymmetricFactor::inverse_block`].
+    pub fn with_factor(
+        span: &dyn SpanModel,
+        rail_y: [f64; 2],
+        modes: Modes,
+        stiffness: Option<SymmetricFactor>,
+    ) -> Result<Self, SolveError> {
         let band = Band::new(span, rail_y);
         let nm = modes.omegas.len();
         let phi_band: Vec<f64> = band
@@ -148,17 +180,11 @@ impl ModalBasis {
             .flat_map(|&dof| (0..nm).map(move |i| (dof, i)))
             .map(|(dof, i)| modes.shapes[(dof, i)])
             .collect();
-        let (residual, stiffness) = if residual {
-            let factor = SymmetricFactor::new(k, Ordering::ReverseCuthillMckee)
-                .map_err(|_| EigenError::NotPositiveDefinite("stiffness"))?;
+        let residual = stiffness.as_ref().map(|factor| {
             let nb = band.len();
-            let mut z = Mat::<f64>::zeros(n, nb);
-            for (b, &dof) in band.dofs.iter().enumerate() {
-                z[(dof, b)] = 1.0;
-            }
-            factor.solve_columns_in_place(z.as_mut());
+            let inverse = factor.inverse_block(&band.dofs);
             let mut r = vec![0.0; nb * nb];
-            for (bi, &di) in band.dofs.iter().enumerate() {
+            for bi in 0..nb {
                 for bj in 0..nb {
                     let modal: f64 = (0..nm)
                         .map(|i| {
@@ -166,13 +192,11 @@ impl ModalBasis {
                                 / (modes.omegas[i] * modes.omegas[i])
                         })
                         .sum();
-                    r[bi * nb + bj] = z[(di, bj)] - modal;
+                    r[bi * nb + bj] = inverse[(bi, bj)] - modal;
                 }
             }
-            (Some(r), Some(factor))
-        } else {
-            (None, None)
-        };
+            r
+        });
         Ok(Self {
             modes,
             band,
@@ -215,6 +239,20 @@ impl ModalBasis {
                 *o += v * p;
             }
         }
+    }
+}
+
+/// The factor of the span's `K` when its modes or residual need one: the
+/// sparse eigensolve path (more than [`DENSE_LIMIT`] DOFs) or the residual,
+/// so that both share one factorisation.
+pub fn stiffness_factor_for(
+    span: &dyn SpanModel,
+    residual: bool,
+) -> Result<Option<SymmetricFactor>, EigenError> {
+    if residual || span.dofs() > DENSE_LIMIT {
+        stiffness_factor(span.stiffness()).map(Some)
+    } else {
+        Ok(None)
     }
 }
 

@@ -11,7 +11,7 @@ use super::SolveError;
 use super::damping::rayleigh_coefficients;
 use super::direct::DirectOperators;
 use super::eigen::lowest_circular_frequencies;
-use super::modal::{ModalBasis, ModeSelection};
+use super::modal::{ModalBasis, ModeSelection, stiffness_factor_for};
 use super::newmark::Newmark;
 use super::output::{BridgeOrigin, RayleighCoefficients};
 use super::simulation::span_model;
@@ -112,8 +112,12 @@ impl PreparedBridge {
                 None,
             ),
             SolverKind::Modal => {
-                let all = mode_selection(spec).solve(span.as_ref(), count)?;
-                (all.omegas[..count].to_vec(), Some(all))
+                // One factor of K for the eigensolve and the residual.
+                let factor = stiffness_factor_for(span.as_ref(), residual)?;
+                let selection = mode_selection(spec);
+                let all = selection.solve_factored(span.as_ref(), count, factor.as_ref())?;
+                let factor = factor.filter(|_| residual);
+                (all.omegas[..count].to_vec(), Some((all, factor)))
             }
         };
         let rayleigh = rayleigh_coefficients(spec.bridge.damping_ratio, omegas[0], omegas[1]);
@@ -127,11 +131,11 @@ impl PreparedBridge {
                 Newmark::new(a.newmark_beta, a.newmark_gamma, spec.dt()),
                 rayleigh,
             )?),
-            Some(all) => Operators::Modal(ModalBasis::with_modes(
+            Some((all, factor)) => Operators::Modal(ModalBasis::with_factor(
                 span.as_ref(),
                 spec.track.rail_y,
                 mode_selection(spec).keep(&all),
-                residual,
+                factor,
             )?),
         };
         let operators_s = started.elapsed().as_secs_f64();
