@@ -7,9 +7,9 @@
 
 use faer::linalg::matmul::matmul;
 use faer::sparse::SparseColMat;
-use faer::{Accum, Col, Mat, MatMut, MatRef, Par, Side};
+use faer::{Accum, Mat, MatMut, MatRef, Par, Side};
 
-use super::linear::{Ordering, SymmetricFactor, symmetric_spmv_add};
+use super::linear::{Ordering, SymmetricFactor, symmetric_spmm};
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum EigenError {
@@ -177,19 +177,23 @@ const LANCZOS_TOLERANCE: f64 = 1e-12;
 /// `cond(K)` is near 1e12, so it cannot tell wrong from ill-conditioned.)
 const BACKWARD_ERROR_LIMIT: f64 = 1e-10;
 
-/// Shift-invert Lanczos for the `count` lowest modes (sparse path).
+/// Shift-invert block Lanczos for the `count` lowest modes (sparse path).
 ///
 /// The operator `A = K^-1 M` is self-adjoint in the `M` inner product and
 /// its largest eigenvalues `theta = 1 / omega^2` are the lowest modes, so
 /// Lanczos converges to them first. `K = L L^T` by the sparse Cholesky of
-/// `linear.rs` (a banded ordering: less fill than AMD on a deck); zero shift, since `K` is positive definite once the
-/// supports are removed. Every Lanczos vector is re-orthogonalised twice
-/// against all previous ones in the `M` inner product (full
-/// re-orthogonalisation, classical Gram–Schmidt as two matrix–vector
-/// products per pass: cheap next to the solves for the Krylov sizes used
-/// here, and it prevents ghost copies). The start vector is a fixed
-/// smooth-plus-oscillating sequence, so results are deterministic. Each
-/// returned mode is checked by its backward error.
+/// `linear.rs` (a banded ordering: less fill than AMD on a deck); zero
+/// shift, since `K` is positive definite once the supports are removed.
+/// The basis grows by blocks of [`LANCZOS_BLOCK`] vectors (one solve with
+/// several right-hand sides costs far less than as many single ones); the
+/// projection of `A` on it is block tridiagonal. Every block is
+/// re-orthogonalised twice against the whole basis in the `M` inner
+/// product (block classical Gram–Schmidt as matrix products, each pass
+/// followed by an orthonormalisation of the block from its Gram matrix:
+/// cheap next to the solves for the Krylov sizes used here, and it
+/// prevents ghost copies). The start block is a fixed smooth-plus-
+/// oscillating set, so results are deterministic. Each returned mode is
+/// checked by its backward error.
 pub fn sparse_lowest(
     k: &SparseColMat<usize, f64>,
     m: &SparseColMat<usize, f64>,
@@ -309,67 +313,68 @@ fn sparse_modes_factored(
             shapes: Mat::zeros(n, 0),
         });
     }
-    let check_every = 5;
+    let width = LANCZOS_BLOCK.min(n);
+    // The Lanczos basis Q and M Q, block after block, and the projection
+    // T = (M Q)^T K^-1 M Q: block tridiagonal, `diagonal[j]` and
+    // `below[j]` (block j + 1 against block j).
+    let mut q = Mat::<f64>::zeros(n, 0);
+    let mut mq = Mat::<f64>::zeros(n, 0);
+    let mut starts = vec![0usize];
+    let mut diagonal: Vec<Mat<f64>> = Vec::new();
+    let mut below: Vec<Mat<f64>> = Vec::new();
 
-    // The Lanczos basis Q and M Q, column after column.
-    let mut q: Vec<f64> = Vec::new();
-    let mut mq: Vec<f64> = Vec::new();
-    let mut alpha: Vec<f64> = Vec::new();
-    let mut beta: Vec<f64> = Vec::new();
-    let mut z = vec![0.0; n];
-    let mut mz = vec![0.0; n];
-    let mut c = Col::<f64>::zeros(0);
-
-    let start: Vec<f64> = (0..n)
-        .map(|i| 1.0 + 0.5 * (0.7 * i as f64 + 0.3).sin())
-        .collect();
-    symmetric_spmv_add(m, &start, 1.0, &mut mz);
-    let norm = dot(&start, &mz);
-    if norm <= 0.0 {
+    // A fixed smooth-plus-oscillating start block: deterministic results.
+    let start = Mat::<f64>::from_fn(n, width, |i, c| {
+        let c = c as f64;
+        1.0 + 0.5 * ((0.7 + 0.31 * c) * i as f64 + 0.3 + 1.7 * c).sin()
+    });
+    let m_start = symmetric_spmm(m, start.as_ref());
+    let first = m_orthonormalise(start, m_start, &q, &mq, None)?;
+    if first.basis.ncols() == 0 {
         return Err(EigenError::NotPositiveDefinite("mass"));
     }
-    let s = 1.0 / norm.sqrt();
-    q.extend(start.iter().map(|v| v * s));
-    mq.extend(mz.iter().map(|v| v * s));
+    append_columns(&mut q, first.basis.as_ref());
+    append_columns(&mut mq, first.m_basis.as_ref());
 
     // The modes needed, as far as the Ritz values so far tell.
     let mut need = wanted.needed(std::iter::empty(), n);
     let (theta, s) = loop {
-        let j = alpha.len();
-        z.copy_from_slice(&mq[j * n..]);
-        factor.solve_in_place(&mut z);
-        let a = dot(&mq[j * n..], &z);
-        alpha.push(a);
-        let steps = j + 1;
-        // Two passes of classical Gram–Schmidt in the M inner product:
-        // c = (M Q)^T z, z -= Q c.
-        {
-            let qm = MatRef::from_column_major_slice(&q, n, steps);
-            let mqm = MatRef::from_column_major_slice(&mq, n, steps);
-            c.resize_with(steps, |_| 0.0);
-            for _ in 0..2 {
-                let zc = MatMut::from_column_major_slice_mut(&mut z, n, 1);
-                matmul(
-                    c.as_mat_mut(),
-                    Accum::Replace,
-                    mqm.transpose(),
-                    zc.as_ref(),
-                    1.0,
-                    Par::Seq,
-                );
-                matmul(zc, Accum::Add, qm, c.as_mat(), -1.0, Par::Seq);
-            }
-        }
-        mz.fill(0.0);
-        symmetric_spmv_add(m, &z, 1.0, &mut mz);
-        let b2 = dot(&z, &mz);
-        let b = b2.max(0.0).sqrt();
+        let j = diagonal.len();
+        let (from, to) = (starts[j], q.ncols());
+        // W = K^-1 M Q_j.
+        let mut w = mq.subcols(from, to - from).to_owned();
+        factor.solve_columns_in_place(w.as_mut());
+        let mut a = Mat::<f64>::zeros(to - from, to - from);
+        matmul(
+            a.as_mut(),
+            Accum::Replace,
+            mq.subcols(from, to - from).transpose(),
+            w.as_ref(),
+            1.0,
+            Par::Seq,
+        );
+        let a = Mat::from_fn(a.nrows(), a.ncols(), |r, c| 0.5 * (a[(r, c)] + a[(c, r)]));
+        let scale = a.norm_max();
+        diagonal.push(a);
+        // Classical Gram–Schmidt in the M inner product against the whole
+        // basis, W -= Q (M Q)^T W; `m_orthonormalise` does the second pass.
+        project_out(w.as_mut(), &q, &mq);
+        let mw = symmetric_spmm(m, w.as_ref());
+        let Orthonormalised {
+            basis: next,
+            m_basis: m_next,
+            coefficients: b,
+        } = m_orthonormalise(w, mw, &q, &mq, Some(scale))?;
+        let dim = q.ncols();
         // An invariant subspace (or the whole space) makes the Ritz values exact.
-        let invariant = b <= 1e-14 * a.abs() || steps == n;
-        let max_steps = n.min((20 * need).max(200));
-        let last = invariant || steps >= max_steps;
-        if steps >= need && (steps.is_multiple_of(check_every) || last) {
-            let (theta, s) = tridiagonal_eigen(&alpha, &beta);
+        let invariant = next.ncols() == 0 || dim == n;
+        // A block basis reaches a given polynomial degree `width` times
+        // later than a single-vector one.
+        let max_dim = n.min(width * (10 * need).max(100));
+        let last = invariant || dim + next.ncols() > max_dim;
+        if dim >= need {
+            let t = block_tridiagonal(&starts, dim, &diagonal, &below);
+            let (theta, s) = symmetric_eigen(t);
             // Ritz values increase with the index: the largest theta are last.
             let ritz_omegas = theta.iter().rev().map(|&t| {
                 if t > 0.0 {
@@ -379,11 +384,22 @@ fn sparse_modes_factored(
                 }
             });
             need = wanted.needed(ritz_omegas, n);
-            let converged = need <= steps
+            // The residual of a Ritz pair (theta, Q y) is Q_next B y_last:
+            // its M norm is |B y_last|.
+            let converged = need <= dim
                 && (invariant
                     || (0..need).all(|i| {
-                        let idx = steps - 1 - i;
-                        (b * s[(steps - 1, idx)]).abs() <= LANCZOS_TOLERANCE * theta[idx].abs()
+                        let idx = dim - 1 - i;
+                        let residual = (0..b.nrows())
+                            .map(|r| {
+                                (0..b.ncols())
+                                    .map(|c| b[(r, c)] * s[(from + c, idx)])
+                                    .sum::<f64>()
+                                    .powi(2)
+                            })
+                            .sum::<f64>()
+                            .sqrt();
+                        residual <= LANCZOS_TOLERANCE * theta[idx].abs()
                     }));
             if converged {
                 break (theta, s);
@@ -391,51 +407,45 @@ fn sparse_modes_factored(
         }
         if last {
             return Err(EigenError::NoConvergence(format!(
-                "Lanczos did not converge to {need} modes in {steps} steps"
+                "Lanczos did not converge to {need} modes with a basis of {dim}"
             )));
         }
-        beta.push(b);
-        let inv = 1.0 / b;
-        q.extend(z.iter().map(|v| v * inv));
-        mq.extend(mz.iter().map(|v| v * inv));
+        below.push(b);
+        append_columns(&mut q, next.as_ref());
+        append_columns(&mut mq, m_next.as_ref());
+        starts.push(dim);
     };
     let count = need;
     let (k_norm, m_norm) = (norm_1(k), norm_1(m));
-    let steps = alpha.len();
+    let dim = q.ncols();
     // Ritz vectors Q S of the `count` largest theta, largest first.
-    let selected = Mat::<f64>::from_fn(steps, count, |r, i| s[(r, steps - 1 - i)]);
+    let selected = Mat::<f64>::from_fn(dim, count, |r, i| s[(r, dim - 1 - i)]);
     let mut shapes = Mat::<f64>::zeros(n, count);
     matmul(
         shapes.as_mut(),
         Accum::Replace,
-        MatRef::from_column_major_slice(&q[..n * steps], n, steps),
+        q.as_ref(),
         selected.as_ref(),
         1.0,
         Par::Seq,
     );
+    drop((q, mq));
+    let kphi = symmetric_spmm(k, shapes.as_ref());
+    let mphi = symmetric_spmm(m, shapes.as_ref());
     let mut omegas = Vec::with_capacity(count);
-    let (mut kphi, mut mphi) = (vec![0.0; n], vec![0.0; n]);
     for i in 0..count {
-        let t = theta[steps - 1 - i];
+        let t = theta[dim - 1 - i];
         if t <= 0.0 {
             return Err(EigenError::NotPositiveDefinite("stiffness"));
         }
         let omega2 = 1.0 / t;
-        let phi = shapes.col(i).try_as_col_major().expect("a column of a Mat");
-        let phi = phi.as_slice();
-        kphi.fill(0.0);
-        mphi.fill(0.0);
-        symmetric_spmv_add(k, phi, 1.0, &mut kphi);
-        symmetric_spmv_add(m, phi, 1.0, &mut mphi);
-        let r2: f64 = kphi
-            .iter()
-            .zip(&mphi)
-            .map(|(kp, mp)| (kp - mp * omega2).powi(2))
+        let r2: f64 = (0..n)
+            .map(|r| (kphi[(r, i)] - mphi[(r, i)] * omega2).powi(2))
             .sum();
-        let residual = r2.sqrt() / ((k_norm + omega2 * m_norm) * dot(phi, phi).sqrt());
+        let residual = r2.sqrt() / ((k_norm + omega2 * m_norm) * shapes.col(i).norm_l2());
         if residual.is_nan() || residual > BACKWARD_ERROR_LIMIT {
             return Err(EigenError::NoConvergence(format!(
-                "mode {i}: backward error {residual:e} after {steps} Lanczos steps"
+                "mode {i}: backward error {residual:e} with a Lanczos basis of {dim}"
             )));
         }
         omegas.push(omega2.sqrt());
@@ -443,20 +453,192 @@ fn sparse_modes_factored(
     Ok(Modes { omegas, shapes })
 }
 
-/// Eigenvalues (increasing) and eigenvectors of the Lanczos tridiagonal.
-fn tridiagonal_eigen(alpha: &[f64], beta: &[f64]) -> (Vec<f64>, nalgebra::DMatrix<f64>) {
-    let n = alpha.len();
-    let t = nalgebra::DMatrix::<f64>::from_fn(n, n, |i, j| {
-        if i == j {
-            alpha[i]
-        } else if i + 1 == j {
-            beta[i]
-        } else if j + 1 == i {
-            beta[j]
-        } else {
-            0.0
+/// Vectors per block of the Lanczos basis. A solve with 4 right-hand sides
+/// costs about 1.5 times one with a single one, so the basis costs fewer
+/// solves though it needs more vectors (76 against 45 for the paper's
+/// plate, 14 modes): the eigensolve about 20 % faster than one vector at a
+/// time; 8 needs 120 vectors and is slower again, the re-orthogonalisation
+/// growing with the basis.
+const LANCZOS_BLOCK: usize = 4;
+
+/// Relative size (of the projection's scale) below which a new direction
+/// is taken as already in the basis (deflated).
+const DEFLATION_TOLERANCE: f64 = 1e-14;
+
+/// `W -= Q (M Q)^T W`: one pass of classical Gram–Schmidt in the `M` inner
+/// product as two matrix products.
+fn project_out(mut w: MatMut<'_, f64>, q: &Mat<f64>, mq: &Mat<f64>) {
+    let mut c = Mat::<f64>::zeros(q.ncols(), w.ncols());
+    matmul(
+        c.as_mut(),
+        Accum::Replace,
+        mq.transpose(),
+        w.as_ref(),
+        1.0,
+        Par::Seq,
+    );
+    matmul(
+        w.as_mut(),
+        Accum::Add,
+        q.as_ref(),
+        c.as_ref(),
+        -1.0,
+        Par::Seq,
+    );
+}
+
+/// An `M`-orthonormal basis `V` (with `M V`) of the columns of `w`
+/// (already orthogonal to `Q`), and `B` with `W = V B`: twice the
+/// eigendecomposition of the `M` Gram matrix (the second pass, after one
+/// more Gram–Schmidt pass against `Q`, restores the orthogonality the first
+/// loses on small directions). Directions smaller than
+/// [`DEFLATION_TOLERANCE`] `scale` (without one, than that of the largest
+/// direction) are dropped: they are in `Q` already.
+/// `M W` is carried along by linearity, not recomputed.
+fn m_orthonormalise(
+    mut w: Mat<f64>,
+    mut mw: Mat<f64>,
+    q: &Mat<f64>,
+    mq: &Mat<f64>,
+    scale: Option<f64>,
+) -> Result<Orthonormalised, EigenError> {
+    let mut b = Mat::<f64>::identity(w.ncols(), w.ncols());
+    for pass in 0..2 {
+        if w.ncols() == 0 {
+            break;
         }
-    });
+        if pass == 1 && q.ncols() > 0 {
+            let mut c = Mat::<f64>::zeros(q.ncols(), w.ncols());
+            matmul(
+                c.as_mut(),
+                Accum::Replace,
+                mq.transpose(),
+                w.as_ref(),
+                1.0,
+                Par::Seq,
+            );
+            matmul(
+                w.as_mut(),
+                Accum::Add,
+                q.as_ref(),
+                c.as_ref(),
+                -1.0,
+                Par::Seq,
+            );
+            matmul(
+                mw.as_mut(),
+                Accum::Add,
+                mq.as_ref(),
+                c.as_ref(),
+                -1.0,
+                Par::Seq,
+            );
+        }
+        let mut g = Mat::<f64>::zeros(w.ncols(), w.ncols());
+        matmul(
+            g.as_mut(),
+            Accum::Replace,
+            w.transpose(),
+            mw.as_ref(),
+            1.0,
+            Par::Seq,
+        );
+        let g = nalgebra::DMatrix::<f64>::from_fn(g.nrows(), g.ncols(), |r, c| {
+            0.5 * (g[(r, c)] + g[(c, r)])
+        });
+        if g.iter().any(|v| !v.is_finite()) {
+            return Err(EigenError::NoConvergence(
+                "a non-finite Lanczos vector".into(),
+            ));
+        }
+        let eig = nalgebra::SymmetricEigen::new(g);
+        let largest = eig.eigenvalues.iter().copied().fold(0.0, f64::max);
+        // The first pass measures against the projection's scale (without
+        // one, the largest direction), the second against the unit length
+        // the first gave.
+        let reference = match (pass, scale) {
+            (0, Some(scale)) => scale * scale,
+            (0, None) => largest,
+            _ => 1.0,
+        };
+        // A Gram matrix in the M inner product is positive semidefinite.
+        if eig.eigenvalues.iter().any(|&l| l < -1e-8 * reference) {
+            return Err(EigenError::NotPositiveDefinite("mass"));
+        }
+        let limit = if pass == 0 {
+            DEFLATION_TOLERANCE.powi(2) * reference
+        } else {
+            0.5
+        };
+        let kept: Vec<usize> = (0..eig.eigenvalues.len())
+            .filter(|&i| eig.eigenvalues[i] > limit)
+            .collect();
+        // V = W U L^-1/2 and B_pass = L^1/2 U^T over the kept directions.
+        let to_basis = Mat::<f64>::from_fn(w.ncols(), kept.len(), |r, c| {
+            eig.eigenvectors[(r, kept[c])] / eig.eigenvalues[kept[c]].sqrt()
+        });
+        let step = Mat::<f64>::from_fn(kept.len(), w.ncols(), |r, c| {
+            eig.eigenvalues[kept[r]].sqrt() * eig.eigenvectors[(c, kept[r])]
+        });
+        w = &w * &to_basis;
+        mw = &mw * &to_basis;
+        b = &step * &b;
+    }
+    Ok(Orthonormalised {
+        basis: w,
+        m_basis: mw,
+        coefficients: b,
+    })
+}
+
+/// A block orthonormalised in the `M` inner product: `V`, `M V` and `B`
+/// with `W = V B`.
+struct Orthonormalised {
+    basis: Mat<f64>,
+    m_basis: Mat<f64>,
+    coefficients: Mat<f64>,
+}
+
+/// Appends the columns of `x` to `a`, its capacity grown by doubling.
+fn append_columns(a: &mut Mat<f64>, x: MatRef<'_, f64>) {
+    let from = a.ncols();
+    a.reserve(a.nrows(), (from + x.ncols()).next_power_of_two());
+    a.resize_with(a.nrows(), from + x.ncols(), |_, _| 0.0);
+    a.subcols_mut(from, x.ncols()).copy_from(x);
+}
+
+/// The dense projection of dimension `dim` from its blocks: block `j`
+/// spans `starts[j]..starts[j + 1]` (the last up to `dim`).
+fn block_tridiagonal(
+    starts: &[usize],
+    dim: usize,
+    diagonal: &[Mat<f64>],
+    below: &[Mat<f64>],
+) -> nalgebra::DMatrix<f64> {
+    let mut t = nalgebra::DMatrix::<f64>::zeros(dim, dim);
+    for (j, a) in diagonal.iter().enumerate() {
+        let s = starts[j];
+        for r in 0..a.nrows() {
+            for c in 0..a.ncols() {
+                t[(s + r, s + c)] = a[(r, c)];
+            }
+        }
+    }
+    for (j, b) in below.iter().enumerate() {
+        let (s, next) = (starts[j], starts[j + 1]);
+        for r in 0..b.nrows() {
+            for c in 0..b.ncols() {
+                t[(next + r, s + c)] = b[(r, c)];
+                t[(s + c, next + r)] = b[(r, c)];
+            }
+        }
+    }
+    t
+}
+
+/// Eigenvalues (increasing) and eigenvectors of a symmetric matrix.
+fn symmetric_eigen(t: nalgebra::DMatrix<f64>) -> (Vec<f64>, nalgebra::DMatrix<f64>) {
+    let n = t.nrows();
     let eig = nalgebra::SymmetricEigen::new(t);
     let mut order: Vec<usize> = (0..n).collect();
     order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
@@ -476,10 +658,6 @@ fn norm_1(a: &SparseColMat<usize, f64>) -> f64 {
                 .sum::<f64>()
         })
         .fold(0.0, f64::max)
-}
-
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 #[cfg(test)]

@@ -10,7 +10,7 @@ use faer::sparse::linalg::cholesky::{
     LltRef, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering, factorize_symbolic_cholesky,
 };
 use faer::sparse::{SparseColMat, Triplet};
-use faer::{Accum, Conj, Mat, MatMut, Par, Side};
+use faer::{Accum, Conj, Mat, MatMut, MatRef, Par, Side};
 
 /// `y += alpha * A x` for a *symmetric* CSC matrix in full storage: column `j`
 /// is row `j`, so each entry of `y` is a gathered dot product (sequential
@@ -38,6 +38,54 @@ pub fn symmetric_spmv_add(a: &SparseColMat<usize, f64>, x: &[f64], alpha: f64, y
             .map(|(&i, &v)| v * x[i])
             .sum();
         *yj += alpha * ((parts[0] + parts[1]) + (parts[2] + parts[3]) + tail);
+    }
+}
+
+/// `A X` for a *symmetric* CSC matrix in full storage and a block of
+/// vectors: as [`symmetric_spmv_add`], row by row, up to 16 vectors at a
+/// time copied row-major, so that `A` (which does not fit in cache) is read
+/// once for all of them.
+pub fn symmetric_spmm(a: &SparseColMat<usize, f64>, x: MatRef<'_, f64>) -> Mat<f64> {
+    let mut y = Mat::<f64>::zeros(x.nrows(), x.ncols());
+    for first in (0..x.ncols()).step_by(16) {
+        let count = (x.ncols() - first).min(16);
+        let (x, y) = (x.subcols(first, count), y.subcols_mut(first, count));
+        match count {
+            1..=4 => spmm_chunk::<4>(a, x, y),
+            5..=8 => spmm_chunk::<8>(a, x, y),
+            _ => spmm_chunk::<16>(a, x, y),
+        }
+    }
+    y
+}
+
+/// [`symmetric_spmm`] of at most `W` vectors.
+fn spmm_chunk<const W: usize>(
+    a: &SparseColMat<usize, f64>,
+    x: MatRef<'_, f64>,
+    mut y: MatMut<'_, f64>,
+) {
+    let count = x.ncols();
+    let mut rows_of_x = vec![[0.0; W]; x.nrows()];
+    for (r, row) in rows_of_x.iter_mut().enumerate() {
+        for (c, v) in row.iter_mut().enumerate().take(count) {
+            *v = x[(r, c)];
+        }
+    }
+    let a = a.as_ref();
+    let (rows, vals) = (a.row_idx(), a.val());
+    for j in 0..x.nrows() {
+        let range = a.col_range(j);
+        let mut out = [0.0; W];
+        for (&r, &v) in rows[range.clone()].iter().zip(&vals[range]) {
+            let xr = &rows_of_x[r];
+            for c in 0..W {
+                out[c] += v * xr[c];
+            }
+        }
+        for (c, o) in out.iter().enumerate().take(count) {
+            y[(j, c)] = *o;
+        }
     }
 }
 
@@ -524,6 +572,25 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    /// `symmetric_spmm` against the dense product, for block widths on
+    /// either side of its chunk sizes.
+    #[test]
+    fn block_product_matches_the_dense_product() {
+        let a = deck_like(6, 5, 2);
+        let n = a.nrows();
+        let dense = a.to_dense();
+        for width in [1, 4, 5, 14, 20] {
+            let x = faer::Mat::<f64>::from_fn(n, width, |i, j| ((i * 3 + j * 7) as f64).sin());
+            let y = symmetric_spmm(&a, x.as_ref());
+            let reference = &dense * &x;
+            let error = (&y - &reference).norm_max();
+            assert!(
+                error <= 1e-13 * reference.norm_max(),
+                "width {width}: {error:e}"
+            );
         }
     }
 }
