@@ -75,12 +75,8 @@ impl ModalDamping {
 
 impl ModeSelection {
     /// The lowest modes of `span` this selection needs, and at least
-    /// `min_count` (one eigensolve; [`Self::keep`] then picks).
-    pub fn solve(&self, span: &dyn SpanModel, min_count: usize) -> Result<Modes, EigenError> {
-        self.solve_factored(span, min_count, None)
-    }
-
-    /// [`Self::solve`] reusing `factor`, the factor of the span's `K`.
+    /// `min_count` (one eigensolve; [`Self::keep`] then picks), reusing
+    /// `factor`, the factor of the span's `K`, when given.
     pub fn solve_factored(
         &self,
         span: &dyn SpanModel,
@@ -147,25 +143,10 @@ impl ModalBasis {
         Self::with_factor(span, rail_y, modes, factor.filter(|_| residual))
     }
 
-    /// The basis of `modes` (the lowest of the span, increasing) and, with
-    /// `residual`, the residual flexibility of the rest on the rail lines.
-    pub fn with_modes(
-        span: &dyn SpanModel,
-        rail_y: [f64; 2],
-        modes: Modes,
-        residual: bool,
-    ) -> Result<Self, SolveError> {
-        let factor = if residual {
-            Some(stiffness_factor(span.stiffness())?)
-        } else {
-            None
-        };
-        Self::with_factor(span, rail_y, modes, factor)
-    }
-
-    /// [`Self::with_modes`] given `stiffness`, the factor of the span's `K`
-    /// (the one the eigensolve used), for the residual; `None` leaves the
-    /// residual out. `K^-1` on the band is [`SymmetricFactor::inverse_block`].
+    /// The basis of `modes` (the lowest of the span, increasing) and the
+    /// residual flexibility of the rest on the rail lines from `stiffness`,
+    /// the factor of the span's `K` (the one the eigensolve used); `None`
+    /// leaves the residual out. `K^-1` on the band is [`SymmetricFactor::inverse_block`].
     pub fn with_factor(
         span: &dyn SpanModel,
         rail_y: [f64; 2],
