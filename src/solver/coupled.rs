@@ -20,7 +20,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::deck::{BoundRow, DeckResponse};
+use super::deck::{BoundContact, BoundRow, DeckResponse};
 use super::direct::{DirectDeck, DirectOperators};
 use super::newmark::Newmark;
 use super::output::{Probe, RayleighCoefficients};
@@ -77,8 +77,9 @@ struct Contact {
     d: f64,
     /// `k + a1 c`
     g: f64,
-    /// `A_v^-1 e^T`
+    /// `A_v^-1 e^T` on the DOFs `f_start..` (its car's: the rest is zero).
     f: Vec<f64>,
+    f_start: usize,
 }
 
 /// State of a contact point at the current step.
@@ -99,9 +100,9 @@ struct State {
     u_b: Vec<f64>,
     v_b: Vec<f64>,
     a_b: Vec<f64>,
-    u_v: DVector<f64>,
-    v_v: DVector<f64>,
-    a_v: DVector<f64>,
+    u_v: Vec<f64>,
+    v_v: Vec<f64>,
+    a_v: Vec<f64>,
 }
 
 /// Where every contact point is at one instant.
@@ -118,9 +119,11 @@ struct CoupledSystem<'a> {
     nm: Newmark,
     /// DOFs of one span.
     ns: usize,
-    m_v: DMatrix<f64>,
-    c_v: DMatrix<f64>,
-    a_v_inv: DMatrix<f64>,
+    /// Train DOFs.
+    nv: usize,
+    m_v: RowBlocks,
+    c_v: RowBlocks,
+    a_v_inv: RowBlocks,
     contacts: Vec<Contact>,
     /// `W = G E A_v^-1 E^T G` over all contact points: how the train couples
     /// two wheels, constant for the run.
@@ -137,23 +140,167 @@ fn bind_contacts(
     set: &ContactSet,
     speed: f64,
 ) -> Result<(), SolveError> {
-    let bound: Vec<BoundRow<'_>> = set
+    let bound: Vec<BoundContact<'_>> = set
         .active
         .iter()
-        .map(|&c| (set.kinematics[c].span.expect("active"), &set.rows[c]))
+        .map(|&c| BoundContact {
+            span: set.kinematics[c].span.expect("active"),
+            position: set.kinematics[c].local,
+            row: &set.rows[c],
+        })
         .collect();
-    deck.bind(&bound)?;
-    let positions: Vec<[f64; 2]> = set
-        .active
-        .iter()
-        .map(|&c| set.kinematics[c].local)
-        .collect();
-    deck.locate(&positions, speed)
+    deck.bind(&bound, speed)
+}
+
+/// A dense matrix stored with the first and last non-zero column of each
+/// row: the train's matrices are block diagonal by car, so a product costs
+/// the blocks only (the same sums as the full product).
+struct RowBlocks {
+    values: Vec<f64>,
+    n: usize,
+    ranges: Vec<(usize, usize)>,
+}
+
+impl RowBlocks {
+    fn new(m: &DMatrix<f64>) -> Self {
+        let n = m.ncols();
+        let values: Vec<f64> = (0..m.nrows())
+            .flat_map(|i| (0..n).map(move |j| (i, j)))
+            .map(|(i, j)| m[(i, j)])
+            .collect();
+        let ranges = values
+            .chunks(n.max(1))
+            .take(m.nrows())
+            .map(|row| {
+                let lo = row.iter().position(|&v| v != 0.0).unwrap_or(0);
+                let hi = row.iter().rposition(|&v| v != 0.0).map_or(lo, |h| h + 1);
+                (lo, hi)
+            })
+            .collect();
+        Self { values, n, ranges }
+    }
+
+    /// `out += A x`.
+    fn mul_add(&self, x: &[f64], out: &mut [f64]) {
+        for (i, (o, &(lo, hi))) in out.iter_mut().zip(&self.ranges).enumerate() {
+            let row = &self.values[i * self.n + lo..i * self.n + hi];
+            *o += row.iter().zip(&x[lo..hi]).map(|(a, b)| a * b).sum::<f64>();
+        }
+    }
+}
+
+/// Solves `A x = b` in place (`a` row-major `n x n`, overwritten by its LU
+/// factors with partial pivoting; `b` by `x`); false if a pivot is zero.
+fn lu_solve_in_place(a: &mut [f64], n: usize, pivots: &mut Vec<usize>, b: &mut [f64]) -> bool {
+    pivots.clear();
+    for k in 0..n {
+        let p = (k..n)
+            .max_by(|&i, &j| a[i * n + k].abs().total_cmp(&a[j * n + k].abs()))
+            .expect("k < n");
+        if a[p * n + k] == 0.0 {
+            return false;
+        }
+        pivots.push(p);
+        if p != k {
+            for j in 0..n {
+                a.swap(k * n + j, p * n + j);
+            }
+            b.swap(k, p);
+        }
+        let pivot = a[k * n + k];
+        for i in k + 1..n {
+            let l = a[i * n + k] / pivot;
+            if l != 0.0 {
+                a[i * n + k] = l;
+                for j in k + 1..n {
+                    a[i * n + j] -= l * a[k * n + j];
+                }
+                b[i] -= l * b[k];
+            } else {
+                a[i * n + k] = 0.0;
+            }
+        }
+    }
+    for k in (0..n).rev() {
+        let s: f64 = (k + 1..n).map(|j| a[k * n + j] * b[j]).sum();
+        b[k] = (b[k] - s) / a[k * n + k];
+    }
+    true
+}
+
+/// Buffers of one step, reused from step to step.
+#[derive(Default)]
+struct StepWork {
+    hist_pv: Vec<f64>,
+    hist_qv: Vec<f64>,
+    r_v: Vec<f64>,
+    /// The new train displacement.
+    x_v: Vec<f64>,
+    /// `[N p, N q, N x_0]` of each contact on the deck.
+    history: Vec<[f64; 3]>,
+    /// `na x na` row-major: `H`, `R`, `M S`, `D - W`, `K - W_k` and the system.
+    h: Vec<f64>,
+    r: Vec<f64>,
+    s_r: Vec<f64>,
+    d_minus_w: Vec<f64>,
+    k_minus_wk: Vec<f64>,
+    system: Vec<f64>,
+    pivots: Vec<usize>,
+    /// The right-hand side, then the net upward loads.
+    rhs: Vec<f64>,
+    y_m: Vec<f64>,
+    y_r: Vec<f64>,
+    spans: Vec<usize>,
+}
+
+impl StepWork {
+    fn new(nv: usize) -> Self {
+        Self {
+            hist_pv: vec![0.0; nv],
+            hist_qv: vec![0.0; nv],
+            r_v: vec![0.0; nv],
+            x_v: vec![0.0; nv],
+            ..Self::default()
+        }
+    }
+
+    /// Sizes the contact-space buffers for `na` contacts on the deck.
+    fn resize(&mut self, na: usize) {
+        for m in [
+            &mut self.h,
+            &mut self.r,
+            &mut self.s_r,
+            &mut self.d_minus_w,
+            &mut self.k_minus_wk,
+            &mut self.system,
+        ] {
+            m.clear();
+            m.resize(na * na, 0.0);
+        }
+        for v in [&mut self.rhs, &mut self.y_m, &mut self.y_r] {
+            v.clear();
+            v.resize(na, 0.0);
+        }
+    }
 }
 
 /// `u_v[z] + lever u_v[phi]` of the bogie point above a contact (0 for a moving force).
 fn bogie_dot(p: &ContactPoint, x: &[f64]) -> f64 {
     p.bogie.map_or(0.0, |b| x[b.z_dof] + b.lever * x[b.phi_dof])
+}
+
+impl Contact {
+    /// [`bogie_dot`] of `p` with this contact's `A_v^-1 e^T`.
+    fn bogie_dot_f(&self, p: &ContactPoint) -> f64 {
+        let at = |dof: usize| {
+            dof.checked_sub(self.f_start)
+                .and_then(|k| self.f.get(k))
+                .copied()
+                .unwrap_or(0.0)
+        };
+        p.bogie
+            .map_or(0.0, |b| at(b.z_dof) + b.lever * at(b.phi_dof))
+    }
 }
 
 impl<'a> CoupledSystem<'a> {
@@ -176,25 +323,31 @@ impl<'a> CoupledSystem<'a> {
             .train
             .contact_points()
             .into_iter()
-            .map(|point| Contact {
-                d: point.stiffness + nm.a0 * point.wheel_mass + nm.a1 * point.damping,
-                g: point.stiffness + nm.a1 * point.damping,
-                f: match point.bogie {
+            .map(|point| {
+                let f: Vec<f64> = match point.bogie {
                     Some(b) => (0..nv)
                         .map(|i| a_v_inv[(i, b.z_dof)] + b.lever * a_v_inv[(i, b.phi_dof)])
                         .collect(),
                     None => vec![0.0; nv],
-                },
-                point,
+                };
+                let f_start = f.iter().position(|&v| v != 0.0).unwrap_or(nv);
+                let f_end = f.iter().rposition(|&v| v != 0.0).map_or(f_start, |e| e + 1);
+                Contact {
+                    d: point.stiffness + nm.a0 * point.wheel_mass + nm.a1 * point.damping,
+                    g: point.stiffness + nm.a1 * point.damping,
+                    f: f[f_start..f_end].to_vec(),
+                    f_start,
+                    point,
+                }
             })
             .collect::<Vec<Contact>>();
         let train_coupling = DMatrix::from_fn(contacts.len(), contacts.len(), |i, j| {
             let (ci, cj) = (&contacts[i], &contacts[j]);
-            ci.g * cj.g * bogie_dot(&ci.point, &cj.f)
+            ci.g * cj.g * cj.bogie_dot_f(&ci.point)
         });
         let spring_coupling = DMatrix::from_fn(contacts.len(), contacts.len(), |i, j| {
             let (ci, cj) = (&contacts[i], &contacts[j]);
-            ci.g * cj.point.stiffness * bogie_dot(&ci.point, &cj.f)
+            ci.g * cj.point.stiffness * cj.bogie_dot_f(&ci.point)
         });
         let mut probe_rows = Vec::with_capacity(problem.probes.len());
         for probe in &problem.probes {
@@ -206,9 +359,10 @@ impl<'a> CoupledSystem<'a> {
             problem,
             nm,
             ns: span.dofs(),
-            m_v,
-            c_v,
-            a_v_inv,
+            nv,
+            m_v: RowBlocks::new(&m_v),
+            c_v: RowBlocks::new(&c_v),
+            a_v_inv: RowBlocks::new(&a_v_inv),
             contacts,
             train_coupling,
             spring_coupling,
@@ -216,8 +370,9 @@ impl<'a> CoupledSystem<'a> {
         })
     }
 
-    /// Positions, rail irregularity and deflection rows of every point at `t`.
-    fn place(&self, t: f64, set: &mut ContactSet) -> Result<(), SolveError> {
+    /// Positions, rail irregularity and (if `rows`) deflection rows of every
+    /// point at `t`.
+    fn place(&self, t: f64, set: &mut ContactSet, rows: bool) -> Result<(), SolveError> {
         let p = self.problem;
         let length = p.span.length();
         let bridge_length = length * p.spans as f64;
@@ -240,7 +395,9 @@ impl<'a> CoupledSystem<'a> {
             };
             set.rows[c].clear();
             if span.is_some() {
-                p.span.deflection_row(local, y, &mut set.rows[c])?;
+                if rows {
+                    p.span.deflection_row(local, y, &mut set.rows[c])?;
+                }
                 set.active.push(c);
             }
         }
@@ -255,7 +412,7 @@ impl<'a> CoupledSystem<'a> {
     /// balance). Contact points on the undeformed bridge see the same rail.
     fn initial_state(&self, set: &ContactSet) -> Result<State, SolveError> {
         let nb = self.ns * self.problem.spans;
-        let nv = self.m_v.nrows();
+        let nv = self.nv;
         let mut spring = DVector::<f64>::zeros(nv);
         let mut damper = DVector::<f64>::zeros(nv);
         for (contact, k) in self.contacts.iter().zip(&set.kinematics) {
@@ -271,14 +428,12 @@ impl<'a> CoupledSystem<'a> {
             }
         }
         let (u_v, a_v) = if nv > 0 {
-            let (_, _, k_v) = self.problem.train.matrices();
+            let (m_v, _, k_v) = self.problem.train.matrices();
             let u = k_v
                 .cholesky()
                 .ok_or_else(|| SolveError::Factorization("train stiffness matrix".into()))?
                 .solve(&spring);
-            let a = self
-                .m_v
-                .clone()
+            let a = m_v
                 .cholesky()
                 .ok_or_else(|| SolveError::Factorization("train mass matrix".into()))?
                 .solve(&damper);
@@ -290,39 +445,44 @@ impl<'a> CoupledSystem<'a> {
             u_b: vec![0.0; nb],
             v_b: vec![0.0; nb],
             a_b: vec![0.0; nb],
-            u_v,
-            v_v: DVector::zeros(nv),
-            a_v,
+            u_v: u_v.as_slice().to_vec(),
+            v_v: vec![0.0; nv],
+            a_v: a_v.as_slice().to_vec(),
         })
     }
 
-    /// One Newmark step to the contact positions in `set`: returns the new train
-    /// displacement; the new bridge displacement is left in `deck`.
+    /// One Newmark step to the contact positions in `set`: leaves the new
+    /// train displacement in `work.x_v` and the new bridge displacement in
+    /// `deck`. Allocates nothing once `work` has grown to the contact count.
     fn solve_step(
         &self,
         state: &State,
         set: &ContactSet,
         at_rest: &[bool],
         deck: &mut dyn DeckResponse,
-    ) -> Result<DVector<f64>, SolveError> {
+        work: &mut StepWork,
+    ) -> Result<(), SolveError> {
         let nm = &self.nm;
         deck.predict(at_rest);
         bind_contacts(deck, set, self.problem.speed)?;
 
         // Train history and forcing (paper Eq. 57) and C_vb (a1 u_b + a4 v_b + a5 a_b),
         // C_vb = -c e^T N.
-        let nv = self.m_v.nrows();
-        let hist_pv = DVector::from_fn(nv, |i, _| {
-            nm.inertia_history(state.u_v[i], state.v_v[i], state.a_v[i])
-        });
-        let hist_qv = DVector::from_fn(nv, |i, _| {
-            nm.damping_history(state.u_v[i], state.v_v[i], state.a_v[i])
-        });
-        let mut r_v = &self.m_v * &hist_pv + &self.c_v * &hist_qv;
+        let nv = self.nv;
+        for i in 0..nv {
+            let (u, v, a) = (state.u_v[i], state.v_v[i], state.a_v[i]);
+            work.hist_pv[i] = nm.inertia_history(u, v, a);
+            work.hist_qv[i] = nm.damping_history(u, v, a);
+        }
+        let r_v = &mut work.r_v;
+        r_v.fill(0.0);
+        self.m_v.mul_add(&work.hist_pv, r_v);
+        self.c_v.mul_add(&work.hist_qv, r_v);
         let active = &set.active;
         let na = active.len();
-        let history: Vec<[f64; 3]> = (0..na).map(|i| deck.history(i)).collect();
-        let mut on_deck = active.iter().zip(&history).peekable();
+        work.history.clear();
+        work.history.extend((0..na).map(|i| deck.history(i)));
+        let mut on_deck = active.iter().zip(&work.history).peekable();
         for (c, contact) in self.contacts.iter().enumerate() {
             let deck_history = match on_deck.peek() {
                 Some(&(&a, h)) if a == c => {
@@ -341,42 +501,39 @@ impl<'a> CoupledSystem<'a> {
                 r_v[b.phi_dof] += b.lever * force;
             }
         }
-        let x_v0 = &self.a_v_inv * &r_v;
+        let x_v = &mut work.x_v;
+        x_v.fill(0.0);
+        self.a_v_inv.mul_add(r_v, x_v);
         if na == 0 {
             deck.apply(&[]);
-            return Ok(x_v0);
+            return Ok(());
         }
 
         // Known loads on the deck under each wheel, t_c (paper Eq. 58 and the
         // wheel-mass and damping history terms), the flexibility H = U^T A_b^-1 U
         // between wheels on the same span, and the quasi-static residual R of a
         // deck that leaves DOFs out (deck.rs).
-        let mut load = DVector::zeros(na);
-        let mut h = DMatrix::zeros(na, na);
-        let mut r = DMatrix::zeros(na, na);
-        let mut s_r = DMatrix::zeros(na, na);
+        let w = &mut *work;
+        w.resize(na);
+        w.spans.clear();
+        w.spans.extend(
+            active
+                .iter()
+                .map(|&c| set.kinematics[c].span.expect("active")),
+        );
+        deck.contact_matrices(&w.spans, &mut w.h, &mut w.r, &mut w.s_r);
         for (i, &c) in active.iter().enumerate() {
             let p = &self.contacts[c].point;
             let k = set.kinematics[c];
-            let [p_c, q_c, _] = history[i];
-            let qv_c = bogie_dot(p, hist_qv.as_slice());
-            load[i] = p.wheel_mass * p_c + p.damping * (q_c - qv_c)
+            let [p_c, q_c, _] = w.history[i];
+            let qv_c = bogie_dot(p, &w.hist_qv);
+            w.rhs[i] = p.wheel_mass * p_c + p.damping * (q_c - qv_c)
                 - (p.static_force
                     + p.wheel_mass * k.r_ddot
                     + p.stiffness * k.r
                     + p.damping * k.r_dot);
-            for (j, &d) in active.iter().enumerate().take(i + 1) {
-                if set.kinematics[d].span == k.span {
-                    let value = deck.flexibility(i, j);
-                    h[(i, j)] = value;
-                    h[(j, i)] = value;
-                    let value = deck.residual_flexibility(i, j);
-                    r[(i, j)] = value;
-                    r[(j, i)] = value;
-                    s_r[(i, j)] = p.wheel_mass * deck.residual_acceleration(i, j);
-                    s_r[(j, i)] =
-                        self.contacts[d].point.wheel_mass * deck.residual_acceleration(j, i);
-                }
+            for value in &mut w.s_r[i * na..(i + 1) * na] {
+                *value *= p.wheel_mass;
             }
         }
 
@@ -388,49 +545,77 @@ impl<'a> CoupledSystem<'a> {
         // f = t + G E x_v0 - (D - W) y_m - (K - W_k) y_r - M S f,
         // W = G E A_v^-1 E^T G, W_k = G E A_v^-1 E^T K, M the wheel masses, so
         // (I + (D - W) H + (K - W_k) R + M S) f = t + G E x_v0 - (D - W) y_0.
-        let mut d_minus_w = DMatrix::zeros(na, na);
-        let mut k_minus_wk = DMatrix::zeros(na, na);
-        let mut rhs = load;
+        let mut coupled = false;
         for (i, &c) in active.iter().enumerate() {
             let ci = &self.contacts[c];
-            rhs[i] += ci.g * bogie_dot(&ci.point, x_v0.as_slice());
+            w.rhs[i] += ci.g * bogie_dot(&ci.point, &w.x_v);
             for (j, &d) in active.iter().enumerate() {
                 let coupling = self.train_coupling[(c, d)];
                 let spring = self.spring_coupling[(c, d)];
                 let k_j = self.contacts[d].point.stiffness;
-                d_minus_w[(i, j)] = if i == j { ci.d - coupling } else { -coupling };
-                k_minus_wk[(i, j)] = if i == j { k_j - spring } else { -spring };
+                let dw = if i == j { ci.d - coupling } else { -coupling };
+                let kw = if i == j { k_j - spring } else { -spring };
+                w.d_minus_w[i * na + j] = dw;
+                w.k_minus_wk[i * na + j] = kw;
+                coupled |= dw != 0.0 || kw != 0.0;
             }
         }
-        let y_0 = DVector::from_fn(na, |i, _| history[i][2]);
-        rhs -= &d_minus_w * &y_0;
-        let zero = |m: &DMatrix<f64>| m.iter().all(|&v| v == 0.0);
+        for i in 0..na {
+            let row = &w.d_minus_w[i * na..(i + 1) * na];
+            w.rhs[i] -= row
+                .iter()
+                .zip(&w.history)
+                .map(|(a, h)| a * h[2])
+                .sum::<f64>();
+        }
+        coupled |= w.s_r.iter().any(|&v| v != 0.0);
         // Moving forces (no wheel mass, spring or damper): the system is I.
-        let net = if zero(&d_minus_w) && zero(&k_minus_wk) && zero(&s_r) {
-            rhs
-        } else {
-            (DMatrix::identity(na, na) + &d_minus_w * &h + &k_minus_wk * &r + &s_r)
-                .lu()
-                .solve(&rhs)
-                .ok_or_else(|| {
-                    SolveError::Factorization("contact-space system is singular".into())
-                })?
-        };
-        let y_m = y_0 + &h * &net;
-        let y_r = &r * &net;
+        if coupled {
+            let sys = &mut w.system;
+            sys.fill(0.0);
+            for i in 0..na {
+                sys[i * na + i] = 1.0;
+                let row = &mut sys[i * na..(i + 1) * na];
+                for k in 0..na {
+                    let (dw, kw) = (w.d_minus_w[i * na + k], w.k_minus_wk[i * na + k]);
+                    if dw != 0.0 {
+                        for (o, h) in row.iter_mut().zip(&w.h[k * na..(k + 1) * na]) {
+                            *o += dw * h;
+                        }
+                    }
+                    if kw != 0.0 {
+                        for (o, r) in row.iter_mut().zip(&w.r[k * na..(k + 1) * na]) {
+                            *o += kw * r;
+                        }
+                    }
+                }
+                for (o, s) in row.iter_mut().zip(&w.s_r[i * na..(i + 1) * na]) {
+                    *o += s;
+                }
+            }
+            if !lu_solve_in_place(sys, na, &mut w.pivots, &mut w.rhs) {
+                return Err(SolveError::Factorization(
+                    "contact-space system is singular".into(),
+                ));
+            }
+        }
+        // w.rhs now holds the net upward loads f.
+        for i in 0..na {
+            let (h_row, r_row) = (&w.h[i * na..(i + 1) * na], &w.r[i * na..(i + 1) * na]);
+            w.y_m[i] = w.history[i][2] + h_row.iter().zip(&w.rhs).map(|(h, f)| h * f).sum::<f64>();
+            w.y_r[i] = r_row.iter().zip(&w.rhs).map(|(r, f)| r * f).sum::<f64>();
+        }
 
         // x_v = x_v0 + A_v^-1 E^T (G y_m + K y_r).
-        let mut x_v = x_v0;
         for (i, &c) in active.iter().enumerate() {
             let ci = &self.contacts[c];
-            let drive = ci.g * y_m[i] + ci.point.stiffness * y_r[i];
-            for (xv, f) in x_v.iter_mut().zip(&ci.f) {
+            let drive = ci.g * w.y_m[i] + ci.point.stiffness * w.y_r[i];
+            for (xv, f) in w.x_v[ci.f_start..].iter_mut().zip(&ci.f) {
                 *xv += f * drive;
             }
         }
-        let net: Vec<f64> = net.iter().copied().collect();
-        deck.apply(&net);
-        Ok(x_v)
+        deck.apply(&w.rhs[..na]);
+        Ok(())
     }
 
     /// Records the state at `step`: probes, carbody accelerations and the
@@ -465,8 +650,8 @@ impl<'a> CoupledSystem<'a> {
             out.on_bridge[c] = k.span.is_some();
             out.forces[c] = p.static_force
                 + p.wheel_mass * (w_ddot + k.r_ddot)
-                + p.stiffness * (w + k.r - bogie_dot(p, state.u_v.as_slice()))
-                + p.damping * (w_dot + k.r_dot - bogie_dot(p, state.v_v.as_slice()));
+                + p.stiffness * (w + k.r - bogie_dot(p, &state.u_v))
+                + p.damping * (w_dot + k.r_dot - bogie_dot(p, &state.v_v));
         }
         recorder.push(
             step,
@@ -544,8 +729,10 @@ pub fn integrate_on(
     };
     // A span no wheel has reached yet stays exactly at rest: skip its solves.
     let mut at_rest = vec![true; problem.spans];
+    let mut work = StepWork::new(system.nv);
 
-    system.place(0.0, &mut set)?;
+    let rows = deck.needs_rows();
+    system.place(0.0, &mut set, rows)?;
     let mut state = system.initial_state(&set)?;
     deck.start(&state.u_b, &state.v_b, &state.a_b)?;
     let probes: Vec<BoundRow<'_>> = system.probe_rows.iter().map(|(s, r)| (*s, r)).collect();
@@ -554,11 +741,12 @@ pub fn integrate_on(
     system.record(0, &state, &set, deck, &mut out, &mut recorder);
     let nm = problem.newmark;
     for step in 1..=problem.steps {
-        system.place(step as f64 * nm.dt, &mut set)?;
+        system.place(step as f64 * nm.dt, &mut set, rows)?;
         for &c in &set.active {
             at_rest[set.kinematics[c].span.expect("active")] = false;
         }
-        let x_v = system.solve_step(&state, &set, &at_rest, deck)?;
+        system.solve_step(&state, &set, &at_rest, deck, &mut work)?;
+        let x_v = &work.x_v;
         if !(x_v.iter().all(|v| v.is_finite()) && deck.is_finite()) {
             return Err(SolveError::Diverged {
                 step,
@@ -566,13 +754,14 @@ pub fn integrate_on(
             });
         }
         deck.advance(&at_rest);
-        for i in 0..x_v.len() {
-            nm.advance(
-                &mut state.u_v[i],
-                &mut state.v_v[i],
-                &mut state.a_v[i],
-                x_v[i],
-            );
+        for (((u, v), a), &x) in state
+            .u_v
+            .iter_mut()
+            .zip(&mut state.v_v)
+            .zip(&mut state.a_v)
+            .zip(x_v)
+        {
+            nm.advance(u, v, a, x);
         }
         system.record(step, &state, &set, deck, &mut out, &mut recorder);
         if (step % PROGRESS_INTERVAL == 0 || step == problem.steps)
@@ -587,8 +776,8 @@ pub fn integrate_on(
         final_state: FinalState {
             bridge_displacement,
             bridge_velocity,
-            train_displacement: state.u_v.as_slice().to_vec(),
-            train_velocity: state.v_v.as_slice().to_vec(),
+            train_displacement: state.u_v,
+            train_velocity: state.v_v,
         },
     })
 }

@@ -5,17 +5,29 @@
 //!
 //! A step to new contact positions goes: [`DeckResponse::predict`] (every
 //! moving span's Newmark history and its load-free new displacement `x_0`),
-//! [`DeckResponse::bind`] (the rows `N_c` of the contact points now on the
-//! deck), the dense contact system from [`DeckResponse::history`] and
-//! [`DeckResponse::flexibility`] (and the quasi-static
-//! [`DeckResponse::residual_flexibility`]), [`DeckResponse::apply`] (the new
-//! displacement `x = x_0 + A^-1 N^T f`), then [`DeckResponse::advance`].
+//! [`DeckResponse::bind`] (the contact points now on the deck: their rows
+//! `N_c` and positions), the dense contact system from
+//! [`DeckResponse::history`] and [`DeckResponse::contact_matrices`] (the
+//! flexibility and, for a deck that leaves DOFs out, the quasi-static
+//! residual and its convective acceleration), [`DeckResponse::apply`] (the
+//! new displacement `x = x_0 + A^-1 N^T f`), then [`DeckResponse::advance`].
 
 use super::SolveError;
 use crate::model::bridge::InterpolationRow;
 
-/// One contact point on the deck: its span and deflection row.
+/// One point on the deck: its span and deflection row.
 pub type BoundRow<'a> = (usize, &'a InterpolationRow);
+
+/// One contact point on the deck for one step.
+#[derive(Debug, Clone, Copy)]
+pub struct BoundContact<'a> {
+    pub span: usize,
+    /// `[x, y]` on the span, m.
+    pub position: [f64; 2],
+    /// Its deflection row; empty for a deck whose [`DeckResponse::needs_rows`]
+    /// is false.
+    pub row: &'a InterpolationRow,
+}
 
 pub trait DeckResponse {
     /// Gives the deck its initial state (displacement and velocity and
@@ -26,9 +38,15 @@ pub trait DeckResponse {
     /// Starts a step: the Newmark history of every span not `at_rest` and its
     /// load-free new displacement (a span at rest stays at rest).
     fn predict(&mut self, at_rest: &[bool]);
-    /// Binds the contact points on the deck for this step, in order; later
-    /// calls refer to them by their index in `contacts`.
-    fn bind(&mut self, contacts: &[BoundRow<'_>]) -> Result<(), SolveError>;
+    /// Whether [`Self::bind`] needs the contacts' deflection rows (a deck
+    /// that tabulates its rail lines does not).
+    fn needs_rows(&self) -> bool {
+        true
+    }
+    /// Binds the contact points on the deck for this step, in order (they
+    /// move at `speed`, m/s); later calls refer to them by their index in
+    /// `contacts`.
+    fn bind(&mut self, contacts: &[BoundContact<'_>], speed: f64) -> Result<(), SolveError>;
     /// `[N p, N q, N x_0]` at bound contact `i`: the deck's inertia history
     /// `p = a0 u + a2 v + a3 a`, damping history `q = a1 u + a4 v + a5 a`
     /// and load-free new displacement under the wheel.
@@ -38,28 +56,35 @@ pub trait DeckResponse {
     /// deck's dynamic DOFs (all of them for `direct`, the modes kept for
     /// `modal`).
     fn flexibility(&self, i: usize, j: usize) -> f64;
-    /// `N_i R N_j^T`: the quasi-static deflection at bound contact `i` per
-    /// unit upward load at bound contact `j` of what the dynamic DOFs leave
-    /// out (the residual flexibility of a modal deck's modes left out). It
-    /// has no mass and no velocity: it adds to the deflection under the
-    /// wheel, not to its velocity or acceleration. 0 for a deck that keeps
-    /// every DOF.
-    fn residual_flexibility(&self, _i: usize, _j: usize) -> f64 {
-        0.0
-    }
-    /// Tells the deck where the bound contacts are on their spans (`[x, y]`,
-    /// m) and how fast they move (m/s), for the residual's convective
-    /// acceleration. Nothing to do for a deck that keeps every DOF.
-    fn locate(&mut self, _positions: &[[f64; 2]], _speed: f64) -> Result<(), SolveError> {
-        Ok(())
-    }
-    /// `v² ∂²/∂x_j² (N_i R N_j^T)`: the acceleration at bound contact `i`
-    /// per unit upward load at bound contact `j` of the residual deflection
-    /// that load carries along as it moves at `v` (quasi-static: the
-    /// load's own rate of change is neglected). 0 for a deck that keeps
-    /// every DOF.
-    fn residual_acceleration(&self, _i: usize, _j: usize) -> f64 {
-        0.0
+    /// The contact-space matrices between the bound contacts (on spans
+    /// `spans`), `n x n` row-major, zero between contacts on different spans:
+    /// - `h`: [`Self::flexibility`];
+    /// - `r`: `N_i R N_j^T`, the quasi-static deflection at `i` per unit
+    ///   upward load at `j` of what the dynamic DOFs leave out (the residual
+    ///   flexibility of a modal deck's modes left out). It has no mass and no
+    ///   velocity: it adds to the deflection under the wheel, not to its
+    ///   velocity or acceleration;
+    /// - `s`: `v² ∂²/∂x_j² (N_i R N_j^T)`, the acceleration at `i` per unit
+    ///   upward load at `j` of the residual deflection that load carries
+    ///   along as it moves at `v` (quasi-static: the load's own rate of
+    ///   change is neglected).
+    ///
+    /// `r` and `s` are zero for a deck that keeps every DOF (the default).
+    fn contact_matrices(&self, spans: &[usize], h: &mut [f64], r: &mut [f64], s: &mut [f64]) {
+        let n = spans.len();
+        r.fill(0.0);
+        s.fill(0.0);
+        for i in 0..n {
+            for j in 0..=i {
+                let value = if spans[i] == spans[j] {
+                    self.flexibility(i, j)
+                } else {
+                    0.0
+                };
+                h[i * n + j] = value;
+                h[j * n + i] = value;
+            }
+        }
     }
     /// The new displacement under the net upward loads `net[i]` at the bound
     /// contacts: `x = x_0 + A^-1 N^T net` plus the residual `R N^T net`.

@@ -6,7 +6,7 @@
 //! `x_b += Z N^T f` (MODEL.md, Time integration).
 
 use super::SolveError;
-use super::deck::{Band, BoundRow, DeckResponse, dot_row};
+use super::deck::{Band, BoundContact, BoundRow, DeckResponse, dot_row};
 use super::linear::{Ordering, SymmetricFactor, linear_combination, symmetric_spmv_add};
 use super::newmark::Newmark;
 use super::output::RayleighCoefficients;
@@ -188,14 +188,15 @@ impl DeckResponse for DirectDeck<'_> {
         }
     }
 
-    fn bind(&mut self, contacts: &[BoundRow<'_>]) -> Result<(), SolveError> {
-        for &(_, row) in contacts {
+    fn bind(&mut self, contacts: &[BoundContact<'_>], _speed: f64) -> Result<(), SolveError> {
+        let contacts: Vec<BoundRow<'_>> = contacts.iter().map(|c| (c.span, c.row)).collect();
+        for &(_, row) in &contacts {
             for &(dof, _) in row {
                 self.ops.band.column(dof)?;
             }
         }
         let mut bound = std::mem::take(&mut self.bound);
-        self.bind_rows(contacts, &mut bound)?;
+        self.bind_rows(&contacts, &mut bound)?;
         self.bound = bound;
         Ok(())
     }

@@ -35,15 +35,18 @@
 //! `O(band x row)` per wheel (`R N^T` of its row) and `O(row)` per pair of
 //! wheels: no sparse solve and no sparse product.
 
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
+
 use faer::Mat;
 
 use super::SolveError;
-use super::deck::{Band, BoundRow, DeckResponse, dot_row};
+use super::deck::{Band, BoundContact, BoundRow, DeckResponse, dot_row};
 use super::eigen::{EigenError, Modes, lowest_modes, modes_through};
 use super::linear::{Ordering, SymmetricFactor, symmetric_spmv_add};
 use super::newmark::Newmark;
 use super::output::RayleighCoefficients;
-use crate::model::bridge::SpanModel;
+use crate::model::bridge::{InterpolationRow, SpanModel};
 
 /// Which modes of a span are kept.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -115,7 +118,16 @@ pub struct ModalBasis {
     residual: Option<Vec<f64>>,
     /// `K`'s factor, for the residual at probes off the rail lines.
     stiffness: Option<SymmetricFactor>,
+    /// `r_p` of the probes seen so far, by their deflection row (the same
+    /// probes come back run after run); at most [`PROBE_CACHE_ENTRIES`].
+    probe_residuals: Mutex<HashMap<ProbeKey, Arc<Vec<f64>>>>,
 }
+
+/// How many probes' residual rows a basis keeps (each `8 x band` bytes).
+const PROBE_CACHE_ENTRIES: usize = 256;
+
+/// A deflection row, bit for bit.
+type ProbeKey = Vec<(usize, u64)>;
 
 impl ModalBasis {
     /// The modes `selection` keeps and, with `residual`, the residual
@@ -179,6 +191,7 @@ impl ModalBasis {
             phi_band,
             residual,
             stiffness,
+            probe_residuals: Mutex::default(),
         })
     }
 
@@ -197,12 +210,80 @@ impl ModalBasis {
         let shapes = self.modes.shapes.nrows() * self.modes.shapes.ncols();
         let residual = self.residual.as_ref().map_or(0, Vec::len);
         let factor = self.stiffness.as_ref().map_or(0, |f| f.len_values());
-        8 * (shapes + self.phi_band.len() + residual + factor + self.modes.omegas.len())
+        let probes = if self.has_residual() {
+            PROBE_CACHE_ENTRIES * self.band.len()
+        } else {
+            0
+        };
+        8 * (shapes + self.phi_band.len() + residual + factor + self.modes.omegas.len() + probes)
             + self.band.bytes()
     }
 
     fn modes(&self) -> usize {
         self.modes.omegas.len()
+    }
+
+    /// `r_p = (K^-1 N_p^T)_band - Φ_band Ω^-2 (N_p Φ)^T` of each probe row
+    /// (`N_p R_full g = r_p . g` for loads `g` on the band), empty without
+    /// the residual. One solve with several right-hand sides for the rows
+    /// not seen before.
+    fn probe_residuals(&self, rows: &[&InterpolationRow]) -> Vec<Arc<Vec<f64>>> {
+        let Some(factor) = &self.stiffness else {
+            return vec![Arc::default(); rows.len()];
+        };
+        let key = |row: &InterpolationRow| -> ProbeKey {
+            row.iter().map(|&(d, v)| (d, v.to_bits())).collect()
+        };
+        let mut cache = self
+            .probe_residuals
+            .lock()
+            .unwrap_or_else(|e| e.into_inner());
+        let mut missing: Vec<&InterpolationRow> = Vec::new();
+        for &row in rows {
+            if !cache.contains_key(&key(row)) && !missing.contains(&row) {
+                missing.push(row);
+            }
+        }
+        if !missing.is_empty() {
+            let n = self.modes.shapes.nrows();
+            let m = self.modes();
+            let w = self.omegas();
+            let mut x = Mat::<f64>::zeros(n, missing.len());
+            for (k, row) in missing.iter().enumerate() {
+                for &(d, v) in row.iter() {
+                    x[(d, k)] += v;
+                }
+            }
+            factor.solve_columns_in_place(x.as_mut());
+            if cache.len() + missing.len() > PROBE_CACHE_ENTRIES {
+                cache.clear();
+            }
+            for (k, row) in missing.iter().enumerate() {
+                let phi: Vec<f64> = (0..m)
+                    .map(|i| {
+                        row.iter()
+                            .map(|&(d, v)| v * self.modes.shapes[(d, i)])
+                            .sum()
+                    })
+                    .collect();
+                let residual: Vec<f64> = self
+                    .band
+                    .dofs
+                    .iter()
+                    .enumerate()
+                    .map(|(b, &dof)| {
+                        let modal: f64 = (0..m)
+                            .map(|i| self.phi_band[b * m + i] * phi[i] / (w[i] * w[i]))
+                            .sum();
+                        x[(dof, k)] - modal
+                    })
+                    .collect();
+                cache.insert(key(row), Arc::new(residual));
+            }
+        }
+        rows.iter()
+            .map(|&row| cache.get(&key(row)).cloned().unwrap_or_default())
+            .collect()
     }
 
     /// `N Φ` of a row on the band (`row` in band columns).
@@ -234,7 +315,7 @@ struct Bound {
 struct ProbeRow {
     span: usize,
     phi: Vec<f64>,
-    residual: Vec<f64>,
+    residual: Arc<Vec<f64>>,
 }
 
 /// The modal state of every span over one run, and the quasi-static
@@ -329,166 +410,6 @@ impl<'a> ModalDeck<'a> {
         let m = self.basis.modes();
         s * m..(s + 1) * m
     }
-}
-
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
-impl DeckResponse for ModalDeck<'_> {
-    /// `q = Φ^T M u` per span; the residual state starts at rest.
-    fn start(&mut self, u: &[f64], v: &[f64], a: &[f64]) -> Result<(), SolveError> {
-        let ns = self.span.dofs();
-        if u.len() != ns * self.spans || v.len() != u.len() || a.len() != u.len() {
-            return Err(SolveError::ModelContract(
-                "initial bridge state of the wrong size".into(),
-            ));
-        }
-        let shapes = &self.basis.modes.shapes;
-        let mut mx = vec![0.0; ns];
-        for s in 0..self.spans {
-            let range = s * ns..(s + 1) * ns;
-            for (x, out) in [(u, &mut self.q), (v, &mut self.qd), (a, &mut self.qdd)] {
-                mx.fill(0.0);
-                symmetric_spmv_add(self.span.mass(), &x[range.clone()], 1.0, &mut mx);
-                let m = shapes.ncols();
-                for i in 0..m {
-                    out[s * m + i] = (0..ns).map(|r| shapes[(r, i)] * mx[r]).sum();
-                }
-            }
-        }
-        Ok(())
-    }
-
-    fn bind_probes(&mut self, probes: &[BoundRow<'_>]) -> Result<(), SolveError> {
-        let shapes = &self.basis.modes.shapes;
-        let m = self.basis.modes();
-        let ns = self.span.dofs();
-        self.probes.clear();
-        for &(span, row) in probes {
-            let phi: Vec<f64> = (0..m)
-                .map(|i| row.iter().map(|&(d, v)| v * shapes[(d, i)]).sum())
-                .collect();
-            let residual = match &self.basis.stiffness {
-                Some(factor) => {
-                    // r_p = (K^-1 N_p^T)_band - Φ_band Ω^-2 (N_p Φ)^T.
-                    let mut x = vec![0.0; ns];
-                    for &(d, v) in row {
-                        x[d] += v;
-                    }
-                    factor.solve_in_place(&mut x);
-                    let w = self.basis.omegas();
-                    self.basis
-                        .band
-                        .dofs
-                        .iter()
-                        .enumerate()
-                        .map(|(b, &dof)| {
-                            let modal: f64 = (0..m)
-                                .map(|i| self.basis.phi_band[b * m + i] * phi[i] / (w[i] * w[i]))
-                                .sum();
-                            x[dof] - modal
-                        })
-                        .collect()
-                }
-                None => Vec::new(),
-            };
-            self.probes.push(ProbeRow {
-                span,
-                phi,
-                residual,
-            });
-        }
-        Ok(())
-    }
-
-    fn predict(&mut self, at_rest: &[bool]) {
-        let nm = self.nm;
-        for (s, &resting) in at_rest.iter().enumerate() {
-            if resting {
-                continue;
-            }
-            for (i, k) in self.modes(s).enumerate() {
-                let (u, v, a) = (self.q[k], self.qd[k], self.qdd[k]);
-                self.hist_p[k] = nm.inertia_history(u, v, a);
-                self.hist_q[k] = nm.damping_history(u, v, a);
-                self.q0[k] = self.h[i] * (self.hist_p[k] + self.c[i] * self.hist_q[k]);
-            }
-        }
-    }
-
-    /// Also computes `N_i R N_j^T` between the contacts on one span.
-    fn bind(&mut self, contacts: &[BoundRow<'_>]) -> Result<(), SolveError> {
-        if self.bound.len() < contacts.len() {
-            self.bound.resize_with(contacts.len(), Bound::default);
-        }
-        for (b, &(span, row)) in self.bound.iter_mut().zip(contacts) {
-            b.span = span;
-            self.basis.band.map_row(row, &mut b.row)?;
-            self.basis.project_band(&b.row, &mut b.phi);
-        }
-        let n = contacts.len();
-        self.n_bound = n;
-        self.net.clear();
-        self.net.resize(n, 0.0);
-        self.y_r.clear();
-        self.y_r.resize(n, 0.0);
-        self.a_r.clear();
-        self.a_r.resize(n, 0.0);
-        self.convective.clear();
-        for b in &mut self.bound[..n] {
-            b.curvature.clear();
-        }
-        self.residual_c.clear();
-        if let Some(r) = &self.basis.residual {
-            let nb = self.basis.band.len();
-            self.z.clear();
-            self.z.resize(n * nb, 0.0);
-            for (b, z) in self.bound[..n].iter().zip(self.z.chunks_exact_mut(nb)) {
-                // R is symmetric: column c is row c.
-                for &(c, v) in &b.row {
-                    for (o, rv) in z.iter_mut().zip(&r[c * nb..(c + 1) * nb]) {
-                        *o += v * rv;
-                    }
-                }
-            }
-            self.residual_c.resize(n * n, 0.0);
-            for i in 0..n {
-                for j in 0..=i {
-                    let (bi, bj) = (&self.bound[i], &self.bound[j]);
-                    if bi.span == bj.span {
-                        let value = dot_row(&bj.row, &self.z[i * nb..(i + 1) * nb]);
-                        self.residual_c[i * n + j] = value;
-                        self.residual_c[j * n + i] = value;
-                    }
-                }
-            }
-        }
-        Ok(())
-    }
-
-    /// The modes' histories and load-free deflection: the residual has no
-    /// history (it is quasi-static).
-    fn history(&self, i: usize) -> [f64; 3] {
-        let b = &self.bound[i];
-        let modes = self.modes(b.span);
-        [
-            dot(&b.phi, &self.hist_p[modes.clone()]),
-            dot(&b.phi, &self.hist_q[modes.clone()]),
-            dot(&b.phi, &self.q0[modes]),
-        ]
-    }
-
-    /// The modes kept: `N_i Φ diag(h) Φ^T N_j^T`.
-    fn flexibility(&self, i: usize, j: usize) -> f64 {
-        let (bi, bj) = (&self.bound[i], &self.bound[j]);
-        bi.phi
-            .iter()
-            .zip(&bj.phi)
-            .zip(&self.h)
-            .map(|((p, q), h)| p * h * q)
-            .sum()
-    }
 
     /// `curvature` of every contact, a second difference of its rows one
     /// step's travel apart (central, else forward, else backward: the rows
@@ -496,7 +417,7 @@ impl DeckResponse for ModalDeck<'_> {
     /// not smooth where its node set changes; none at all leaves the
     /// contact without convective acceleration), and
     /// `S = N_i R curvature_j^T`.
-    fn locate(&mut self, positions: &[[f64; 2]], speed: f64) -> Result<(), SolveError> {
+    fn locate(&mut self, contacts: &[BoundContact<'_>], speed: f64) -> Result<(), SolveError> {
         if self.basis.residual.is_none() {
             return Ok(());
         }
@@ -505,7 +426,7 @@ impl DeckResponse for ModalDeck<'_> {
         let length = self.span.length();
         let step = speed * self.nm.dt;
         let scale = speed * speed / (step * step);
-        for (i, &[x, y]) in positions.iter().enumerate().take(n) {
+        for (i, &[x, y]) in contacts.iter().map(|c| &c.position).enumerate().take(n) {
             let mut curvature = std::mem::take(&mut self.bound[i].curvature);
             curvature.clear();
             // Rows at x + k step, k = -2..=2, on the same support as the row at
@@ -568,20 +489,173 @@ impl DeckResponse for ModalDeck<'_> {
         }
         Ok(())
     }
+}
 
-    fn residual_acceleration(&self, i: usize, j: usize) -> f64 {
-        if self.convective.is_empty() {
-            0.0
-        } else {
-            self.convective[i * self.n_bound + j]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+impl DeckResponse for ModalDeck<'_> {
+    /// `q = Φ^T M u` per span; the residual state starts at rest.
+    fn start(&mut self, u: &[f64], v: &[f64], a: &[f64]) -> Result<(), SolveError> {
+        let ns = self.span.dofs();
+        if u.len() != ns * self.spans || v.len() != u.len() || a.len() != u.len() {
+            return Err(SolveError::ModelContract(
+                "initial bridge state of the wrong size".into(),
+            ));
+        }
+        self.q.fill(0.0);
+        self.qd.fill(0.0);
+        self.qdd.fill(0.0);
+        if [u, v, a].iter().all(|x| x.iter().all(|&x| x == 0.0)) {
+            // A deck at rest (every run starts so): q = 0 without the products.
+            return Ok(());
+        }
+        let shapes = &self.basis.modes.shapes;
+        let mut mx = vec![0.0; ns];
+        for s in 0..self.spans {
+            let range = s * ns..(s + 1) * ns;
+            for (x, out) in [(u, &mut self.q), (v, &mut self.qd), (a, &mut self.qdd)] {
+                mx.fill(0.0);
+                symmetric_spmv_add(self.span.mass(), &x[range.clone()], 1.0, &mut mx);
+                let m = shapes.ncols();
+                for i in 0..m {
+                    out[s * m + i] = (0..ns).map(|r| shapes[(r, i)] * mx[r]).sum();
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn bind_probes(&mut self, probes: &[BoundRow<'_>]) -> Result<(), SolveError> {
+        let shapes = &self.basis.modes.shapes;
+        let m = self.basis.modes();
+        let rows: Vec<&InterpolationRow> = probes.iter().map(|&(_, row)| row).collect();
+        let residuals = self.basis.probe_residuals(&rows);
+        self.probes.clear();
+        for (k, &(span, row)) in probes.iter().enumerate() {
+            let phi: Vec<f64> = (0..m)
+                .map(|i| row.iter().map(|&(d, v)| v * shapes[(d, i)]).sum())
+                .collect();
+            self.probes.push(ProbeRow {
+                span,
+                phi,
+                residual: residuals.get(k).cloned().unwrap_or_default(),
+            });
+        }
+        Ok(())
+    }
+
+    fn predict(&mut self, at_rest: &[bool]) {
+        let nm = self.nm;
+        for (s, &resting) in at_rest.iter().enumerate() {
+            if resting {
+                continue;
+            }
+            for (i, k) in self.modes(s).enumerate() {
+                let (u, v, a) = (self.q[k], self.qd[k], self.qdd[k]);
+                self.hist_p[k] = nm.inertia_history(u, v, a);
+                self.hist_q[k] = nm.damping_history(u, v, a);
+                self.q0[k] = self.h[i] * (self.hist_p[k] + self.c[i] * self.hist_q[k]);
+            }
         }
     }
 
-    fn residual_flexibility(&self, i: usize, j: usize) -> f64 {
-        if self.residual_c.is_empty() {
-            0.0
-        } else {
-            self.residual_c[i * self.n_bound + j]
+    /// Also computes `N_i R N_j^T` between the contacts on one span and
+    /// their convective accelerations ([`Self::locate`]).
+    fn bind(&mut self, contacts: &[BoundContact<'_>], speed: f64) -> Result<(), SolveError> {
+        if self.bound.len() < contacts.len() {
+            self.bound.resize_with(contacts.len(), Bound::default);
+        }
+        for (b, c) in self.bound.iter_mut().zip(contacts) {
+            b.span = c.span;
+            self.basis.band.map_row(c.row, &mut b.row)?;
+            self.basis.project_band(&b.row, &mut b.phi);
+        }
+        let n = contacts.len();
+        self.n_bound = n;
+        self.net.clear();
+        self.net.resize(n, 0.0);
+        self.y_r.clear();
+        self.y_r.resize(n, 0.0);
+        self.a_r.clear();
+        self.a_r.resize(n, 0.0);
+        self.convective.clear();
+        for b in &mut self.bound[..n] {
+            b.curvature.clear();
+        }
+        self.residual_c.clear();
+        if let Some(r) = &self.basis.residual {
+            let nb = self.basis.band.len();
+            self.z.clear();
+            self.z.resize(n * nb, 0.0);
+            for (b, z) in self.bound[..n].iter().zip(self.z.chunks_exact_mut(nb)) {
+                // R is symmetric: column c is row c.
+                for &(c, v) in &b.row {
+                    for (o, rv) in z.iter_mut().zip(&r[c * nb..(c + 1) * nb]) {
+                        *o += v * rv;
+                    }
+                }
+            }
+            self.residual_c.resize(n * n, 0.0);
+            for i in 0..n {
+                for j in 0..=i {
+                    let (bi, bj) = (&self.bound[i], &self.bound[j]);
+                    if bi.span == bj.span {
+                        let value = dot_row(&bj.row, &self.z[i * nb..(i + 1) * nb]);
+                        self.residual_c[i * n + j] = value;
+                        self.residual_c[j * n + i] = value;
+                    }
+                }
+            }
+        }
+        self.locate(contacts, speed)
+    }
+
+    /// The modes' histories and load-free deflection: the residual has no
+    /// history (it is quasi-static).
+    fn history(&self, i: usize) -> [f64; 3] {
+        let b = &self.bound[i];
+        let modes = self.modes(b.span);
+        [
+            dot(&b.phi, &self.hist_p[modes.clone()]),
+            dot(&b.phi, &self.hist_q[modes.clone()]),
+            dot(&b.phi, &self.q0[modes]),
+        ]
+    }
+
+    /// The modes kept: `N_i Φ diag(h) Φ^T N_j^T`.
+    fn flexibility(&self, i: usize, j: usize) -> f64 {
+        let (bi, bj) = (&self.bound[i], &self.bound[j]);
+        bi.phi
+            .iter()
+            .zip(&bj.phi)
+            .zip(&self.h)
+            .map(|((p, q), h)| p * h * q)
+            .sum()
+    }
+
+    /// The modes' flexibility, the residual `N_i R N_j^T` and its
+    /// convective acceleration (computed by `bind`).
+    fn contact_matrices(&self, spans: &[usize], h: &mut [f64], r: &mut [f64], s: &mut [f64]) {
+        let n = spans.len();
+        for i in 0..n {
+            for j in 0..=i {
+                let value = if spans[i] == spans[j] {
+                    self.flexibility(i, j)
+                } else {
+                    0.0
+                };
+                h[i * n + j] = value;
+                h[j * n + i] = value;
+            }
+        }
+        for (out, table) in [(r, &self.residual_c), (s, &self.convective)] {
+            if table.is_empty() {
+                out.fill(0.0);
+            } else {
+                out.copy_from_slice(&table[..n * n]);
+            }
         }
     }
 
