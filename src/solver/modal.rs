@@ -35,6 +35,8 @@
 //! `O(band x row)` per wheel (`R N^T` of its row) and `O(row)` per pair of
 //! wheels: no sparse solve and no sparse product.
 
+mod rail_table;
+
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 
@@ -47,6 +49,7 @@ use super::linear::{Ordering, SymmetricFactor, symmetric_spmv_add};
 use super::newmark::Newmark;
 use super::output::RayleighCoefficients;
 use crate::model::bridge::{InterpolationRow, SpanModel};
+use rail_table::RailTables;
 
 /// Which modes of a span are kept.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -121,6 +124,9 @@ pub struct ModalBasis {
     /// `r_p` of the probes seen so far, by their deflection row (the same
     /// probes come back run after run); at most [`PROBE_CACHE_ENTRIES`].
     probe_residuals: Mutex<HashMap<ProbeKey, Arc<Vec<f64>>>>,
+    /// The rows along the rail lines (`rail_table.rs`); `None` if they
+    /// could not be tabulated, and the rows are then evaluated exactly.
+    rails: Option<RailTables>,
 }
 
 /// How many probes' residual rows a basis keeps (each `8 x band` bytes).
@@ -185,6 +191,7 @@ impl ModalBasis {
         } else {
             (None, None)
         };
+        let rails = RailTables::new(span, rail_y, &band, &phi_band, nm).ok();
         Ok(Self {
             modes,
             band,
@@ -192,6 +199,7 @@ impl ModalBasis {
             residual,
             stiffness,
             probe_residuals: Mutex::default(),
+            rails,
         })
     }
 
@@ -217,6 +225,7 @@ impl ModalBasis {
         };
         8 * (shapes + self.phi_band.len() + residual + factor + self.modes.omegas.len() + probes)
             + self.band.bytes()
+            + self.rails.as_ref().map_or(0, RailTables::bytes)
     }
 
     fn modes(&self) -> usize {
@@ -305,10 +314,11 @@ struct Bound {
     span: usize,
     row: Vec<(usize, f64)>,
     phi: Vec<f64>,
-    /// `v² ∂²N/∂x²` in band columns (a central difference over one step's
-    /// travel): with `R`, the convective acceleration of the residual bowl
-    /// this contact's load carries along.
-    curvature: Vec<(usize, f64)>,
+    /// `v² ∂²N/∂x²` on the row's columns, in its order (a second difference
+    /// over one step's travel; empty where there is none): with `R`, the
+    /// convective acceleration of the residual bowl this contact's load
+    /// carries along.
+    curvature: Vec<f64>,
 }
 
 /// A probe: `N_p Φ` and, with the residual, `r_p` with `N_p R_full g = r_p . g`.
@@ -339,9 +349,6 @@ pub struct ModalDeck<'a> {
     q_new: Vec<f64>,
     bound: Vec<Bound>,
     n_bound: usize,
-    /// `R N_i^T` on the band of every bound contact, `n_bound x band`
-    /// (empty without the residual).
-    z: Vec<f64>,
     /// `N_i R N_j^T` between the bound contacts on one span, `n_bound²`
     /// row-major (empty without the residual).
     residual_c: Vec<f64>,
@@ -354,8 +361,12 @@ pub struct ModalDeck<'a> {
     convective: Vec<f64>,
     /// The residual's convective acceleration under each bound contact.
     a_r: Vec<f64>,
-    /// A deflection row at a shifted position.
-    shifted: crate::model::bridge::InterpolationRow,
+    /// Scratch: exact rows, Chebyshev values, a partial product.
+    rows: [Vec<(usize, f64)>; 5],
+    exact: InterpolationRow,
+    t: Vec<f64>,
+    t2: Vec<f64>,
+    acc: Vec<f64>,
     probes: Vec<ProbeRow>,
 }
 
@@ -395,13 +406,16 @@ impl<'a> ModalDeck<'a> {
             q_new: vec![0.0; sm],
             bound: Vec::new(),
             n_bound: 0,
-            z: Vec::new(),
             residual_c: Vec::new(),
             net: Vec::new(),
             y_r: Vec::new(),
             convective: Vec::new(),
             a_r: Vec::new(),
-            shifted: Default::default(),
+            rows: Default::default(),
+            exact: InterpolationRow::new(),
+            t: Vec::new(),
+            t2: Vec::new(),
+            acc: Vec::new(),
             probes: Vec::new(),
         }
     }
@@ -411,85 +425,143 @@ impl<'a> ModalDeck<'a> {
         s * m..(s + 1) * m
     }
 
-    /// `curvature` of every contact, a second difference of its rows one
+    /// Binds contact `i` at `[x, y]` from the basis's rail tables: its row,
+    /// `N Φ` and curvature (the same second difference as
+    /// [`Self::bind_exact`]); false where the table leaves `x` or a
+    /// stencil point to exact evaluation.
+    fn bind_tabulated(&mut self, i: usize, [x, y]: [f64; 2], step: f64, scale: f64) -> bool {
+        let Some(line) = self.basis.rails.as_ref().and_then(|t| t.line(y)) else {
+            return false;
+        };
+        let Some(at) = line.locate(x) else {
+            return false;
+        };
+        let length = self.span.length();
+        // Stencil points x + k step, k = -2..=2, usable if on the span and on
+        // the support of x.
+        let mut points = [None; 5];
+        for (k, point) in points.iter_mut().enumerate() {
+            let shifted = x + (k as f64 - 2.0) * step;
+            if k == 2 {
+                *point = Some(Some(at));
+            } else if (0.0..=length).contains(&shifted) {
+                match line.locate(shifted) {
+                    Some(p) => *point = Some(line.same_support(p, at).then_some(p)),
+                    None if self.basis.residual.is_some() => return false,
+                    None => {}
+                }
+            } else {
+                *point = Some(None);
+            }
+        }
+        let b = &mut self.bound[i];
+        line.basis(at, &mut self.t);
+        line.row(at, &self.t, &mut b.row);
+        line.phi(at, &self.t, &mut b.phi);
+        b.curvature.clear();
+        if self.basis.residual.is_none() {
+            return true;
+        }
+        for stencil in STENCILS {
+            let found: Option<Vec<_>> = stencil.iter().map(|&k| points[k].flatten()).collect();
+            let Some(found) = found else { continue };
+            if found.iter().all(|&p| line.same_piece(p, at)) {
+                // One interpolant: the difference of its Chebyshev values.
+                self.t2.clear();
+                self.t2.resize(self.t.len(), 0.0);
+                for (&p, w) in found.iter().zip(SECOND_DIFFERENCE) {
+                    line.basis(p, &mut self.t);
+                    for (o, v) in self.t2.iter_mut().zip(&self.t) {
+                        *o += scale * w * v;
+                    }
+                }
+                line.row(at, &self.t2, &mut self.rows[0]);
+                b.curvature.extend(self.rows[0].iter().map(|&(_, v)| v));
+            } else {
+                b.curvature.resize(b.row.len(), 0.0);
+                for (&p, w) in found.iter().zip(SECOND_DIFFERENCE) {
+                    line.basis(p, &mut self.t);
+                    line.row(p, &self.t, &mut self.rows[0]);
+                    for (o, &(_, v)) in b.curvature.iter_mut().zip(&self.rows[0]) {
+                        *o += scale * w * v;
+                    }
+                }
+            }
+            break;
+        }
+        true
+    }
+
+    /// Binds contact `i` at `[x, y]` from exact rows (`row`, or evaluated
+    /// here if empty): its curvature is a second difference of its rows one
     /// step's travel apart (central, else forward, else backward: the rows
     /// must share the support of the row at `x`, since an interpolation is
     /// not smooth where its node set changes; none at all leaves the
-    /// contact without convective acceleration), and
-    /// `S = N_i R curvature_j^T`.
-    fn locate(&mut self, contacts: &[BoundContact<'_>], speed: f64) -> Result<(), SolveError> {
+    /// contact without convective acceleration).
+    fn bind_exact(
+        &mut self,
+        i: usize,
+        [x, y]: [f64; 2],
+        row: &InterpolationRow,
+        step: f64,
+        scale: f64,
+    ) -> Result<(), SolveError> {
+        let band = &self.basis.band;
+        let b = &mut self.bound[i];
+        if row.is_empty() {
+            self.span.deflection_row(x, y, &mut self.exact)?;
+            band.map_row(&self.exact, &mut b.row)?;
+        } else {
+            band.map_row(row, &mut b.row)?;
+        }
+        self.basis.project_band(&b.row, &mut b.phi);
+        b.curvature.clear();
         if self.basis.residual.is_none() {
             return Ok(());
         }
-        let n = self.n_bound;
-        let nb = self.basis.band.len();
         let length = self.span.length();
-        let step = speed * self.nm.dt;
-        let scale = speed * speed / (step * step);
-        for (i, &[x, y]) in contacts.iter().map(|c| &c.position).enumerate().take(n) {
-            let mut curvature = std::mem::take(&mut self.bound[i].curvature);
-            curvature.clear();
-            // Rows at x + k step, k = -2..=2, on the same support as the row at
-            // x (an interpolation whose node set changes is not smooth there).
-            let mut rows: [Option<Vec<(usize, f64)>>; 5] = Default::default();
-            rows[2] = Some(self.bound[i].row.clone());
-            let mut row_at =
-                |k: usize, rows: &mut [Option<Vec<(usize, f64)>>; 5]| -> Result<bool, SolveError> {
-                    if rows[k].is_none() {
-                        let at = x + (k as f64 - 2.0) * step;
-                        if !(0.0..=length).contains(&at) {
-                            return Ok(false);
-                        }
-                        self.span.deflection_row(at, y, &mut self.shifted)?;
-                        let mut row = Vec::new();
-                        self.basis.band.map_row(&self.shifted, &mut row)?;
-                        rows[k] = Some(row);
-                    }
-                    let same = |a: &[(usize, f64)], b: &[(usize, f64)]| {
-                        a.len() == b.len() && a.iter().zip(b).all(|(p, q)| p.0 == q.0)
-                    };
-                    Ok(same(
-                        rows[k].as_deref().unwrap_or(&[]),
-                        rows[2].as_deref().unwrap_or(&[]),
-                    ))
-                };
-            // Central, forward or backward second difference.
-            for stencil in [[1, 2, 3], [2, 3, 4], [0, 1, 2]] {
-                let mut usable = true;
-                for &k in &stencil {
-                    usable = usable && row_at(k, &mut rows)?;
-                }
-                if usable {
-                    for (&k, w) in stencil.iter().zip([1.0, -2.0, 1.0]) {
-                        let row = rows[k].as_ref().expect("fetched");
-                        curvature.extend(row.iter().map(|&(c, v)| (c, scale * w * v)));
-                    }
-                    curvature.sort_unstable_by_key(|&(c, _)| c);
-                    curvature.dedup_by(|next, kept| {
-                        let same = next.0 == kept.0;
-                        if same {
-                            kept.1 += next.1;
-                        }
-                        same
-                    });
+        self.rows[2].clone_from(&b.row);
+        let same = |a: &[(usize, f64)], b: &[(usize, f64)]| {
+            a.len() == b.len() && a.iter().zip(b).all(|(p, q)| p.0 == q.0)
+        };
+        let mut usable = [None; 5];
+        usable[2] = Some(true);
+        for stencil in STENCILS {
+            let mut ok = true;
+            for &k in &stencil {
+                if !ok {
                     break;
                 }
-            }
-            self.bound[i].curvature = curvature;
-        }
-        self.convective.resize(n * n, 0.0);
-        for i in 0..n {
-            for j in 0..n {
-                let (bi, bj) = (&self.bound[i], &self.bound[j]);
-                if bi.span == bj.span {
-                    self.convective[i * n + j] =
-                        dot_row(&bj.curvature, &self.z[i * nb..(i + 1) * nb]);
+                if usable[k].is_none() {
+                    let at = x + (k as f64 - 2.0) * step;
+                    usable[k] = Some(if (0.0..=length).contains(&at) {
+                        self.span.deflection_row(at, y, &mut self.exact)?;
+                        band.map_row(&self.exact, &mut self.rows[k])?;
+                        same(&self.rows[k], &self.rows[2])
+                    } else {
+                        false
+                    });
                 }
+                ok = usable[k] == Some(true);
+            }
+            if ok {
+                b.curvature.resize(b.row.len(), 0.0);
+                for (&k, w) in stencil.iter().zip(SECOND_DIFFERENCE) {
+                    for (o, &(_, v)) in b.curvature.iter_mut().zip(&self.rows[k]) {
+                        *o += scale * w * v;
+                    }
+                }
+                break;
             }
         }
         Ok(())
     }
 }
+
+/// Central, forward and backward second differences: indices of `x + k
+/// step` for `k = -2..=2`.
+const STENCILS: [[usize; 3]; 3] = [[1, 2, 3], [2, 3, 4], [0, 1, 2]];
+const SECOND_DIFFERENCE: [f64; 3] = [1.0, -2.0, 1.0];
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
@@ -561,55 +633,63 @@ impl DeckResponse for ModalDeck<'_> {
         }
     }
 
-    /// Also computes `N_i R N_j^T` between the contacts on one span and
-    /// their convective accelerations ([`Self::locate`]).
+    /// With rail tables, the rows are looked up there.
+    fn needs_rows(&self) -> bool {
+        self.basis.rails.is_none()
+    }
+
+    /// Binds each contact (from the rail tables, else exactly), then computes
+    /// `N_i R N_j^T` and `N_i R curvature_j^T` between the contacts on one span.
     fn bind(&mut self, contacts: &[BoundContact<'_>], speed: f64) -> Result<(), SolveError> {
-        if self.bound.len() < contacts.len() {
-            self.bound.resize_with(contacts.len(), Bound::default);
-        }
-        for (b, c) in self.bound.iter_mut().zip(contacts) {
-            b.span = c.span;
-            self.basis.band.map_row(c.row, &mut b.row)?;
-            self.basis.project_band(&b.row, &mut b.phi);
-        }
         let n = contacts.len();
+        if self.bound.len() < n {
+            self.bound.resize_with(n, Bound::default);
+        }
+        let step = speed * self.nm.dt;
+        let scale = speed * speed / (step * step);
+        for (i, c) in contacts.iter().enumerate() {
+            self.bound[i].span = c.span;
+            if !self.bind_tabulated(i, c.position, step, scale) {
+                self.bind_exact(i, c.position, c.row, step, scale)?;
+            }
+        }
         self.n_bound = n;
-        self.net.clear();
-        self.net.resize(n, 0.0);
-        self.y_r.clear();
-        self.y_r.resize(n, 0.0);
-        self.a_r.clear();
-        self.a_r.resize(n, 0.0);
-        self.convective.clear();
-        for b in &mut self.bound[..n] {
-            b.curvature.clear();
+        for v in [&mut self.net, &mut self.y_r, &mut self.a_r] {
+            v.clear();
+            v.resize(n, 0.0);
         }
         self.residual_c.clear();
-        if let Some(r) = &self.basis.residual {
-            let nb = self.basis.band.len();
-            self.z.clear();
-            self.z.resize(n * nb, 0.0);
-            for (b, z) in self.bound[..n].iter().zip(self.z.chunks_exact_mut(nb)) {
-                // R is symmetric: column c is row c.
-                for &(c, v) in &b.row {
-                    for (o, rv) in z.iter_mut().zip(&r[c * nb..(c + 1) * nb]) {
-                        *o += v * rv;
+        self.convective.clear();
+        let Some(r) = &self.basis.residual else {
+            return Ok(());
+        };
+        let nb = self.basis.band.len();
+        self.residual_c.resize(n * n, 0.0);
+        self.convective.resize(n * n, 0.0);
+        for i in 0..n {
+            for j in 0..n {
+                let (bi, bj) = (&self.bound[i], &self.bound[j]);
+                if bi.span != bj.span {
+                    continue;
+                }
+                // acc = N_i R on the columns of j (R is symmetric).
+                self.acc.clear();
+                self.acc.resize(bj.row.len(), 0.0);
+                for &(a, va) in &bi.row {
+                    let r_a = &r[a * nb..(a + 1) * nb];
+                    for (o, &(col, _)) in self.acc.iter_mut().zip(&bj.row) {
+                        *o += va * r_a[col];
                     }
                 }
-            }
-            self.residual_c.resize(n * n, 0.0);
-            for i in 0..n {
-                for j in 0..=i {
-                    let (bi, bj) = (&self.bound[i], &self.bound[j]);
-                    if bi.span == bj.span {
-                        let value = dot_row(&bj.row, &self.z[i * nb..(i + 1) * nb]);
-                        self.residual_c[i * n + j] = value;
-                        self.residual_c[j * n + i] = value;
-                    }
+                if j <= i {
+                    let value: f64 = self.acc.iter().zip(&bj.row).map(|(a, b)| a * b.1).sum();
+                    self.residual_c[i * n + j] = value;
+                    self.residual_c[j * n + i] = value;
                 }
+                self.convective[i * n + j] = dot(&self.acc, &bj.curvature);
             }
         }
-        self.locate(contacts, speed)
+        Ok(())
     }
 
     /// The modes' histories and load-free deflection: the residual has no
@@ -722,7 +802,8 @@ impl DeckResponse for ModalDeck<'_> {
     }
 
     /// The displacement adds the residual `r_p . N^T net` of the loads on
-    /// the probe's span; the acceleration is that of the modes kept.
+    /// the probe's span; the acceleration that of the modes kept and the
+    /// residual's convective acceleration.
     fn probe(&self, k: usize) -> [f64; 2] {
         let p = &self.probes[k];
         let modes = self.modes(p.span);
@@ -731,7 +812,12 @@ impl DeckResponse for ModalDeck<'_> {
             for (b, &f) in self.bound[..self.n_bound].iter().zip(&self.net) {
                 if b.span == p.span {
                     residual += f * dot_row(&b.row, &p.residual);
-                    convective += f * dot_row(&b.curvature, &p.residual);
+                    convective += f * b
+                        .curvature
+                        .iter()
+                        .zip(&b.row)
+                        .map(|(c, &(col, _))| c * p.residual[col])
+                        .sum::<f64>();
                 }
             }
         }
@@ -741,8 +827,8 @@ impl DeckResponse for ModalDeck<'_> {
         ]
     }
 
-    /// `Φ q` plus the residual displacement of the last loads on the band
-    /// DOFs (it has no velocity).
+    /// `Φ q` plus the residual displacement `R N^T net` of the last loads on
+    /// the band DOFs (it has no velocity).
     fn final_state(&self) -> (Vec<f64>, Vec<f64>) {
         let ns = self.span.dofs();
         let shapes = &self.basis.modes.shapes;
@@ -757,17 +843,14 @@ impl DeckResponse for ModalDeck<'_> {
                 }
             }
         }
-        if self.basis.has_residual() {
+        if let Some(r) = &self.basis.residual {
             let nb = self.basis.band.len();
-            for (i, (b, &f)) in self.bound[..self.n_bound].iter().zip(&self.net).enumerate() {
-                for (&dof, z) in self
-                    .basis
-                    .band
-                    .dofs
-                    .iter()
-                    .zip(&self.z[i * nb..(i + 1) * nb])
-                {
-                    u[b.span * ns + dof] += z * f;
+            for (b, &f) in self.bound[..self.n_bound].iter().zip(&self.net) {
+                // R is symmetric: column c is row c.
+                for &(c, value) in &b.row {
+                    for (&dof, rv) in self.basis.band.dofs.iter().zip(&r[c * nb..(c + 1) * nb]) {
+                        u[b.span * ns + dof] += rv * value * f;
+                    }
                 }
             }
         }

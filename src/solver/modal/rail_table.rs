@@ -1,0 +1,512 @@
+//! Deflection rows along a rail line, tabulated once per deck.
+//!
+//! Contact points move along fixed lines `y = rail_y`, so the row `N(x)` of
+//! a wheel (and everything linear in it, such as `N Φ`) is a function of `x`
+//! alone. It is smooth between the positions where the interpolation's
+//! support changes (a new node set: RPIM is discontinuous there, a beam
+//! element boundary is not smooth), so the table is piecewise: each piece is
+//! a maximal interval with one support (found from the rows' DOF lists,
+//! boundaries bisected to [`BOUNDARY_WIDTH`] of the span), holding the
+//! Chebyshev interpolant of the row on that interval. A piece is accepted
+//! only if the interpolant matches the exact row at interleaved check
+//! points to [`TOLERANCE`] of the largest row value; otherwise it is refit
+//! at a higher degree, then split. Whatever stays uncovered (the bisected
+//! boundaries themselves) is left to the exact evaluation by the caller.
+//!
+//! The error bound is checked against `SpanModel::deflection_row` when the
+//! table is built, and tested at random points (`rail_rows_match_the_exact_rows`).
+
+use crate::model::bridge::{InterpolationRow, SpanModel};
+use crate::solver::SolveError;
+use crate::solver::deck::Band;
+
+/// Largest accepted difference between a tabulated and an exact row entry,
+/// relative to the largest row entry on the line.
+pub const TOLERANCE: f64 = 1e-10;
+
+/// Width of the interval left to exact evaluation around each change of
+/// support, relative to the span length.
+const BOUNDARY_WIDTH: f64 = 1e-9;
+
+/// Points of the first scan for changes of support.
+const SCAN_POINTS: usize = 1024;
+
+/// Chebyshev degrees tried before a piece is split.
+const DEGREES: [usize; 2] = [15, 31];
+
+/// Pieces narrower than this (relative to the span) that still fail the
+/// check are left to exact evaluation.
+const MIN_PIECE: f64 = 1e-6;
+
+/// One interval of one support.
+#[derive(Debug, Clone)]
+struct Piece {
+    a: f64,
+    b: f64,
+    /// Index of the piece's DOF list among the line's distinct ones.
+    pattern: usize,
+    /// Band columns of the row, in the row's order.
+    columns: Vec<usize>,
+    /// Chebyshev coefficients, `coefficients[k * columns + c]`.
+    coefficients: Vec<f64>,
+    /// Those of `N Φ`, `phi[k * modes + i]`.
+    phi: Vec<f64>,
+}
+
+impl Piece {
+    fn degree(&self) -> usize {
+        self.coefficients.len() / self.columns.len().max(1) - 1
+    }
+
+    /// The local coordinate of `x` in `[-1, 1]`.
+    fn local(&self, x: f64) -> f64 {
+        (2.0 * x - self.a - self.b) / (self.b - self.a)
+    }
+}
+
+/// `T_0(s) .. T_degree(s)` into `out`.
+fn chebyshev(s: f64, degree: usize, out: &mut Vec<f64>) {
+    out.clear();
+    out.push(1.0);
+    if degree >= 1 {
+        out.push(s);
+    }
+    for k in 2..=degree {
+        let next = 2.0 * s * out[k - 1] - out[k - 2];
+        out.push(next);
+    }
+}
+
+/// The rows along one rail line.
+#[derive(Debug, Clone)]
+pub struct RailLine {
+    y: f64,
+    length: f64,
+    pieces: Vec<Piece>,
+    modes: usize,
+}
+
+/// A point of a rail line located in its table.
+#[derive(Debug, Clone, Copy)]
+pub struct Located {
+    piece: usize,
+    s: f64,
+}
+
+impl RailLine {
+    /// Tabulates the rows of `span` along `y` in `band` columns, with `N Φ`
+    /// from `phi_band` (`band x modes`, row-major).
+    pub fn new(
+        span: &dyn SpanModel,
+        y: f64,
+        band: &Band,
+        phi_band: &[f64],
+        modes: usize,
+    ) -> Result<Self, SolveError> {
+        let length = span.length();
+        let mut builder = Builder {
+            span,
+            y,
+            band,
+            row: InterpolationRow::new(),
+            patterns: Vec::new(),
+            scale: 0.0,
+        };
+        // Scan for changes of the DOF list, then bisect each.
+        let xs: Vec<f64> = (0..=SCAN_POINTS)
+            .map(|k| length * k as f64 / SCAN_POINTS as f64)
+            .collect();
+        let mut scanned = Vec::with_capacity(xs.len());
+        for &x in &xs {
+            scanned.push(builder.pattern_at(x)?);
+        }
+        let eps = BOUNDARY_WIDTH * length;
+        // Intervals [start, end] of one pattern.
+        let mut intervals: Vec<(f64, f64)> = Vec::new();
+        let mut start = 0.0;
+        for k in 0..SCAN_POINTS {
+            if scanned[k] != scanned[k + 1] {
+                let (mut lo, mut hi) = (xs[k], xs[k + 1]);
+                let pattern = scanned[k];
+                while hi - lo > eps {
+                    let mid = 0.5 * (lo + hi);
+                    if builder.pattern_at(mid)? == pattern {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                if lo > start {
+                    intervals.push((start, lo));
+                }
+                start = hi;
+            }
+        }
+        intervals.push((start, length));
+        let mut pieces = Vec::new();
+        for (a, b) in intervals {
+            builder.fit(a, b, length, &mut pieces)?;
+        }
+        // The check ran against the scale of the rows seen.
+        let tolerance = TOLERANCE * builder.scale;
+        pieces.retain(|p: &Fitted| p.error <= tolerance);
+        let pieces = pieces
+            .into_iter()
+            .map(|f| {
+                let mut piece = f.piece;
+                let n = piece.degree() + 1;
+                let cols = piece.columns.len();
+                piece.phi = vec![0.0; n * modes];
+                for k in 0..n {
+                    for (c, &col) in piece.columns.iter().enumerate() {
+                        let v = piece.coefficients[k * cols + c];
+                        for (o, p) in piece.phi[k * modes..(k + 1) * modes]
+                            .iter_mut()
+                            .zip(&phi_band[col * modes..(col + 1) * modes])
+                        {
+                            *o += v * p;
+                        }
+                    }
+                }
+                piece
+            })
+            .collect();
+        Ok(Self {
+            y,
+            length,
+            pieces,
+            modes,
+        })
+    }
+
+    /// Where `x` is in the table: `None` outside the span or on a support
+    /// boundary (exact evaluation there).
+    pub fn locate(&self, x: f64) -> Option<Located> {
+        if !(0.0..=self.length).contains(&x) {
+            return None;
+        }
+        let k = self.pieces.partition_point(|p| p.b < x);
+        let p = self.pieces.get(k)?;
+        (p.a <= x).then(|| Located {
+            piece: k,
+            s: p.local(x),
+        })
+    }
+
+    /// Whether two located points share one support (the same DOF list).
+    pub fn same_support(&self, a: Located, b: Located) -> bool {
+        self.pieces[a.piece].pattern == self.pieces[b.piece].pattern
+    }
+
+    /// Whether two located points are on one piece (one interpolant).
+    pub fn same_piece(&self, a: Located, b: Located) -> bool {
+        a.piece == b.piece
+    }
+
+    /// The Chebyshev values of a located point.
+    pub fn basis(&self, at: Located, out: &mut Vec<f64>) {
+        chebyshev(at.s, self.pieces[at.piece].degree(), out);
+    }
+
+    /// The row in band columns for Chebyshev weights `t` on `at`'s piece
+    /// (a point's [`Self::basis`], or a combination of several on that piece).
+    pub fn row(&self, at: Located, t: &[f64], out: &mut Vec<(usize, f64)>) {
+        let p = &self.pieces[at.piece];
+        let cols = p.columns.len();
+        out.clear();
+        out.extend(p.columns.iter().map(|&c| (c, 0.0)));
+        for (k, &w) in t.iter().enumerate() {
+            for (o, v) in out
+                .iter_mut()
+                .zip(&p.coefficients[k * cols..(k + 1) * cols])
+            {
+                o.1 += w * v;
+            }
+        }
+    }
+
+    /// `N Φ` for Chebyshev weights `t` on `at`'s piece.
+    pub fn phi(&self, at: Located, t: &[f64], out: &mut Vec<f64>) {
+        let p = &self.pieces[at.piece];
+        let m = self.modes;
+        out.clear();
+        out.resize(m, 0.0);
+        for (k, &w) in t.iter().enumerate() {
+            for (o, v) in out.iter_mut().zip(&p.phi[k * m..(k + 1) * m]) {
+                *o += w * v;
+            }
+        }
+    }
+
+    /// Memory held, bytes.
+    pub fn bytes(&self) -> usize {
+        self.pieces
+            .iter()
+            .map(|p| 8 * (p.columns.len() + p.coefficients.len() + p.phi.len()) + 40)
+            .sum()
+    }
+}
+
+/// A fitted piece and its largest error at the check points.
+struct Fitted {
+    piece: Piece,
+    error: f64,
+}
+
+struct Builder<'a> {
+    span: &'a dyn SpanModel,
+    y: f64,
+    band: &'a Band,
+    row: InterpolationRow,
+    /// The distinct DOF lists seen.
+    patterns: Vec<Vec<usize>>,
+    /// The largest row entry seen.
+    scale: f64,
+}
+
+impl Builder<'_> {
+    /// The exact row at `x` (kept in `self.row`) and the index of its DOF list.
+    fn pattern_at(&mut self, x: f64) -> Result<usize, SolveError> {
+        self.span.deflection_row(x, self.y, &mut self.row)?;
+        for &(_, v) in &self.row {
+            self.scale = self.scale.max(v.abs());
+        }
+        let same = |p: &Vec<usize>, row: &InterpolationRow| {
+            p.len() == row.len() && p.iter().zip(row).all(|(d, r)| *d == r.0)
+        };
+        Ok(
+            match self.patterns.iter().position(|p| same(p, &self.row)) {
+                Some(k) => k,
+                None => {
+                    self.patterns
+                        .push(self.row.iter().map(|&(d, _)| d).collect());
+                    self.patterns.len() - 1
+                }
+            },
+        )
+    }
+
+    /// Fits `[a, b]` (one support at its ends) and pushes the pieces that
+    /// cover it; a piece with another support inside, or whose interpolant
+    /// misses the check at every degree, is split in two.
+    fn fit(
+        &mut self,
+        a: f64,
+        b: f64,
+        length: f64,
+        out: &mut Vec<Fitted>,
+    ) -> Result<(), SolveError> {
+        let tolerance = TOLERANCE * self.scale.max(f64::MIN_POSITIVE);
+        let mut best: Option<Fitted> = None;
+        for &degree in &DEGREES {
+            match self.fit_degree(a, b, degree)? {
+                Some(f) if f.error <= tolerance => {
+                    out.push(f);
+                    return Ok(());
+                }
+                Some(f) => best = Some(f),
+                None => {
+                    best = None;
+                    break;
+                }
+            }
+        }
+        if b - a > MIN_PIECE * length {
+            let mid = 0.5 * (a + b);
+            self.fit(a, mid, length, out)?;
+            return self.fit(mid, b, length, out);
+        }
+        // Too narrow to split further: kept only if the check passes (it
+        // did not), so the caller evaluates exactly here.
+        if let Some(f) = best {
+            out.push(f);
+        }
+        Ok(())
+    }
+
+    /// The interpolant of degree `degree` on `[a, b]` at the Chebyshev
+    /// points of the first kind, and its error at the points between them;
+    /// `None` if the support is not one across the piece.
+    fn fit_degree(&mut self, a: f64, b: f64, degree: usize) -> Result<Option<Fitted>, SolveError> {
+        let n = degree + 1;
+        let (mid, half) = (0.5 * (a + b), 0.5 * (b - a));
+        let theta = |k: f64| std::f64::consts::PI * k / n as f64;
+        let mut pattern = None;
+        let mut values: Vec<Vec<f64>> = Vec::with_capacity(n);
+        let mut columns: Vec<usize> = Vec::new();
+        for k in 0..n {
+            let x = mid + half * theta(k as f64 + 0.5).cos();
+            let p = self.pattern_at(x)?;
+            match pattern {
+                None => {
+                    pattern = Some(p);
+                    columns.clear();
+                    for &(dof, _) in &self.row {
+                        columns.push(self.band.column(dof)?);
+                    }
+                }
+                Some(q) if q != p => return Ok(None),
+                Some(_) => {}
+            }
+            values.push(self.row.iter().map(|&(_, v)| v).collect());
+        }
+        let cols = columns.len();
+        let mut coefficients = vec![0.0; n * cols];
+        for j in 0..n {
+            let factor = if j == 0 { 1.0 } else { 2.0 } / n as f64;
+            for (k, row) in values.iter().enumerate() {
+                let w = factor * (j as f64 * theta(k as f64 + 0.5)).cos();
+                for (c, &v) in row.iter().enumerate() {
+                    coefficients[j * cols + c] += w * v;
+                }
+            }
+        }
+        let piece = Piece {
+            a,
+            b,
+            pattern: pattern.expect("n >= 1"),
+            columns,
+            coefficients,
+            phi: Vec::new(),
+        };
+        // Check between the nodes and at both ends.
+        let mut error: f64 = 0.0;
+        let mut t = Vec::with_capacity(n);
+        let mut row = Vec::with_capacity(cols);
+        let checks = (0..=n).map(|k| theta(k as f64).cos());
+        for s in checks {
+            let x = mid + half * s;
+            if self.pattern_at(x)? != piece.pattern {
+                return Ok(None);
+            }
+            chebyshev(s, degree, &mut t);
+            row.clear();
+            row.extend(piece.columns.iter().map(|&c| (c, 0.0)));
+            for (k, &w) in t.iter().enumerate() {
+                for (o, v) in row
+                    .iter_mut()
+                    .zip(&piece.coefficients[k * cols..(k + 1) * cols])
+                {
+                    o.1 += w * v;
+                }
+            }
+            for (r, &(_, exact)) in row.iter().zip(&self.row) {
+                error = error.max((r.1 - exact).abs());
+            }
+        }
+        Ok(Some(Fitted { piece, error }))
+    }
+}
+
+/// Both rail lines of a deck.
+#[derive(Debug, Clone)]
+pub struct RailTables {
+    lines: Vec<RailLine>,
+}
+
+impl RailTables {
+    pub fn new(
+        span: &dyn SpanModel,
+        rail_y: [f64; 2],
+        band: &Band,
+        phi_band: &[f64],
+        modes: usize,
+    ) -> Result<Self, SolveError> {
+        let mut lines: Vec<RailLine> = Vec::new();
+        for y in rail_y {
+            if !lines.iter().any(|l| l.y == y) {
+                lines.push(RailLine::new(span, y, band, phi_band, modes)?);
+            }
+        }
+        Ok(Self { lines })
+    }
+
+    /// The line at exactly `y`.
+    pub fn line(&self, y: f64) -> Option<&RailLine> {
+        self.lines.iter().find(|l| l.y == y)
+    }
+
+    pub fn bytes(&self) -> usize {
+        self.lines.iter().map(RailLine::bytes).sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::beam::{BeamParameters, BeamSpan};
+    use crate::model::plate::{PlateParameters, PlateSpan};
+
+    /// Tabulated rows and `N Φ` against `deflection_row` at 3,000 points
+    /// spread over the span (not the fit's own points): the same columns,
+    /// and values within 10 TOLERANCE of the largest entry (the check at
+    /// build time bounds the error at the extrema of the next Chebyshev
+    /// polynomial; between them it is of the same order).
+    fn rows_match(span: &dyn SpanModel, y: f64) -> usize {
+        let band = Band::new(span, [y, y]);
+        let modes = 3;
+        let phi_band: Vec<f64> = (0..band.len() * modes)
+            .map(|k| (0.37 * k as f64).sin())
+            .collect();
+        let line = RailLine::new(span, y, &band, &phi_band, modes).unwrap();
+        let length = span.length();
+        let (mut exact, mut mapped, mut t, mut row, mut phi) =
+            (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let mut worst: f64 = 0.0;
+        let mut scale: f64 = 0.0;
+        for k in 0..=3000 {
+            // Irrational steps, both ends included.
+            let x = if k == 3000 {
+                length
+            } else {
+                length * (k as f64 * 0.618_033_988_749_895).fract()
+            };
+            span.deflection_row(x, y, &mut exact).unwrap();
+            band.map_row(&exact, &mut mapped).unwrap();
+            let at = line
+                .locate(x)
+                .expect("every point off the boundaries is tabulated");
+            line.basis(at, &mut t);
+            line.row(at, &t, &mut row);
+            line.phi(at, &t, &mut phi);
+            assert_eq!(row.len(), mapped.len(), "x = {x}");
+            for (r, e) in row.iter().zip(&mapped) {
+                assert_eq!(r.0, e.0, "x = {x}");
+                worst = worst.max((r.1 - e.1).abs());
+                scale = scale.max(e.1.abs());
+            }
+            for (i, p) in phi.iter().enumerate() {
+                let e: f64 = mapped
+                    .iter()
+                    .map(|&(c, v)| v * phi_band[c * modes + i])
+                    .sum();
+                assert!(
+                    (p - e).abs() <= 1e-8 * scale.max(1.0),
+                    "x = {x}: {p} vs {e}"
+                );
+            }
+        }
+        assert!(worst <= 10.0 * TOLERANCE * scale, "{worst} of {scale}");
+        line.pieces.len()
+    }
+
+    #[test]
+    fn rail_rows_match_the_exact_rows() {
+        // A beam: cubic Hermite rows, one piece per element.
+        let beam = BeamSpan::new(BeamParameters::rectangular(
+            32.0, 13.0, 2.6, 3.451e10, 2650.0, 16,
+        ));
+        assert_eq!(rows_match(&beam, 6.5), 16);
+        // A coarse RPIM plate, on a node line and between two: pieces where
+        // the support window changes (more than one per node spacing).
+        let plate = PlateSpan::new(PlateParameters {
+            nodes_x: 17,
+            nodes_y: 8,
+            ..PlateParameters::paper()
+        })
+        .unwrap();
+        for y in [13.0 / 7.0 * 2.0, 5.3] {
+            assert!(rows_match(&plate, y) > 16);
+        }
+    }
+}
