@@ -43,13 +43,13 @@ use std::sync::{Arc, Mutex};
 use faer::Mat;
 
 use super::SolveError;
-use super::deck::{Band, BoundContact, BoundRow, DeckResponse, dot_row};
+use super::deck::{Band, BoundContact, BoundRow, DeckResponse};
 use super::eigen::{EigenError, Modes, lowest_modes, modes_through};
 use super::linear::{Ordering, SymmetricFactor, symmetric_spmv_add};
 use super::newmark::Newmark;
 use super::output::RayleighCoefficients;
 use crate::model::bridge::{InterpolationRow, SpanModel};
-use rail_table::RailTables;
+use rail_table::{Located, RailTables};
 
 /// Which modes of a span are kept.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -191,7 +191,7 @@ impl ModalBasis {
         } else {
             (None, None)
         };
-        let rails = RailTables::new(span, rail_y, &band, &phi_band, nm).ok();
+        let rails = RailTables::new(span, rail_y, &band, &phi_band, nm, residual.as_deref()).ok();
         Ok(Self {
             modes,
             band,
@@ -319,6 +319,10 @@ struct Bound {
     /// convective acceleration of the residual bowl this contact's load
     /// carries along.
     curvature: Vec<f64>,
+    /// Where the contact is in the rail tables (rail line, point) and its
+    /// Chebyshev values there; `None` if bound exactly.
+    at: Option<(usize, Located)>,
+    t: Vec<f64>,
 }
 
 /// A probe: `N_p Φ` and, with the residual, `r_p` with `N_p R_full g = r_p . g`.
@@ -368,6 +372,10 @@ pub struct ModalDeck<'a> {
     t2: Vec<f64>,
     acc: Vec<f64>,
     probes: Vec<ProbeRow>,
+    /// `[N^T net, curvature^T net]` on the band of each span (`spans x
+    /// band`) and the band columns each span's loads touch.
+    loads: Vec<[f64; 2]>,
+    touched: Vec<(usize, usize)>,
 }
 
 impl<'a> ModalDeck<'a> {
@@ -417,6 +425,8 @@ impl<'a> ModalDeck<'a> {
             t2: Vec::new(),
             acc: Vec::new(),
             probes: Vec::new(),
+            loads: Vec::new(),
+            touched: Vec::new(),
         }
     }
 
@@ -430,9 +440,13 @@ impl<'a> ModalDeck<'a> {
     /// [`Self::bind_exact`]); false where the table leaves `x` or a
     /// stencil point to exact evaluation.
     fn bind_tabulated(&mut self, i: usize, [x, y]: [f64; 2], step: f64, scale: f64) -> bool {
-        let Some(line) = self.basis.rails.as_ref().and_then(|t| t.line(y)) else {
+        let Some(tables) = &self.basis.rails else {
             return false;
         };
+        let Some(index) = tables.index(y) else {
+            return false;
+        };
+        let line = tables.line(index);
         let Some(at) = line.locate(x) else {
             return false;
         };
@@ -455,9 +469,10 @@ impl<'a> ModalDeck<'a> {
             }
         }
         let b = &mut self.bound[i];
-        line.basis(at, &mut self.t);
-        line.row(at, &self.t, &mut b.row);
-        line.phi(at, &self.t, &mut b.phi);
+        line.basis(at, &mut b.t);
+        line.row(at, &b.t, &mut b.row);
+        line.phi(at, &b.t, &mut b.phi);
+        b.at = Some((index, at));
         b.curvature.clear();
         if self.basis.residual.is_none() {
             return true;
@@ -468,7 +483,7 @@ impl<'a> ModalDeck<'a> {
             if found.iter().all(|&p| line.same_piece(p, at)) {
                 // One interpolant: the difference of its Chebyshev values.
                 self.t2.clear();
-                self.t2.resize(self.t.len(), 0.0);
+                self.t2.resize(b.t.len(), 0.0);
                 for (&p, w) in found.iter().zip(SECOND_DIFFERENCE) {
                     line.basis(p, &mut self.t);
                     for (o, v) in self.t2.iter_mut().zip(&self.t) {
@@ -508,6 +523,7 @@ impl<'a> ModalDeck<'a> {
     ) -> Result<(), SolveError> {
         let band = &self.basis.band;
         let b = &mut self.bound[i];
+        b.at = None;
         if row.is_empty() {
             self.span.deflection_row(x, y, &mut self.exact)?;
             band.map_row(&self.exact, &mut b.row)?;
@@ -672,13 +688,22 @@ impl DeckResponse for ModalDeck<'_> {
                 if bi.span != bj.span {
                     continue;
                 }
-                // acc = N_i R on the columns of j (R is symmetric).
-                self.acc.clear();
-                self.acc.resize(bj.row.len(), 0.0);
-                for &(a, va) in &bi.row {
-                    let r_a = &r[a * nb..(a + 1) * nb];
-                    for (o, &(col, _)) in self.acc.iter_mut().zip(&bj.row) {
-                        *o += va * r_a[col];
+                // acc = N_i R on the columns of j (R is symmetric), from the
+                // rail tables if i is tabulated.
+                let tabulated = bi.at.is_some_and(|(line, at)| {
+                    let tables = self.basis.rails.as_ref().expect("bound from a table");
+                    tables
+                        .line(line)
+                        .residual(at, &bi.t, &bj.row, &mut self.acc)
+                });
+                if !tabulated {
+                    self.acc.clear();
+                    self.acc.resize(bj.row.len(), 0.0);
+                    for &(a, va) in &bi.row {
+                        let r_a = &r[a * nb..(a + 1) * nb];
+                        for (o, &(col, _)) in self.acc.iter_mut().zip(&bj.row) {
+                            *o += va * r_a[col];
+                        }
                     }
                 }
                 if j <= i {
@@ -766,6 +791,32 @@ impl DeckResponse for ModalDeck<'_> {
                     .sum();
             }
         }
+        // The band loads `N^T net` and `curvature^T net` of each span, for
+        // the probes' residual.
+        if self.basis.has_residual() && !self.probes.is_empty() {
+            let nb = self.basis.band.len();
+            if self.loads.is_empty() {
+                self.loads = vec![[0.0; 2]; self.spans * nb];
+                self.touched = vec![(0, 0); self.spans];
+            }
+            for (s, &(lo, hi)) in self.touched.iter().enumerate() {
+                self.loads[s * nb + lo..s * nb + hi].fill([0.0; 2]);
+            }
+            self.touched.fill((usize::MAX, 0));
+            for (b, &f) in self.bound[..n].iter().zip(&self.net) {
+                let (lo, hi) = &mut self.touched[b.span];
+                for (k, &(c, v)) in b.row.iter().enumerate() {
+                    let load = &mut self.loads[b.span * nb + c];
+                    load[0] += f * v;
+                    load[1] += f * b.curvature.get(k).copied().unwrap_or(0.0);
+                    *lo = (*lo).min(c);
+                    *hi = (*hi).max(c + 1);
+                }
+            }
+            for t in &mut self.touched {
+                t.0 = t.0.min(t.1);
+            }
+        }
     }
 
     fn is_finite(&self) -> bool {
@@ -808,17 +859,15 @@ impl DeckResponse for ModalDeck<'_> {
         let p = &self.probes[k];
         let modes = self.modes(p.span);
         let (mut residual, mut convective) = (0.0, 0.0);
-        if !p.residual.is_empty() {
-            for (b, &f) in self.bound[..self.n_bound].iter().zip(&self.net) {
-                if b.span == p.span {
-                    residual += f * dot_row(&b.row, &p.residual);
-                    convective += f * b
-                        .curvature
-                        .iter()
-                        .zip(&b.row)
-                        .map(|(c, &(col, _))| c * p.residual[col])
-                        .sum::<f64>();
-                }
+        if !p.residual.is_empty() && !self.loads.is_empty() {
+            let nb = self.basis.band.len();
+            let (lo, hi) = self.touched[p.span];
+            for (r, load) in p.residual[lo..hi]
+                .iter()
+                .zip(&self.loads[p.span * nb + lo..p.span * nb + hi])
+            {
+                residual += r * load[0];
+                convective += r * load[1];
             }
         }
         [

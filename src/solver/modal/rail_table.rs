@@ -51,6 +51,9 @@ struct Piece {
     coefficients: Vec<f64>,
     /// Those of `N Φ`, `phi[k * modes + i]`.
     phi: Vec<f64>,
+    /// Those of `R N^T` on the whole band, `residual[c * (degree + 1) + k]`
+    /// (empty without the residual).
+    residual: Vec<f64>,
 }
 
 impl Piece {
@@ -95,13 +98,15 @@ pub struct Located {
 
 impl RailLine {
     /// Tabulates the rows of `span` along `y` in `band` columns, with `N Φ`
-    /// from `phi_band` (`band x modes`, row-major).
+    /// from `phi_band` (`band x modes`, row-major) and, given the residual
+    /// flexibility `R` on the band (row-major), `R N^T`.
     pub fn new(
         span: &dyn SpanModel,
         y: f64,
         band: &Band,
         phi_band: &[f64],
         modes: usize,
+        residual: Option<&[f64]>,
     ) -> Result<Self, SolveError> {
         let length = span.length();
         let mut builder = Builder {
@@ -165,6 +170,20 @@ impl RailLine {
                             .zip(&phi_band[col * modes..(col + 1) * modes])
                         {
                             *o += v * p;
+                        }
+                    }
+                }
+                if let Some(r) = residual {
+                    // R is symmetric: R N^T on column c is row c of R times N.
+                    let nb = band.len();
+                    piece.residual = vec![0.0; nb * n];
+                    for (c, out) in piece.residual.chunks_exact_mut(n).enumerate() {
+                        let r_c = &r[c * nb..(c + 1) * nb];
+                        for (a, &col) in piece.columns.iter().enumerate() {
+                            let rv = r_c[col];
+                            for (o, k) in out.iter_mut().zip(0..n) {
+                                *o += rv * piece.coefficients[k * cols + a];
+                            }
                         }
                     }
                 }
@@ -238,11 +257,38 @@ impl RailLine {
         }
     }
 
+    /// `R N^T` for Chebyshev weights `t` on `at`'s piece, on the columns of
+    /// `row` (`out[k]` on `row[k].0`); false without the residual.
+    pub fn residual(
+        &self,
+        at: Located,
+        t: &[f64],
+        row: &[(usize, f64)],
+        out: &mut Vec<f64>,
+    ) -> bool {
+        let p = &self.pieces[at.piece];
+        if p.residual.is_empty() {
+            return false;
+        }
+        let n = p.degree() + 1;
+        out.clear();
+        out.extend(row.iter().map(|&(c, _)| {
+            p.residual[c * n..(c + 1) * n]
+                .iter()
+                .zip(t)
+                .map(|(z, w)| z * w)
+                .sum::<f64>()
+        }));
+        true
+    }
+
     /// Memory held, bytes.
     pub fn bytes(&self) -> usize {
         self.pieces
             .iter()
-            .map(|p| 8 * (p.columns.len() + p.coefficients.len() + p.phi.len()) + 40)
+            .map(|p| {
+                8 * (p.columns.len() + p.coefficients.len() + p.phi.len() + p.residual.len()) + 40
+            })
             .sum()
     }
 }
@@ -368,6 +414,7 @@ impl Builder<'_> {
             columns,
             coefficients,
             phi: Vec::new(),
+            residual: Vec::new(),
         };
         // Check between the nodes and at both ends.
         let mut error: f64 = 0.0;
@@ -405,25 +452,31 @@ pub struct RailTables {
 }
 
 impl RailTables {
+    /// [`RailLine::new`] of each rail line.
     pub fn new(
         span: &dyn SpanModel,
         rail_y: [f64; 2],
         band: &Band,
         phi_band: &[f64],
         modes: usize,
+        residual: Option<&[f64]>,
     ) -> Result<Self, SolveError> {
         let mut lines: Vec<RailLine> = Vec::new();
         for y in rail_y {
             if !lines.iter().any(|l| l.y == y) {
-                lines.push(RailLine::new(span, y, band, phi_band, modes)?);
+                lines.push(RailLine::new(span, y, band, phi_band, modes, residual)?);
             }
         }
         Ok(Self { lines })
     }
 
-    /// The line at exactly `y`.
-    pub fn line(&self, y: f64) -> Option<&RailLine> {
-        self.lines.iter().find(|l| l.y == y)
+    /// The index of the line at exactly `y`.
+    pub fn index(&self, y: f64) -> Option<usize> {
+        self.lines.iter().position(|l| l.y == y)
+    }
+
+    pub fn line(&self, index: usize) -> &RailLine {
+        &self.lines[index]
     }
 
     pub fn bytes(&self) -> usize {
@@ -448,7 +501,16 @@ mod tests {
         let phi_band: Vec<f64> = (0..band.len() * modes)
             .map(|k| (0.37 * k as f64).sin())
             .collect();
-        let line = RailLine::new(span, y, &band, &phi_band, modes).unwrap();
+        // A symmetric stand-in for R.
+        let nb = band.len();
+        let r: Vec<f64> = (0..nb * nb)
+            .map(|k| {
+                let (i, j) = (k / nb, k % nb);
+                1.0 / (1.0 + (i as f64 - j as f64).abs())
+            })
+            .collect();
+        let line = RailLine::new(span, y, &band, &phi_band, modes, Some(&r)).unwrap();
+        let mut z: Vec<f64> = Vec::new();
         let length = span.length();
         let (mut exact, mut mapped, mut t, mut row, mut phi) =
             (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
@@ -483,6 +545,15 @@ mod tests {
                 assert!(
                     (p - e).abs() <= 1e-8 * scale.max(1.0),
                     "x = {x}: {p} vs {e}"
+                );
+            }
+            // R N^T on the row's own columns.
+            assert!(line.residual(at, &t, &mapped, &mut z));
+            for (&(c, _), zc) in mapped.iter().zip(&z) {
+                let e: f64 = mapped.iter().map(|&(a, v)| r[c * nb + a] * v).sum();
+                assert!(
+                    (zc - e).abs() <= 1e-8 * scale.max(1.0),
+                    "x = {x}: {zc} vs {e}"
                 );
             }
         }
