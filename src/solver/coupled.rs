@@ -20,7 +20,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::deck::{BoundContact, BoundRow, DeckResponse};
+use super::deck::{BoundContact, BoundRow, DeckResponse, dot};
 use super::direct::{DirectDeck, DirectOperators};
 use super::newmark::Newmark;
 use super::output::{Probe, RayleighCoefficients};
@@ -183,8 +183,7 @@ impl RowBlocks {
     /// `out += A x`.
     fn mul_add(&self, x: &[f64], out: &mut [f64]) {
         for (i, (o, &(lo, hi))) in out.iter_mut().zip(&self.ranges).enumerate() {
-            let row = &self.values[i * self.n + lo..i * self.n + hi];
-            *o += row.iter().zip(&x[lo..hi]).map(|(a, b)| a * b).sum::<f64>();
+            *o += dot(&self.values[i * self.n + lo..i * self.n + hi], &x[lo..hi]);
         }
     }
 }

@@ -103,6 +103,27 @@ pub trait DeckResponse {
     fn final_state(&self) -> (Vec<f64>, Vec<f64>);
 }
 
+/// `a . b` over their common length, in eight running sums (so that it
+/// vectorises; the order of the additions is not that of a plain sum).
+pub fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut lanes = [0.0; 8];
+    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
+    let tail: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in ca.zip(cb) {
+        for k in 0..8 {
+            lanes[k] += x[k] * y[k];
+        }
+    }
+    lanes.iter().sum::<f64>() + tail
+}
+
 /// `sum of value * x[dof]` over a row.
 pub fn dot_row(row: &[(usize, f64)], x: &[f64]) -> f64 {
     row.iter().map(|&(dof, v)| v * x[dof]).sum()

@@ -43,7 +43,7 @@ use std::sync::{Arc, Mutex};
 use faer::Mat;
 
 use super::SolveError;
-use super::deck::{Band, BoundContact, BoundRow, DeckResponse};
+use super::deck::{Band, BoundContact, BoundRow, DeckResponse, dot};
 use super::eigen::{EigenError, Modes, lowest_modes, modes_through};
 use super::linear::{Ordering, SymmetricFactor, symmetric_spmv_add};
 use super::newmark::Newmark;
@@ -374,7 +374,7 @@ pub struct ModalDeck<'a> {
     probes: Vec<ProbeRow>,
     /// `[N^T net, curvature^T net]` on the band of each span (`spans x
     /// band`) and the band columns each span's loads touch.
-    loads: Vec<[f64; 2]>,
+    loads: [Vec<f64>; 2],
     touched: Vec<(usize, usize)>,
 }
 
@@ -425,7 +425,7 @@ impl<'a> ModalDeck<'a> {
             t2: Vec::new(),
             acc: Vec::new(),
             probes: Vec::new(),
-            loads: Vec::new(),
+            loads: Default::default(),
             touched: Vec::new(),
         }
     }
@@ -578,10 +578,6 @@ impl<'a> ModalDeck<'a> {
 /// step` for `k = -2..=2`.
 const STENCILS: [[usize; 3]; 3] = [[1, 2, 3], [2, 3, 4], [0, 1, 2]];
 const SECOND_DIFFERENCE: [f64; 3] = [1.0, -2.0, 1.0];
-
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
 
 impl DeckResponse for ModalDeck<'_> {
     /// `q = Φ^T M u` per span; the residual state starts at rest.
@@ -795,20 +791,22 @@ impl DeckResponse for ModalDeck<'_> {
         // the probes' residual.
         if self.basis.has_residual() && !self.probes.is_empty() {
             let nb = self.basis.band.len();
-            if self.loads.is_empty() {
-                self.loads = vec![[0.0; 2]; self.spans * nb];
+            if self.loads[0].is_empty() {
+                self.loads = [vec![0.0; self.spans * nb], vec![0.0; self.spans * nb]];
                 self.touched = vec![(0, 0); self.spans];
             }
             for (s, &(lo, hi)) in self.touched.iter().enumerate() {
-                self.loads[s * nb + lo..s * nb + hi].fill([0.0; 2]);
+                for loads in &mut self.loads {
+                    loads[s * nb + lo..s * nb + hi].fill(0.0);
+                }
             }
             self.touched.fill((usize::MAX, 0));
             for (b, &f) in self.bound[..n].iter().zip(&self.net) {
                 let (lo, hi) = &mut self.touched[b.span];
                 for (k, &(c, v)) in b.row.iter().enumerate() {
-                    let load = &mut self.loads[b.span * nb + c];
-                    load[0] += f * v;
-                    load[1] += f * b.curvature.get(k).copied().unwrap_or(0.0);
+                    self.loads[0][b.span * nb + c] += f * v;
+                    self.loads[1][b.span * nb + c] +=
+                        f * b.curvature.get(k).copied().unwrap_or(0.0);
                     *lo = (*lo).min(c);
                     *hi = (*hi).max(c + 1);
                 }
@@ -859,16 +857,12 @@ impl DeckResponse for ModalDeck<'_> {
         let p = &self.probes[k];
         let modes = self.modes(p.span);
         let (mut residual, mut convective) = (0.0, 0.0);
-        if !p.residual.is_empty() && !self.loads.is_empty() {
+        if !p.residual.is_empty() && !self.loads[0].is_empty() {
             let nb = self.basis.band.len();
             let (lo, hi) = self.touched[p.span];
-            for (r, load) in p.residual[lo..hi]
-                .iter()
-                .zip(&self.loads[p.span * nb + lo..p.span * nb + hi])
-            {
-                residual += r * load[0];
-                convective += r * load[1];
-            }
+            let (r, at) = (&p.residual[lo..hi], p.span * nb);
+            residual = dot(r, &self.loads[0][at + lo..at + hi]);
+            convective = dot(r, &self.loads[1][at + lo..at + hi]);
         }
         [
             dot(&p.phi, &self.q[modes.clone()]) + residual,

@@ -18,7 +18,7 @@
 
 use crate::model::bridge::{InterpolationRow, SpanModel};
 use crate::solver::SolveError;
-use crate::solver::deck::Band;
+use crate::solver::deck::{Band, dot};
 
 /// Largest accepted difference between a tabulated and an exact row entry,
 /// relative to the largest row entry on the line.
@@ -272,13 +272,10 @@ impl RailLine {
         }
         let n = p.degree() + 1;
         out.clear();
-        out.extend(row.iter().map(|&(c, _)| {
-            p.residual[c * n..(c + 1) * n]
-                .iter()
-                .zip(t)
-                .map(|(z, w)| z * w)
-                .sum::<f64>()
-        }));
+        out.extend(
+            row.iter()
+                .map(|&(c, _)| dot(&p.residual[c * n..(c + 1) * n], t)),
+        );
         true
     }
 
@@ -297,6 +294,28 @@ impl RailLine {
 struct Fitted {
     piece: Piece,
     error: f64,
+}
+
+impl Fitted {
+    /// Drops the highest coefficients while the error bound (the check's
+    /// error plus the dropped coefficients, `|T_k| <= 1`) stays within
+    /// `tolerance`: fewer terms per evaluation.
+    fn chop(&mut self, tolerance: f64) {
+        let p = &mut self.piece;
+        let cols = p.columns.len().max(1);
+        let mut n = p.degree() + 1;
+        while n > 1 {
+            let last = p.coefficients[(n - 1) * cols..n * cols]
+                .iter()
+                .fold(0.0f64, |m, v| m.max(v.abs()));
+            if self.error + last > tolerance {
+                break;
+            }
+            self.error += last;
+            n -= 1;
+        }
+        p.coefficients.truncate(n * cols);
+    }
 }
 
 struct Builder<'a> {
@@ -346,7 +365,8 @@ impl Builder<'_> {
         let mut best: Option<Fitted> = None;
         for &degree in &DEGREES {
             match self.fit_degree(a, b, degree)? {
-                Some(f) if f.error <= tolerance => {
+                Some(mut f) if f.error <= tolerance => {
+                    f.chop(tolerance);
                     out.push(f);
                     return Ok(());
                 }
