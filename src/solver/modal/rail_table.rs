@@ -6,12 +6,13 @@
 //! support changes (a new node set: RPIM is discontinuous there, a beam
 //! element boundary is not smooth), so the table is piecewise: each piece is
 //! a maximal interval with one support (found from the rows' DOF lists,
-//! boundaries bisected to [`BOUNDARY_WIDTH`] of the span), holding the
+//! boundaries bisected down to adjacent floats), holding the
 //! Chebyshev interpolant of the row on that interval. A piece is accepted
 //! only if the interpolant matches the exact row at interleaved check
 //! points to [`TOLERANCE`] of the largest row value; otherwise it is refit
-//! at a higher degree, then split. Whatever stays uncovered (the bisected
-//! boundaries themselves) is left to the exact evaluation by the caller.
+//! at a higher degree, then split. Whatever stays uncovered (a support
+//! change that keeps the DOF list, narrowed down to [`MIN_PIECE`]) is left
+//! to the exact evaluation by the caller.
 //!
 //! The error bound is checked against `SpanModel::deflection_row` when the
 //! table is built, and tested at random points (`rail_rows_match_the_exact_rows`).
@@ -23,10 +24,6 @@ use crate::solver::deck::{Band, dot};
 /// Largest accepted difference between a tabulated and an exact row entry,
 /// relative to the largest row entry on the line.
 pub const TOLERANCE: f64 = 1e-10;
-
-/// Width of the interval left to exact evaluation around each change of
-/// support, relative to the span length.
-const BOUNDARY_WIDTH: f64 = 1e-9;
 
 /// Points of the first scan for changes of support.
 const SCAN_POINTS: usize = 1024;
@@ -116,6 +113,7 @@ impl RailLine {
             row: InterpolationRow::new(),
             patterns: Vec::new(),
             scale: 0.0,
+            last: 0,
         };
         // Scan for changes of the DOF list, then bisect each.
         let xs: Vec<f64> = (0..=SCAN_POINTS)
@@ -125,7 +123,6 @@ impl RailLine {
         for &x in &xs {
             scanned.push(builder.pattern_at(x)?);
         }
-        let eps = BOUNDARY_WIDTH * length;
         // Intervals [start, end] of one pattern.
         let mut intervals: Vec<(f64, f64)> = Vec::new();
         let mut start = 0.0;
@@ -133,8 +130,14 @@ impl RailLine {
             if scanned[k] != scanned[k + 1] {
                 let (mut lo, mut hi) = (xs[k], xs[k + 1]);
                 let pattern = scanned[k];
-                while hi - lo > eps {
-                    let mid = 0.5 * (lo + hi);
+                // Down to adjacent floats: every x is then on a piece, and on
+                // the side `deflection_row` puts it (wheels at multiples of
+                // one step's travel land on these boundaries exactly).
+                loop {
+                    let mid = lo + 0.5 * (hi - lo);
+                    if mid <= lo || mid >= hi {
+                        break;
+                    }
                     if builder.pattern_at(mid)? == pattern {
                         lo = mid;
                     } else {
@@ -174,15 +177,22 @@ impl RailLine {
                     }
                 }
                 if let Some(r) = residual {
-                    // R is symmetric: R N^T on column c is row c of R times N.
+                    // (R N^T)[c] = sum over the row's columns a of R[c, a] N[a],
+                    // and R is symmetric: R[c, a] is row a of R at c.
                     let nb = band.len();
                     piece.residual = vec![0.0; nb * n];
-                    for (c, out) in piece.residual.chunks_exact_mut(n).enumerate() {
-                        let r_c = &r[c * nb..(c + 1) * nb];
-                        for (a, &col) in piece.columns.iter().enumerate() {
-                            let rv = r_c[col];
-                            for (o, k) in out.iter_mut().zip(0..n) {
-                                *o += rv * piece.coefficients[k * cols + a];
+                    let mut column = vec![0.0; n];
+                    for (a, &col) in piece.columns.iter().enumerate() {
+                        for (k, v) in column.iter_mut().enumerate() {
+                            *v = piece.coefficients[k * cols + a];
+                        }
+                        for (out, &rv) in piece
+                            .residual
+                            .chunks_exact_mut(n)
+                            .zip(&r[col * nb..(col + 1) * nb])
+                        {
+                            for (o, v) in out.iter_mut().zip(&column) {
+                                *o += rv * v;
                             }
                         }
                     }
@@ -327,6 +337,8 @@ struct Builder<'a> {
     patterns: Vec<Vec<usize>>,
     /// The largest row entry seen.
     scale: f64,
+    /// The index of the last pattern matched.
+    last: usize,
 }
 
 impl Builder<'_> {
@@ -339,16 +351,23 @@ impl Builder<'_> {
         let same = |p: &Vec<usize>, row: &InterpolationRow| {
             p.len() == row.len() && p.iter().zip(row).all(|(d, r)| *d == r.0)
         };
-        Ok(
-            match self.patterns.iter().position(|p| same(p, &self.row)) {
+        // The scan and the fits move along the line: the pattern is nearly
+        // always the last one matched.
+        if !self
+            .patterns
+            .get(self.last)
+            .is_some_and(|p| same(p, &self.row))
+        {
+            self.last = match self.patterns.iter().rposition(|p| same(p, &self.row)) {
                 Some(k) => k,
                 None => {
                     self.patterns
                         .push(self.row.iter().map(|&(d, _)| d).collect());
                     self.patterns.len() - 1
                 }
-            },
-        )
+            };
+        }
+        Ok(self.last)
     }
 
     /// Fits `[a, b]` (one support at its ends) and pushes the pieces that
@@ -418,10 +437,12 @@ impl Builder<'_> {
         }
         let cols = columns.len();
         let mut coefficients = vec![0.0; n * cols];
-        for j in 0..n {
-            let factor = if j == 0 { 1.0 } else { 2.0 } / n as f64;
-            for (k, row) in values.iter().enumerate() {
-                let w = factor * (j as f64 * theta(k as f64 + 0.5)).cos();
+        // T_j at the nodes, cos(j theta_k) = T_j(s_k), by the recurrence.
+        let mut t = Vec::with_capacity(n);
+        for (k, row) in values.iter().enumerate() {
+            chebyshev(theta(k as f64 + 0.5).cos(), degree, &mut t);
+            for (j, &tj) in t.iter().enumerate() {
+                let w = if j == 0 { 1.0 } else { 2.0 } / n as f64 * tj;
                 for (c, &v) in row.iter().enumerate() {
                     coefficients[j * cols + c] += w * v;
                 }
@@ -438,7 +459,6 @@ impl Builder<'_> {
         };
         // Check between the nodes and at both ends.
         let mut error: f64 = 0.0;
-        let mut t = Vec::with_capacity(n);
         let mut row = Vec::with_capacity(cols);
         let checks = (0..=n).map(|k| theta(k as f64).cos());
         for s in checks {
@@ -583,11 +603,12 @@ mod tests {
 
     #[test]
     fn rail_rows_match_the_exact_rows() {
-        // A beam: cubic Hermite rows, one piece per element.
+        // A beam: cubic Hermite rows, a piece per element (and single
+        // floats where a node is assigned to either side).
         let beam = BeamSpan::new(BeamParameters::rectangular(
             32.0, 13.0, 2.6, 3.451e10, 2650.0, 16,
         ));
-        assert_eq!(rows_match(&beam, 6.5), 16);
+        assert!(rows_match(&beam, 6.5) >= 16);
         // A coarse RPIM plate, on a node line and between two: pieces where
         // the support window changes (more than one per node spacing).
         let plate = PlateSpan::new(PlateParameters {
