@@ -1,0 +1,658 @@
+//! Forces moving at constant speed along the rail lines of a modal deck
+//! (MODEL.md, Moving forces, on `analysis.solver: "modal"`), the run a
+//! design-check sweep repeats hundreds of times.
+//!
+//! Without vehicle DOFs the wheel loads are known in advance, so the modes
+//! decouple: mode `i` of span `s` obeys `q'' + c_i q' + ω_i² q = F_i(t)`
+//! with the generalised force
+//!
+//! ```text
+//! F_i(t) = -Σ_c P_c φ_i(x_c(t), y_c)        (c on span s, P_c downward)
+//! ```
+//!
+//! and a probe's displacement is `w_p = N_p Φ q - Σ_c P_c N_c R N_p^T`, the
+//! modes kept plus the quasi-static residual of the modes left out
+//! ([`super::modal::ModalBasis::residual_towards`]). Each mode is
+//! integrated exactly for a force linear over each step ([`ExactStep`]),
+//! so the only time discretisation is the sampling of `F_i` and of the
+//! peaks; the coupled loop of `coupled.rs` (Newmark) on the same deck
+//! converges to it as `(ω dt)²`.
+//!
+//! The mode shapes and the residual towards the probes are tabulated along
+//! each rail line once per deck and probe set ([`RailTables`]: values at
+//! `TABLE_INTERVALS + 1` equally spaced points), and resampled per run at
+//! the distance a load travels in one step, `v dt`: every load then sits
+//! at a fixed fraction between two resampled points for its whole
+//! crossing, so its contribution to every mode and probe is one
+//! contiguous `axpy` over the samples it spends on a span (linear
+//! interpolation throughout, error `h²/8 max|f''|` with `h = v dt`). A run
+//! evaluates no row of the span model: it costs `O(contacts × samples on a
+//! span × (modes + probes))` for the loads, `O(samples × modes)` for the
+//! recursion and `O(samples × modes × probes)` for the probes, all but the
+//! recursion vectorised over the samples.
+
+use std::f64::consts::TAU;
+
+use faer::linalg::matmul::matmul;
+use faer::{Accum, MatMut, MatRef, Par};
+
+use super::SolveError;
+use super::modal::{ModalBasis, ModalDamping};
+use super::output::Probe;
+use crate::model::bridge::{InterpolationRow, SpanModel};
+use crate::model::train::ContactPoint;
+
+/// Intervals of the tables along a span: `h = L / 2048` (1.6 cm on the
+/// paper's 32 m span, next to its 0.5 m elements or node spacing).
+pub const TABLE_INTERVALS: usize = 2048;
+
+/// The table index of both rails' sum (after the rails' own, 0 and 1).
+const BOTH_RAILS: usize = 2;
+
+/// A modal deck's modes, and its residual flexibility towards a set of
+/// probes, along both rail lines; and the modes at the probes.
+pub struct RailTables {
+    probes: Vec<Probe>,
+    spans: usize,
+    modes: usize,
+    /// Circular frequencies of the modes, rad/s.
+    omegas: Vec<f64>,
+    length: f64,
+    /// `φ_i` along each rail and their sum ([`BOTH_RAILS`]):
+    /// `phi[table][i * points + k]` at `x = k L / TABLE_INTERVALS`.
+    phi: [Vec<f64>; 3],
+    /// `N(x_k) R N_p^T` along each rail and their sum:
+    /// `residual[table][p * points + k]`; empty without the residual.
+    residual: [Vec<f64>; 3],
+    /// `N_p Φ`: `probe_phi[p * modes + i]`.
+    probe_phi: Vec<f64>,
+}
+
+impl RailTables {
+    /// Tabulates `basis` (a span of `span`, rails at `rail_y`) for `probes`
+    /// on `spans` spans.
+    pub fn new(
+        basis: &ModalBasis,
+        span: &dyn SpanModel,
+        rail_y: [f64; 2],
+        spans: usize,
+        probes: &[Probe],
+    ) -> Result<Self, SolveError> {
+        let m = basis.omegas().len();
+        let length = span.length();
+        let points = TABLE_INTERVALS + 1;
+        let mut probe_phi = Vec::with_capacity(m * probes.len());
+        let mut towards = Vec::with_capacity(probes.len());
+        let mut row = InterpolationRow::new();
+        for probe in probes {
+            span.deflection_row(probe.x, probe.y, &mut row)?;
+            let phi = basis.project(&row);
+            towards.extend(basis.residual_towards(&row, &phi));
+            probe_phi.extend(phi);
+        }
+
+        let mut phi = [Vec::new(), Vec::new(), Vec::new()];
+        let mut residual = [Vec::new(), Vec::new(), Vec::new()];
+        let mut band_row = Vec::new();
+        for (rail, &y) in rail_y.iter().enumerate() {
+            phi[rail] = vec![0.0; m * points];
+            residual[rail] = vec![0.0; towards.len() * points];
+            for k in 0..points {
+                let x = (k as f64 * length / TABLE_INTERVALS as f64).min(length);
+                span.deflection_row(x, y, &mut row)?;
+                for (i, v) in basis.project(&row).into_iter().enumerate() {
+                    phi[rail][i * points + k] = v;
+                }
+                if !towards.is_empty() {
+                    basis.band_row(&row, &mut band_row)?;
+                    for (p, r) in towards.iter().enumerate() {
+                        residual[rail][p * points + k] =
+                            band_row.iter().map(|&(b, v)| v * r[b]).sum();
+                    }
+                }
+            }
+        }
+        let sum = |t: &[Vec<f64>; 3]| t[0].iter().zip(&t[1]).map(|(l, r)| l + r).collect();
+        phi[BOTH_RAILS] = sum(&phi);
+        residual[BOTH_RAILS] = sum(&residual);
+        Ok(Self {
+            probes: probes.to_vec(),
+            spans,
+            modes: m,
+            omegas: basis.omegas().to_vec(),
+            length,
+            phi,
+            residual,
+            probe_phi,
+        })
+    }
+
+    /// The probes, in the caller's order.
+    pub fn probes(&self) -> &[Probe] {
+        &self.probes
+    }
+
+    /// Whether these tables were made for `probes` on `spans` spans.
+    pub fn fits(&self, spans: usize, probes: &[Probe]) -> bool {
+        self.spans == spans && self.probes == probes
+    }
+
+    /// Memory held, bytes.
+    pub fn bytes(&self) -> usize {
+        let values: usize = self.phi.iter().chain(&self.residual).map(Vec::len).sum();
+        8 * (values + self.probe_phi.len())
+    }
+
+    fn has_residual(&self) -> bool {
+        !self.residual[0].is_empty()
+    }
+
+    /// Table `table`'s functions (`phi` or `residual`), each resampled at
+    /// `j h`, `j = 0..=L / h + 1` (0 past the span's end).
+    fn resampled(&self, values: &[f64], h: f64) -> (Vec<f64>, usize) {
+        let points = TABLE_INTERVALS + 1;
+        let count = (self.length / h).floor() as usize + 2;
+        let scale = TABLE_INTERVALS as f64 / self.length;
+        let mut out = vec![0.0; values.len() / points * count];
+        for (f, o) in values.chunks_exact(points).zip(out.chunks_exact_mut(count)) {
+            for (j, o) in o.iter_mut().enumerate() {
+                let u = j as f64 * h * scale;
+                if u > TABLE_INTERVALS as f64 {
+                    break;
+                }
+                let k = (u as usize).min(TABLE_INTERVALS - 1);
+                let w = u - k as f64;
+                *o = (1.0 - w) * f[k] + w * f[k + 1];
+            }
+        }
+        (out, count)
+    }
+}
+
+/// The exact one-step map of `q'' + c q' + ω² q = F(t)` for `F` linear
+/// over the step: `[q, q']_{n+1} = Φ [q, q']_n + g0 F_n + g1 F_{n+1}`,
+/// from the exponential of the system augmented with `F` and its constant
+/// rate (any damping, under- or over-critical).
+struct ExactStep {
+    phi: [[f64; 2]; 2],
+    g0: [f64; 2],
+    g1: [f64; 2],
+}
+
+impl ExactStep {
+    fn new(omega: f64, c: f64, dt: f64) -> Self {
+        // z = [q, q', F, F'], z' = [q', F - c q' - ω² q, F', 0].
+        #[rustfmt::skip]
+        let e = (nalgebra::Matrix4::new(
+            0.0, 1.0, 0.0, 0.0,
+            -omega * omega, -c, 1.0, 0.0,
+            0.0, 0.0, 0.0, 1.0,
+            0.0, 0.0, 0.0, 0.0,
+        ) * dt)
+            .exp();
+        // F' = (F_{n+1} - F_n) / dt.
+        let g = |r: usize| (e[(r, 2)] - e[(r, 3)] / dt, e[(r, 3)] / dt);
+        let ((a0, a1), (b0, b1)) = (g(0), g(1));
+        Self {
+            phi: [[e[(0, 0)], e[(0, 1)]], [e[(1, 0)], e[(1, 1)]]],
+            g0: [a0, b0],
+            g1: [a1, b1],
+        }
+    }
+
+    fn advance(&self, q: f64, v: f64, f0: f64, f1: f64) -> (f64, f64) {
+        let [[p00, p01], [p10, p11]] = self.phi;
+        (
+            p00 * q + p01 * v + self.g0[0] * f0 + self.g1[0] * f1,
+            p10 * q + p11 * v + self.g0[1] * f0 + self.g1[1] * f1,
+        )
+    }
+}
+
+/// A downward force moving along one rail line, or along both with the
+/// same force on each (a moving-force axle: one table for both).
+struct RailLoad {
+    offset: f64,
+    /// N on each rail it is on.
+    force: f64,
+    /// The table: a rail's index, or [`BOTH_RAILS`].
+    table: usize,
+}
+
+/// The contact points as rail loads, pairing the two rails of an axle.
+fn rail_loads(contacts: &[ContactPoint]) -> Vec<RailLoad> {
+    let mut loads = Vec::with_capacity(contacts.len());
+    let mut i = 0;
+    while i < contacts.len() {
+        let c = &contacts[i];
+        let pair = contacts.get(i + 1).filter(|d| {
+            d.offset == c.offset && d.static_force == c.static_force && d.rail != c.rail
+        });
+        loads.push(RailLoad {
+            offset: c.offset,
+            force: c.static_force,
+            table: if pair.is_some() {
+                BOTH_RAILS
+            } else {
+                c.rail.index()
+            },
+        });
+        i += if pair.is_some() { 2 } else { 1 };
+    }
+    loads
+}
+
+/// One run of moving forces over the deck.
+pub struct MovingForces<'a> {
+    /// The train's contact points (moving forces: `static_force` only).
+    pub contacts: &'a [ContactPoint],
+    /// m/s
+    pub speed: f64,
+    /// Position of the first axle at `t = 0`, m.
+    pub start_position: f64,
+    pub steps: usize,
+    /// s
+    pub dt: f64,
+    pub damping: ModalDamping,
+    /// Every mode in static equilibrium with the loads (`q_i = F_i /
+    /// ω_i²`): the static response along the same crossing.
+    pub quasi_static: bool,
+}
+
+/// The probes' response at every sample `n = 0..=steps` (`t = n dt`).
+/// Its buffers are reused by [`respond_into`] (a sweep's runs are alike).
+#[derive(Default)]
+pub struct ProbeResponse {
+    pub samples: usize,
+    /// `displacement[p * samples + n]`, m.
+    pub displacement: Vec<f64>,
+    /// `q_i` of every span's modes: `[(s * modes + i) * samples + n]`
+    /// (first the generalised forces).
+    modal_displacement: Vec<f64>,
+    /// `q_i''`, the same layout.
+    modal_acceleration: Vec<f64>,
+}
+
+impl ProbeResponse {
+    /// Probe `p`'s acceleration history counting every mode up to
+    /// `band_hz` (EN 1990 A2.4.4.2.1(4)P; the residual stands for modes
+    /// above those kept), m/s², into `out`.
+    pub fn acceleration(&self, tables: &RailTables, p: usize, band_hz: f64, out: &mut Vec<f64>) {
+        let n = self.samples;
+        out.clear();
+        out.resize(n, 0.0);
+        let (m, span) = (tables.modes, tables.probes[p].span);
+        for i in (0..m).filter(|&i| tables.omegas[i] / TAU <= band_hz) {
+            let phi = tables.probe_phi[p * m + i];
+            let history = &self.modal_acceleration[(span * m + i) * n..][..n];
+            for (o, a) in out.iter_mut().zip(history) {
+                *o += phi * a;
+            }
+        }
+    }
+}
+
+/// The response of the tabulated deck to `run` at the tables' probes.
+pub fn respond(tables: &RailTables, run: &MovingForces<'_>) -> Result<ProbeResponse, SolveError> {
+    let mut response = ProbeResponse::default();
+    respond_into(tables, run, &mut response)?;
+    Ok(response)
+}
+
+/// [`respond`] into the buffers of `response`.
+pub fn respond_into(
+    tables: &RailTables,
+    run: &MovingForces<'_>,
+    response: &mut ProbeResponse,
+) -> Result<(), SolveError> {
+    if run.contacts.iter().any(|c| c.bogie.is_some()) {
+        return Err(SolveError::ModelContract(
+            "moving-force response of a train with vehicle DOFs".into(),
+        ));
+    }
+    let (m, spans, length) = (tables.modes, tables.spans, tables.length);
+    let samples = run.steps + 1;
+    let np = tables.probes.len();
+    let dt = run.dt;
+    let bridge_length = length * spans as f64;
+    let h = run.speed * dt;
+    let loads = rail_loads(run.contacts);
+    let mut used = [false; 3];
+    for l in &loads {
+        used[l.table] = true;
+    }
+    let resample = |t: &[Vec<f64>; 3]| -> [(Vec<f64>, usize); 3] {
+        std::array::from_fn(|i| {
+            if used[i] {
+                tables.resampled(&t[i], h)
+            } else {
+                (Vec::new(), 0)
+            }
+        })
+    };
+    let (phi, residual) = (resample(&tables.phi), resample(&tables.residual));
+
+    // Generalised forces and the probes' residual, mode- and probe-major.
+    let reset = |v: &mut Vec<f64>, len: usize| {
+        v.clear();
+        v.resize(len, 0.0);
+    };
+    response.samples = samples;
+    let (force, displacement) = (&mut response.modal_displacement, &mut response.displacement);
+    reset(force, spans * m * samples);
+    reset(displacement, np * samples);
+    for load in &loads {
+        let x_at = |n: usize| run.start_position + run.speed * (n as f64 * dt) - load.offset;
+        // The coupled loop's own test of being on the bridge, from the first
+        // sample that can pass it.
+        let first = ((load.offset - run.start_position) / h).floor() - 1.0;
+        let mut n = if first > 0.0 { first as usize } else { 0 };
+        while n < samples && x_at(n) < 0.0 {
+            n += 1;
+        }
+        // One span at a time: the samples on it and the load's fixed
+        // fraction between two resampled points.
+        while n < samples {
+            let x = x_at(n);
+            if x >= bridge_length {
+                break;
+            }
+            let s = ((x / length) as usize).min(spans - 1);
+            let end = (s + 1) as f64 * length;
+            let mut count = 0;
+            while n + count < samples && x_at(n + count) < end.min(bridge_length) {
+                count += 1;
+            }
+            let u = ((x - s as f64 * length) / h).max(0.0);
+            let (j, w) = (u as usize, u.fract());
+            let (a, b) = (-load.force * (1.0 - w), -load.force * w);
+            let add = |out: &mut [f64], f: &[f64]| {
+                let len = out.len().min(f.len().saturating_sub(j + 1));
+                let (l, r) = (&f[j..][..len], &f[j + 1..][..len]);
+                for ((o, l), r) in out[..len].iter_mut().zip(l).zip(r) {
+                    *o += a * l + b * r;
+                }
+            };
+            let (table, points) = (&phi[load.table].0, phi[load.table].1);
+            for i in 0..m {
+                add(
+                    &mut force[(s * m + i) * samples + n..][..count],
+                    &table[i * points..][..points],
+                );
+            }
+            let (table, points) = (&residual[load.table].0, residual[load.table].1);
+            if tables.has_residual() {
+                for (p, probe) in tables.probes.iter().enumerate() {
+                    if probe.span == s {
+                        add(
+                            &mut displacement[p * samples + n..][..count],
+                            &table[p * points..][..points],
+                        );
+                    }
+                }
+            }
+            n += count;
+        }
+    }
+
+    // Each mode in place: the force history becomes the displacement's.
+    // All modes of a span advance together (independent recursions).
+    let q = force;
+    let modal_acceleration = &mut response.modal_acceleration;
+    reset(modal_acceleration, spans * m * samples);
+    let omegas = &tables.omegas;
+    if run.quasi_static {
+        for (k, q) in q.chunks_exact_mut(samples).enumerate() {
+            let stiffness = omegas[k % m] * omegas[k % m];
+            for q in q.iter_mut() {
+                *q /= stiffness;
+            }
+        }
+    } else {
+        let c: Vec<f64> = omegas.iter().map(|&w| run.damping.coefficient(w)).collect();
+        let steps: Vec<ExactStep> = (0..m)
+            .map(|i| ExactStep::new(omegas[i], c[i], dt))
+            .collect();
+        for s in 0..spans {
+            let block = s * m * samples..(s + 1) * m * samples;
+            let (q, a) = (&mut q[block.clone()], &mut modal_acceleration[block]);
+            // At rest at t = 0; the force there (if any) accelerates the mode.
+            let (mut u, mut v) = (vec![0.0; m], vec![0.0; m]);
+            let mut f0: Vec<f64> = (0..m).map(|i| q[i * samples]).collect();
+            for i in 0..m {
+                a[i * samples] = f0[i];
+                q[i * samples] = 0.0;
+            }
+            for n in 1..samples {
+                for i in 0..m {
+                    let f1 = q[i * samples + n];
+                    (u[i], v[i]) = steps[i].advance(u[i], v[i], f0[i], f1);
+                    q[i * samples + n] = u[i];
+                    a[i * samples + n] = f1 - c[i] * v[i] - omegas[i] * omegas[i] * u[i];
+                    f0[i] = f1;
+                }
+            }
+        }
+    }
+
+    // w_p += Σ_i (N_p φ_i) q_i: one product per run of probes on one span.
+    let phi = MatRef::from_column_major_slice(&tables.probe_phi, m, np);
+    let mut start = 0;
+    while start < np {
+        let s = tables.probes[start].span;
+        let len = tables.probes[start..]
+            .iter()
+            .take_while(|p| p.span == s)
+            .count();
+        let modes =
+            MatRef::from_column_major_slice(&q[s * m * samples..][..m * samples], samples, m);
+        let out = MatMut::from_column_major_slice_mut(
+            &mut displacement[start * samples..][..len * samples],
+            samples,
+            len,
+        );
+        matmul(
+            out,
+            Accum::Add,
+            modes,
+            phi.subcols(start, len),
+            1.0,
+            Par::Seq,
+        );
+        start += len;
+    }
+    if displacement.iter().any(|v| !v.is_finite()) {
+        return Err(SolveError::Diverged {
+            step: run.steps,
+            t: run.steps as f64 * dt,
+        });
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::solver::output::SimulationOutput;
+    use crate::solver::{
+        BridgeOrigin, Control, PreparedBridge, moving_force_response, simulate_on,
+    };
+    use crate::spec::Spec;
+
+    const TRAIN: &str = r#""train": {"kind": "moving_forces", "speed_kmh": 250, "axles": [
+        {"offset": 0, "force": 150000}, {"offset": 2.5, "force": 150000},
+        {"offset": 17, "force": 200000}]}"#;
+
+    fn spec(bridge: &str, probes: &str, dx: f64) -> Spec {
+        let json = format!(
+            r#"{{"bridge": {bridge}, {TRAIN}, "irregularity": {{"kind": "none"}},
+                "analysis": {{"solver": "modal", "lead_in": 0, "lead_out": 5, "tail": 0.2,
+                              "dx": {dx}}},
+                "outputs": {{"every": 1, "probes": {probes}}}}}"#
+        );
+        Spec::parse(json.as_bytes()).expect("test specs are valid")
+    }
+
+    fn column<'a>(out: &'a SimulationOutput, name: &str, p: usize) -> &'a [f64] {
+        let s = out.series.iter().find(|s| s.name == name).unwrap();
+        &s.columns[p].values
+    }
+
+    /// The largest difference between the coupled loop (Newmark) and the
+    /// exact recursion on the same modal deck, relative to the loop's peak,
+    /// over the probes: `[displacement, acceleration]` (the acceleration
+    /// only without the residual, whose convective acceleration the loop
+    /// adds and the modes kept leave out).
+    fn difference(bridge: &str, probes: &str, dx: f64, residual: bool) -> [f64; 2] {
+        let spec = spec(bridge, probes, dx);
+        let bridge = PreparedBridge::prepare_with(&spec, residual).unwrap();
+        let out = simulate_on(&bridge, BridgeOrigin::Reused, &spec, &mut |_| {
+            Control::Continue
+        })
+        .unwrap();
+        let mut response = super::ProbeResponse::default();
+        let tables = moving_force_response(&spec, &bridge, false, &mut response)
+            .unwrap()
+            .expect("moving forces on a modal deck");
+        let n = response.samples;
+        assert_eq!(n, out.series[0].t.len());
+        let np = tables.probes().len();
+        let mut acceleration = Vec::with_capacity(np * n);
+        let mut history = Vec::new();
+        for p in 0..np {
+            response.acceleration(&tables, p, f64::INFINITY, &mut history);
+            acceleration.extend_from_slice(&history);
+        }
+        let worst = |name: &str, fast: &[f64]| {
+            (0..np)
+                .map(|p| {
+                    let slow = column(&out, name, p);
+                    let peak = slow.iter().fold(0f64, |m, v| m.max(v.abs()));
+                    assert!(peak > 0.0, "{name} at probe {p} is zero");
+                    let worst = slow
+                        .iter()
+                        .zip(&fast[p * n..][..n])
+                        .map(|(v, f)| (f - v).abs())
+                        .fold(0f64, f64::max);
+                    worst / peak
+                })
+                .fold(0f64, f64::max)
+        };
+        [
+            worst("bridge_displacement", &response.displacement),
+            if residual {
+                f64::NAN
+            } else {
+                worst("bridge_acceleration", &acceleration)
+            },
+        ]
+    }
+
+    /// The coupled loop on a modal deck (Newmark, its contact system the
+    /// identity for moving forces) converges to the exact recursion at
+    /// Newmark's second order: halving the step divides the difference by
+    /// 3.5 to 4.5, so nothing else (the tables' interpolation, probes on
+    /// both spans, on and off the rail lines, the residual) differs. On the plate the accelerations only
+    /// agree to 5 %: its RPIM interpolation jumps where a node enters a
+    /// support domain, which the loop samples at its steps and the table
+    /// spreads over one interval.
+    #[test]
+    fn the_coupled_loop_converges_to_the_exact_recursion_on_two_spans() {
+        let plate = r#"{"model": "plate", "spans": 2, "plate": {"nodes_x": 17, "nodes_y": 8}}"#;
+        let plate_probes = r#"[{"span": 1, "x": 16, "y": 3.5}, {"span": 0, "x": 16, "y": 2.5},
+            {"span": 0, "x": 9.3, "y": 4.0}, {"span": 1, "x": 20, "y": 1.0}]"#;
+        let beam = r#"{"model": "beam", "spans": 2, "beam": {"elements_per_span": 16}}"#;
+        let beam_probes = r#"[{"span": 1, "x": 16, "y": 1.0}, {"span": 0, "x": 9.3, "y": 1.0}]"#;
+        let rate = |coarse: f64, fine: f64, what: &str| {
+            let ratio = coarse / fine;
+            assert!(
+                (3.5..=4.5).contains(&ratio),
+                "{what}: {coarse:e} then {fine:e}"
+            );
+        };
+        for residual in [true, false] {
+            let [w0, a0] = difference(beam, beam_probes, 0.1, residual);
+            let [w1, a1] = difference(beam, beam_probes, 0.05, residual);
+            rate(w0, w1, "beam displacement");
+            if !residual {
+                rate(a0, a1, "beam acceleration");
+            }
+            let [w0, _] = difference(plate, plate_probes, 0.1, residual);
+            let [w1, a1] = difference(plate, plate_probes, 0.05, residual);
+            rate(w0, w1, "plate displacement");
+            if !residual {
+                assert!(a1 < 0.05, "plate acceleration: {a1}");
+            }
+        }
+    }
+
+    /// The exact step against closed forms over 200 steps: a damped
+    /// oscillator under a suddenly applied constant force, and an undamped
+    /// one under a ramp `F = α t`, `q = α / ω² (t - sin(ω t) / ω)`; to 1e-10
+    /// of the static deflection.
+    #[test]
+    fn the_exact_step_reproduces_step_and_ramp_responses() {
+        let (omega, dt) = (2.0 * std::f64::consts::PI * 4.0, 0.003);
+        let zeta: f64 = 0.05;
+        let wd = omega * (1.0 - zeta * zeta).sqrt();
+        let step = super::ExactStep::new(omega, 2.0 * zeta * omega, dt);
+        let (mut q, mut v) = (0.0, 0.0);
+        for n in 1..=200 {
+            (q, v) = step.advance(q, v, 1.0, 1.0);
+            let t = n as f64 * dt;
+            let exact = (1.0
+                - (-zeta * omega * t).exp()
+                    * ((wd * t).cos() + zeta / (1.0 - zeta * zeta).sqrt() * (wd * t).sin()))
+                / (omega * omega);
+            assert!(
+                (q - exact).abs() < 1e-10 / (omega * omega),
+                "step at {t}: {q} against {exact}"
+            );
+        }
+        let step = super::ExactStep::new(omega, 0.0, dt);
+        let (mut q, mut v, alpha) = (0.0, 0.0, 3.0);
+        for n in 1..=200 {
+            let t = n as f64 * dt;
+            (q, v) = step.advance(q, v, alpha * (t - dt), alpha * t);
+            let exact = alpha / (omega * omega) * (t - (omega * t).sin() / omega);
+            assert!(
+                (q - exact).abs() < 1e-10 * alpha / (omega * omega),
+                "ramp at {t}: {q} against {exact}"
+            );
+        }
+    }
+
+    /// A single axle crawling over the paper's beam: the static mid-span
+    /// deflection `P L^3 / (48 EI)` (the elements' Hermite interpolation is
+    /// exact at the nodes under nodal loads) to 1e-6 with the residual; the
+    /// modes up to 100 Hz alone miss it by more than 0.1 %.
+    #[test]
+    fn the_quasi_static_response_is_the_static_deflection() {
+        let json = r#"{"bridge": {"model": "beam"},
+            "train": {"kind": "moving_forces", "speed_kmh": 5, "axles": [{"offset": 0, "force": 100000}]},
+            "irregularity": {"kind": "none"},
+            "analysis": {"solver": "modal", "lead_in": 0, "lead_out": 0, "dx": 0.1},
+            "outputs": {"probes": [{"span": 0, "x": 16, "y": 1.0}]}}"#;
+        let spec = Spec::parse(json.as_bytes()).unwrap();
+        let b = &spec.bridge;
+        let h = b.thickness.unwrap();
+        let ei = b.youngs_modulus * b.width * h.powi(3) / 12.0;
+        let exact = 100000.0 * b.span_length.powi(3) / (48.0 * ei);
+        for (residual, tolerance) in [(true, 1e-6), (false, f64::INFINITY)] {
+            let bridge = PreparedBridge::prepare_with(&spec, residual).unwrap();
+            let mut response = super::ProbeResponse::default();
+            moving_force_response(&spec, &bridge, true, &mut response)
+                .unwrap()
+                .expect("moving forces on a modal deck");
+            let peak = response.displacement.iter().fold(0f64, |m, v| m.max(-v));
+            let error = (peak - exact).abs() / exact;
+            if residual {
+                assert!(error < tolerance, "{peak} against {exact}: {error:e}");
+            } else {
+                assert!(
+                    error > 1e-3,
+                    "modes alone: {peak} against {exact}: {error:e}"
+                );
+            }
+        }
+    }
+}
