@@ -6,7 +6,7 @@
 //! `x_b += Z N^T f` (MODEL.md, Time integration).
 
 use super::SolveError;
-use super::deck::{Band, BoundRow, DeckResponse, dot_row};
+use super::deck::{Band, BoundContact, BoundRow, DeckResponse, dot_row};
 use super::linear::{Ordering, ProfileFactor, SymmetricLower};
 use super::mirror::{MirrorBasis, SYMMETRY_TOLERANCE, symmetry_error};
 use super::newmark::Newmark;
@@ -357,10 +357,11 @@ impl DeckResponse for DirectDeck<'_> {
         }
     }
 
-    fn bind(&mut self, contacts: &[BoundRow<'_>]) -> Result<(), SolveError> {
+    fn bind(&mut self, contacts: &[BoundContact<'_>], _speed: f64) -> Result<(), SolveError> {
+        let contacts: Vec<BoundRow<'_>> = contacts.iter().map(|c| (c.span, c.row)).collect();
         let mut bound = std::mem::take(&mut self.bound);
-        self.bind_rows(contacts, &mut bound)?;
-        for (b, &(_, row)) in bound.iter_mut().zip(contacts) {
+        self.bind_rows(&contacts, &mut bound)?;
+        for (b, &(_, row)) in bound.iter_mut().zip(&contacts) {
             self.ops.band.map_row(row, &mut b.band)?;
         }
         self.bound = bound;
@@ -570,19 +571,25 @@ mod tests {
         let mut histories: [Vec<Vec<f64>>; 2] = [Vec::new(), Vec::new()];
         for step in 0..30 {
             let x = 3.0 + 0.8 * step as f64;
-            for (row, (dx, y)) in
-                rows.iter_mut()
-                    .zip([(0.0, 2.5), (0.0, 4.0), (2.5, 2.5), (2.5, 4.0)])
-            {
+            let at = [(0.0, 2.5), (0.0, 4.0), (2.5, 2.5), (2.5, 4.0)];
+            for (row, (dx, y)) in rows.iter_mut().zip(at) {
                 plate.deflection_row(x + dx, y, row).unwrap();
             }
-            let bound: Vec<BoundRow<'_>> = rows.iter().map(|r| (0, r)).collect();
+            let bound: Vec<BoundContact<'_>> = rows
+                .iter()
+                .zip(at)
+                .map(|(row, (dx, y))| BoundContact {
+                    span: 0,
+                    position: [x + dx, y],
+                    row,
+                })
+                .collect();
             let net: Vec<f64> = (0..4)
                 .map(|i| -7e4 * (1.0 + 0.1 * (i + step) as f64))
                 .collect();
             for (deck, history) in decks.iter_mut().zip(&mut histories) {
                 deck.predict(&[false]);
-                deck.bind(&bound).unwrap();
+                deck.bind(&bound, 1.0).unwrap();
                 let mut out = Vec::new();
                 for i in 0..4 {
                     out.extend(deck.history(i));

@@ -35,8 +35,15 @@
 //! `O(band x row)` per wheel (`R N^T` of its row) and `O(row)` per pair of
 //! wheels: no sparse solve and no sparse product.
 
+mod rail_table;
+
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
+
+use faer::Mat;
+
 use super::SolveError;
-use super::deck::{Band, BoundRow, DeckResponse, dot_row};
+use super::deck::{Band, BoundContact, BoundRow, DeckResponse, dot};
 use super::eigen::{
     DENSE_LIMIT, EigenError, Modes, lowest_modes_factored, modes_through_factored, stiffness_factor,
 };
@@ -44,6 +51,7 @@ use super::linear::{SymmetricFactor, symmetric_spmv_add};
 use super::newmark::Newmark;
 use super::output::RayleighCoefficients;
 use crate::model::bridge::{InterpolationRow, SpanModel};
+use rail_table::{Located, RailTables};
 
 /// Which modes of a span are kept.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -127,7 +135,22 @@ pub struct ModalBasis {
     residual: Option<Vec<f64>>,
     /// `K`'s factor, for the residual at probes off the rail lines.
     stiffness: Option<SymmetricFactor>,
+    /// `r_p` of the probes seen so far, by their deflection row (the same
+    /// probes come back run after run); at most [`PROBE_CACHE_ENTRIES`].
+    probe_residuals: Mutex<HashMap<ProbeKey, Arc<Vec<f64>>>>,
+    /// The rows along the rail lines (`rail_table.rs`); `None` if they
+    /// could not be tabulated, and the rows are then evaluated exactly.
+    rails: Option<RailTables>,
 }
+
+/// Rows longer than this are tabulated along the rail lines.
+const TABULATED_ROW_ENTRIES: usize = 8;
+
+/// How many probes' residual rows a basis keeps (each `8 x band` bytes).
+const PROBE_CACHE_ENTRIES: usize = 256;
+
+/// A deflection row, bit for bit.
+type ProbeKey = Vec<(usize, u64)>;
 
 impl ModalBasis {
     /// The modes `selection` keeps and, with `residual`, the residual
@@ -178,12 +201,20 @@ impl ModalBasis {
             }
             r
         });
+        // A beam's rows (4 entries) are cheaper to evaluate than to look up.
+        let mut row = InterpolationRow::new();
+        span.deflection_row(span.length() / 2.0, rail_y[0], &mut row)?;
+        let rails = (row.len() > TABULATED_ROW_ENTRIES)
+            .then(|| RailTables::new(span, rail_y, &band, &phi_band, nm, residual.as_deref()).ok())
+            .flatten();
         Ok(Self {
             modes,
             band,
             phi_band,
             residual,
             stiffness,
+            probe_residuals: Mutex::default(),
+            rails,
         })
     }
 
@@ -202,12 +233,81 @@ impl ModalBasis {
         let shapes = self.modes.shapes.nrows() * self.modes.shapes.ncols();
         let residual = self.residual.as_ref().map_or(0, Vec::len);
         let factor = self.stiffness.as_ref().map_or(0, |f| f.len_values());
-        8 * (shapes + self.phi_band.len() + residual + factor + self.modes.omegas.len())
+        let probes = if self.has_residual() {
+            PROBE_CACHE_ENTRIES * self.band.len()
+        } else {
+            0
+        };
+        8 * (shapes + self.phi_band.len() + residual + factor + self.modes.omegas.len() + probes)
             + self.band.bytes()
+            + self.rails.as_ref().map_or(0, RailTables::bytes)
     }
 
     fn modes(&self) -> usize {
         self.modes.omegas.len()
+    }
+
+    /// `r_p = (K^-1 N_p^T)_band - Φ_band Ω^-2 (N_p Φ)^T` of each probe row
+    /// (`N_p R_full g = r_p . g` for loads `g` on the band), empty without
+    /// the residual. One solve with several right-hand sides for the rows
+    /// not seen before.
+    fn probe_residuals(&self, rows: &[&InterpolationRow]) -> Vec<Arc<Vec<f64>>> {
+        let Some(factor) = &self.stiffness else {
+            return vec![Arc::default(); rows.len()];
+        };
+        let key = |row: &InterpolationRow| -> ProbeKey {
+            row.iter().map(|&(d, v)| (d, v.to_bits())).collect()
+        };
+        let mut cache = self
+            .probe_residuals
+            .lock()
+            .unwrap_or_else(|e| e.into_inner());
+        let mut missing: Vec<&InterpolationRow> = Vec::new();
+        for &row in rows {
+            if !cache.contains_key(&key(row)) && !missing.contains(&row) {
+                missing.push(row);
+            }
+        }
+        if !missing.is_empty() {
+            let n = self.modes.shapes.nrows();
+            let m = self.modes();
+            let w = self.omegas();
+            let mut x = Mat::<f64>::zeros(n, missing.len());
+            for (k, row) in missing.iter().enumerate() {
+                for &(d, v) in row.iter() {
+                    x[(d, k)] += v;
+                }
+            }
+            factor.solve_columns_in_place(x.as_mut());
+            if cache.len() + missing.len() > PROBE_CACHE_ENTRIES {
+                cache.clear();
+            }
+            for (k, row) in missing.iter().enumerate() {
+                let phi: Vec<f64> = (0..m)
+                    .map(|i| {
+                        row.iter()
+                            .map(|&(d, v)| v * self.modes.shapes[(d, i)])
+                            .sum()
+                    })
+                    .collect();
+                let residual: Vec<f64> = self
+                    .band
+                    .dofs
+                    .iter()
+                    .enumerate()
+                    .map(|(b, &dof)| {
+                        let modal: f64 = (0..m)
+                            .map(|i| self.phi_band[b * m + i] * phi[i] / (w[i] * w[i]))
+                            .sum();
+                        x[(dof, k)] - modal
+                    })
+                    .collect();
+                cache.insert(key(row), Arc::new(residual));
+            }
+        }
+        rows.iter()
+            .map(|&row| cache.get(&key(row)).cloned().unwrap_or_default())
+            .collect()
     }
 
     /// `N Φ`: the modes kept where a deflection row of the span interpolates.
@@ -292,17 +392,22 @@ struct Bound {
     span: usize,
     row: Vec<(usize, f64)>,
     phi: Vec<f64>,
-    /// `v² ∂²N/∂x²` in band columns (a central difference over one step's
-    /// travel): with `R`, the convective acceleration of the residual bowl
-    /// this contact's load carries along.
-    curvature: Vec<(usize, f64)>,
+    /// `v² ∂²N/∂x²` on the row's columns, in its order (a second difference
+    /// over one step's travel; empty where there is none): with `R`, the
+    /// convective acceleration of the residual bowl this contact's load
+    /// carries along.
+    curvature: Vec<f64>,
+    /// Where the contact is in the rail tables (rail line, point) and its
+    /// Chebyshev values there; `None` if bound exactly.
+    at: Option<(usize, Located)>,
+    t: Vec<f64>,
 }
 
 /// A probe: `N_p Φ` and, with the residual, `r_p` with `N_p R_full g = r_p . g`.
 struct ProbeRow {
     span: usize,
     phi: Vec<f64>,
-    residual: Vec<f64>,
+    residual: Arc<Vec<f64>>,
 }
 
 /// The modal state of every span over one run, and the quasi-static
@@ -326,9 +431,6 @@ pub struct ModalDeck<'a> {
     q_new: Vec<f64>,
     bound: Vec<Bound>,
     n_bound: usize,
-    /// `R N_i^T` on the band of every bound contact, `n_bound x band`
-    /// (empty without the residual).
-    z: Vec<f64>,
     /// `N_i R N_j^T` between the bound contacts on one span, `n_bound²`
     /// row-major (empty without the residual).
     residual_c: Vec<f64>,
@@ -341,9 +443,17 @@ pub struct ModalDeck<'a> {
     convective: Vec<f64>,
     /// The residual's convective acceleration under each bound contact.
     a_r: Vec<f64>,
-    /// A deflection row at a shifted position.
-    shifted: crate::model::bridge::InterpolationRow,
+    /// Scratch: exact rows, Chebyshev values, a partial product.
+    rows: [Vec<(usize, f64)>; 5],
+    exact: InterpolationRow,
+    t: Vec<f64>,
+    t2: Vec<f64>,
+    acc: Vec<f64>,
     probes: Vec<ProbeRow>,
+    /// `[N^T net, curvature^T net]` on the band of each span (`spans x
+    /// band`) and the band columns each span's loads touch.
+    loads: [Vec<f64>; 2],
+    touched: Vec<(usize, usize)>,
 }
 
 impl<'a> ModalDeck<'a> {
@@ -382,14 +492,19 @@ impl<'a> ModalDeck<'a> {
             q_new: vec![0.0; sm],
             bound: Vec::new(),
             n_bound: 0,
-            z: Vec::new(),
             residual_c: Vec::new(),
             net: Vec::new(),
             y_r: Vec::new(),
             convective: Vec::new(),
             a_r: Vec::new(),
-            shifted: Default::default(),
+            rows: Default::default(),
+            exact: InterpolationRow::new(),
+            t: Vec::new(),
+            t2: Vec::new(),
+            acc: Vec::new(),
             probes: Vec::new(),
+            loads: Default::default(),
+            touched: Vec::new(),
         }
     }
 
@@ -397,11 +512,150 @@ impl<'a> ModalDeck<'a> {
         let m = self.basis.modes();
         s * m..(s + 1) * m
     }
+
+    /// Binds contact `i` at `[x, y]` from the basis's rail tables: its row,
+    /// `N Φ` and curvature (the same second difference as
+    /// [`Self::bind_exact`]); false where the table leaves `x` or a
+    /// stencil point to exact evaluation.
+    fn bind_tabulated(&mut self, i: usize, [x, y]: [f64; 2], step: f64, scale: f64) -> bool {
+        let Some(tables) = &self.basis.rails else {
+            return false;
+        };
+        let Some(index) = tables.index(y) else {
+            return false;
+        };
+        let line = tables.line(index);
+        let Some(at) = line.locate(x) else {
+            return false;
+        };
+        let length = self.span.length();
+        // Stencil points x + k step, k = -2..=2, usable if on the span and on
+        // the support of x.
+        let mut points = [None; 5];
+        for (k, point) in points.iter_mut().enumerate() {
+            let shifted = x + (k as f64 - 2.0) * step;
+            if k == 2 {
+                *point = Some(Some(at));
+            } else if (0.0..=length).contains(&shifted) {
+                match line.locate(shifted) {
+                    Some(p) => *point = Some(line.same_support(p, at).then_some(p)),
+                    None if self.basis.residual.is_some() => return false,
+                    None => {}
+                }
+            } else {
+                *point = Some(None);
+            }
+        }
+        let b = &mut self.bound[i];
+        line.basis(at, &mut b.t);
+        line.row(at, &b.t, &mut b.row);
+        line.phi(at, &b.t, &mut b.phi);
+        b.at = Some((index, at));
+        b.curvature.clear();
+        if self.basis.residual.is_none() {
+            return true;
+        }
+        for stencil in STENCILS {
+            let found: Option<Vec<_>> = stencil.iter().map(|&k| points[k].flatten()).collect();
+            let Some(found) = found else { continue };
+            if found.iter().all(|&p| line.same_piece(p, at)) {
+                // One interpolant: the difference of its Chebyshev values.
+                self.t2.clear();
+                self.t2.resize(b.t.len(), 0.0);
+                for (&p, w) in found.iter().zip(SECOND_DIFFERENCE) {
+                    line.basis(p, &mut self.t);
+                    for (o, v) in self.t2.iter_mut().zip(&self.t) {
+                        *o += scale * w * v;
+                    }
+                }
+                line.row(at, &self.t2, &mut self.rows[0]);
+                b.curvature.extend(self.rows[0].iter().map(|&(_, v)| v));
+            } else {
+                b.curvature.resize(b.row.len(), 0.0);
+                for (&p, w) in found.iter().zip(SECOND_DIFFERENCE) {
+                    line.basis(p, &mut self.t);
+                    line.row(p, &self.t, &mut self.rows[0]);
+                    for (o, &(_, v)) in b.curvature.iter_mut().zip(&self.rows[0]) {
+                        *o += scale * w * v;
+                    }
+                }
+            }
+            break;
+        }
+        true
+    }
+
+    /// Binds contact `i` at `[x, y]` from exact rows (`row`, or evaluated
+    /// here if empty): its curvature is a second difference of its rows one
+    /// step's travel apart (central, else forward, else backward: the rows
+    /// must share the support of the row at `x`, since an interpolation is
+    /// not smooth where its node set changes; none at all leaves the
+    /// contact without convective acceleration).
+    fn bind_exact(
+        &mut self,
+        i: usize,
+        [x, y]: [f64; 2],
+        row: &InterpolationRow,
+        step: f64,
+        scale: f64,
+    ) -> Result<(), SolveError> {
+        let band = &self.basis.band;
+        let b = &mut self.bound[i];
+        b.at = None;
+        if row.is_empty() {
+            self.span.deflection_row(x, y, &mut self.exact)?;
+            band.map_row(&self.exact, &mut b.row)?;
+        } else {
+            band.map_row(row, &mut b.row)?;
+        }
+        self.basis.project_band(&b.row, &mut b.phi);
+        b.curvature.clear();
+        if self.basis.residual.is_none() {
+            return Ok(());
+        }
+        let length = self.span.length();
+        self.rows[2].clone_from(&b.row);
+        let same = |a: &[(usize, f64)], b: &[(usize, f64)]| {
+            a.len() == b.len() && a.iter().zip(b).all(|(p, q)| p.0 == q.0)
+        };
+        let mut usable = [None; 5];
+        usable[2] = Some(true);
+        for stencil in STENCILS {
+            let mut ok = true;
+            for &k in &stencil {
+                if !ok {
+                    break;
+                }
+                if usable[k].is_none() {
+                    let at = x + (k as f64 - 2.0) * step;
+                    usable[k] = Some(if (0.0..=length).contains(&at) {
+                        self.span.deflection_row(at, y, &mut self.exact)?;
+                        band.map_row(&self.exact, &mut self.rows[k])?;
+                        same(&self.rows[k], &self.rows[2])
+                    } else {
+                        false
+                    });
+                }
+                ok = usable[k] == Some(true);
+            }
+            if ok {
+                b.curvature.resize(b.row.len(), 0.0);
+                for (&k, w) in stencil.iter().zip(SECOND_DIFFERENCE) {
+                    for (o, &(_, v)) in b.curvature.iter_mut().zip(&self.rows[k]) {
+                        *o += scale * w * v;
+                    }
+                }
+                break;
+            }
+        }
+        Ok(())
+    }
 }
 
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
+/// Central, forward and backward second differences: indices of `x + k
+/// step` for `k = -2..=2`.
+const STENCILS: [[usize; 3]; 3] = [[1, 2, 3], [2, 3, 4], [0, 1, 2]];
+const SECOND_DIFFERENCE: [f64; 3] = [1.0, -2.0, 1.0];
 
 impl DeckResponse for ModalDeck<'_> {
     /// `q = Φ^T M u` per span; the residual state starts at rest.
@@ -411,6 +665,13 @@ impl DeckResponse for ModalDeck<'_> {
             return Err(SolveError::ModelContract(
                 "initial bridge state of the wrong size".into(),
             ));
+        }
+        self.q.fill(0.0);
+        self.qd.fill(0.0);
+        self.qdd.fill(0.0);
+        if [u, v, a].iter().all(|x| x.iter().all(|&x| x == 0.0)) {
+            // A deck at rest (every run starts so): q = 0 without the products.
+            return Ok(());
         }
         let shapes = &self.basis.modes.shapes;
         let mut mx = vec![0.0; ns];
@@ -429,14 +690,15 @@ impl DeckResponse for ModalDeck<'_> {
     }
 
     fn bind_probes(&mut self, probes: &[BoundRow<'_>]) -> Result<(), SolveError> {
+        let rows: Vec<&InterpolationRow> = probes.iter().map(|&(_, row)| row).collect();
+        let residuals = self.basis.probe_residuals(&rows);
         self.probes.clear();
-        for &(span, row) in probes {
+        for (k, &(span, row)) in probes.iter().enumerate() {
             let phi = self.basis.project(row);
-            let residual = self.basis.residual_towards(row, &phi).unwrap_or_default();
             self.probes.push(ProbeRow {
                 span,
                 phi,
-                residual,
+                residual: residuals.get(k).cloned().unwrap_or_default(),
             });
         }
         Ok(())
@@ -457,51 +719,69 @@ impl DeckResponse for ModalDeck<'_> {
         }
     }
 
-    /// Also computes `N_i R N_j^T` between the contacts on one span.
-    fn bind(&mut self, contacts: &[BoundRow<'_>]) -> Result<(), SolveError> {
-        if self.bound.len() < contacts.len() {
-            self.bound.resize_with(contacts.len(), Bound::default);
-        }
-        for (b, &(span, row)) in self.bound.iter_mut().zip(contacts) {
-            b.span = span;
-            self.basis.band.map_row(row, &mut b.row)?;
-            self.basis.project_band(&b.row, &mut b.phi);
-        }
+    /// With rail tables, the rows are looked up there.
+    fn needs_rows(&self) -> bool {
+        self.basis.rails.is_none()
+    }
+
+    /// Binds each contact (from the rail tables, else exactly), then computes
+    /// `N_i R N_j^T` and `N_i R curvature_j^T` between the contacts on one span.
+    fn bind(&mut self, contacts: &[BoundContact<'_>], speed: f64) -> Result<(), SolveError> {
         let n = contacts.len();
+        if self.bound.len() < n {
+            self.bound.resize_with(n, Bound::default);
+        }
+        let step = speed * self.nm.dt;
+        let scale = speed * speed / (step * step);
+        for (i, c) in contacts.iter().enumerate() {
+            self.bound[i].span = c.span;
+            if !self.bind_tabulated(i, c.position, step, scale) {
+                self.bind_exact(i, c.position, c.row, step, scale)?;
+            }
+        }
         self.n_bound = n;
-        self.net.clear();
-        self.net.resize(n, 0.0);
-        self.y_r.clear();
-        self.y_r.resize(n, 0.0);
-        self.a_r.clear();
-        self.a_r.resize(n, 0.0);
-        self.convective.clear();
-        for b in &mut self.bound[..n] {
-            b.curvature.clear();
+        for v in [&mut self.net, &mut self.y_r, &mut self.a_r] {
+            v.clear();
+            v.resize(n, 0.0);
         }
         self.residual_c.clear();
-        if let Some(r) = &self.basis.residual {
-            let nb = self.basis.band.len();
-            self.z.clear();
-            self.z.resize(n * nb, 0.0);
-            for (b, z) in self.bound[..n].iter().zip(self.z.chunks_exact_mut(nb)) {
-                // R is symmetric: column c is row c.
-                for &(c, v) in &b.row {
-                    for (o, rv) in z.iter_mut().zip(&r[c * nb..(c + 1) * nb]) {
-                        *o += v * rv;
+        self.convective.clear();
+        let Some(r) = &self.basis.residual else {
+            return Ok(());
+        };
+        let nb = self.basis.band.len();
+        self.residual_c.resize(n * n, 0.0);
+        self.convective.resize(n * n, 0.0);
+        for i in 0..n {
+            for j in 0..n {
+                let (bi, bj) = (&self.bound[i], &self.bound[j]);
+                if bi.span != bj.span {
+                    continue;
+                }
+                // acc = N_i R on the columns of j (R is symmetric), from the
+                // rail tables if i is tabulated.
+                let tabulated = bi.at.is_some_and(|(line, at)| {
+                    let tables = self.basis.rails.as_ref().expect("bound from a table");
+                    tables
+                        .line(line)
+                        .residual(at, &bi.t, &bj.row, &mut self.acc)
+                });
+                if !tabulated {
+                    self.acc.clear();
+                    self.acc.resize(bj.row.len(), 0.0);
+                    for &(a, va) in &bi.row {
+                        let r_a = &r[a * nb..(a + 1) * nb];
+                        for (o, &(col, _)) in self.acc.iter_mut().zip(&bj.row) {
+                            *o += va * r_a[col];
+                        }
                     }
                 }
-            }
-            self.residual_c.resize(n * n, 0.0);
-            for i in 0..n {
-                for j in 0..=i {
-                    let (bi, bj) = (&self.bound[i], &self.bound[j]);
-                    if bi.span == bj.span {
-                        let value = dot_row(&bj.row, &self.z[i * nb..(i + 1) * nb]);
-                        self.residual_c[i * n + j] = value;
-                        self.residual_c[j * n + i] = value;
-                    }
+                if j <= i {
+                    let value: f64 = self.acc.iter().zip(&bj.row).map(|(a, b)| a * b.1).sum();
+                    self.residual_c[i * n + j] = value;
+                    self.residual_c[j * n + i] = value;
                 }
+                self.convective[i * n + j] = dot(&self.acc, &bj.curvature);
             }
         }
         Ok(())
@@ -530,98 +810,27 @@ impl DeckResponse for ModalDeck<'_> {
             .sum()
     }
 
-    /// `curvature` of every contact, a second difference of its rows one
-    /// step's travel apart (central, else forward, else backward: the rows
-    /// must share the support of the row at `x`, since an interpolation is
-    /// not smooth where its node set changes; none at all leaves the
-    /// contact without convective acceleration), and
-    /// `S = N_i R curvature_j^T`.
-    fn locate(&mut self, positions: &[[f64; 2]], speed: f64) -> Result<(), SolveError> {
-        if self.basis.residual.is_none() {
-            return Ok(());
-        }
-        let n = self.n_bound;
-        let nb = self.basis.band.len();
-        let length = self.span.length();
-        let step = speed * self.nm.dt;
-        let scale = speed * speed / (step * step);
-        for (i, &[x, y]) in positions.iter().enumerate().take(n) {
-            let mut curvature = std::mem::take(&mut self.bound[i].curvature);
-            curvature.clear();
-            // Rows at x + k step, k = -2..=2, on the same support as the row at
-            // x (an interpolation whose node set changes is not smooth there).
-            let mut rows: [Option<Vec<(usize, f64)>>; 5] = Default::default();
-            rows[2] = Some(self.bound[i].row.clone());
-            let mut row_at =
-                |k: usize, rows: &mut [Option<Vec<(usize, f64)>>; 5]| -> Result<bool, SolveError> {
-                    if rows[k].is_none() {
-                        let at = x + (k as f64 - 2.0) * step;
-                        if !(0.0..=length).contains(&at) {
-                            return Ok(false);
-                        }
-                        self.span.deflection_row(at, y, &mut self.shifted)?;
-                        let mut row = Vec::new();
-                        self.basis.band.map_row(&self.shifted, &mut row)?;
-                        rows[k] = Some(row);
-                    }
-                    let same = |a: &[(usize, f64)], b: &[(usize, f64)]| {
-                        a.len() == b.len() && a.iter().zip(b).all(|(p, q)| p.0 == q.0)
-                    };
-                    Ok(same(
-                        rows[k].as_deref().unwrap_or(&[]),
-                        rows[2].as_deref().unwrap_or(&[]),
-                    ))
-                };
-            // Central, forward or backward second difference.
-            for stencil in [[1, 2, 3], [2, 3, 4], [0, 1, 2]] {
-                let mut usable = true;
-                for &k in &stencil {
-                    usable = usable && row_at(k, &mut rows)?;
-                }
-                if usable {
-                    for (&k, w) in stencil.iter().zip([1.0, -2.0, 1.0]) {
-                        let row = rows[k].as_ref().expect("fetched");
-                        curvature.extend(row.iter().map(|&(c, v)| (c, scale * w * v)));
-                    }
-                    curvature.sort_unstable_by_key(|&(c, _)| c);
-                    curvature.dedup_by(|next, kept| {
-                        let same = next.0 == kept.0;
-                        if same {
-                            kept.1 += next.1;
-                        }
-                        same
-                    });
-                    break;
-                }
-            }
-            self.bound[i].curvature = curvature;
-        }
-        self.convective.resize(n * n, 0.0);
+    /// The modes' flexibility, the residual `N_i R N_j^T` and its
+    /// convective acceleration (computed by `bind`).
+    fn contact_matrices(&self, spans: &[usize], h: &mut [f64], r: &mut [f64], s: &mut [f64]) {
+        let n = spans.len();
         for i in 0..n {
-            for j in 0..n {
-                let (bi, bj) = (&self.bound[i], &self.bound[j]);
-                if bi.span == bj.span {
-                    self.convective[i * n + j] =
-                        dot_row(&bj.curvature, &self.z[i * nb..(i + 1) * nb]);
-                }
+            for j in 0..=i {
+                let value = if spans[i] == spans[j] {
+                    self.flexibility(i, j)
+                } else {
+                    0.0
+                };
+                h[i * n + j] = value;
+                h[j * n + i] = value;
             }
         }
-        Ok(())
-    }
-
-    fn residual_acceleration(&self, i: usize, j: usize) -> f64 {
-        if self.convective.is_empty() {
-            0.0
-        } else {
-            self.convective[i * self.n_bound + j]
-        }
-    }
-
-    fn residual_flexibility(&self, i: usize, j: usize) -> f64 {
-        if self.residual_c.is_empty() {
-            0.0
-        } else {
-            self.residual_c[i * self.n_bound + j]
+        for (out, table) in [(r, &self.residual_c), (s, &self.convective)] {
+            if table.is_empty() {
+                out.fill(0.0);
+            } else {
+                out.copy_from_slice(&table[..n * n]);
+            }
         }
     }
 
@@ -650,6 +859,34 @@ impl DeckResponse for ModalDeck<'_> {
                 self.a_r[i] = (0..n)
                     .map(|j| self.convective[i * n + j] * self.net[j])
                     .sum();
+            }
+        }
+        // The band loads `N^T net` and `curvature^T net` of each span, for
+        // the probes' residual.
+        if self.basis.has_residual() && !self.probes.is_empty() {
+            let nb = self.basis.band.len();
+            if self.loads[0].is_empty() {
+                self.loads = [vec![0.0; self.spans * nb], vec![0.0; self.spans * nb]];
+                self.touched = vec![(0, 0); self.spans];
+            }
+            for (s, &(lo, hi)) in self.touched.iter().enumerate() {
+                for loads in &mut self.loads {
+                    loads[s * nb + lo..s * nb + hi].fill(0.0);
+                }
+            }
+            self.touched.fill((usize::MAX, 0));
+            for (b, &f) in self.bound[..n].iter().zip(&self.net) {
+                let (lo, hi) = &mut self.touched[b.span];
+                for (k, &(c, v)) in b.row.iter().enumerate() {
+                    self.loads[0][b.span * nb + c] += f * v;
+                    self.loads[1][b.span * nb + c] +=
+                        f * b.curvature.get(k).copied().unwrap_or(0.0);
+                    *lo = (*lo).min(c);
+                    *hi = (*hi).max(c + 1);
+                }
+            }
+            for t in &mut self.touched {
+                t.0 = t.0.min(t.1);
             }
         }
     }
@@ -688,18 +925,18 @@ impl DeckResponse for ModalDeck<'_> {
     }
 
     /// The displacement adds the residual `r_p . N^T net` of the loads on
-    /// the probe's span; the acceleration is that of the modes kept.
+    /// the probe's span; the acceleration that of the modes kept and the
+    /// residual's convective acceleration.
     fn probe(&self, k: usize) -> [f64; 2] {
         let p = &self.probes[k];
         let modes = self.modes(p.span);
         let (mut residual, mut convective) = (0.0, 0.0);
-        if !p.residual.is_empty() {
-            for (b, &f) in self.bound[..self.n_bound].iter().zip(&self.net) {
-                if b.span == p.span {
-                    residual += f * dot_row(&b.row, &p.residual);
-                    convective += f * dot_row(&b.curvature, &p.residual);
-                }
-            }
+        if !p.residual.is_empty() && !self.loads[0].is_empty() {
+            let nb = self.basis.band.len();
+            let (lo, hi) = self.touched[p.span];
+            let (r, at) = (&p.residual[lo..hi], p.span * nb);
+            residual = dot(r, &self.loads[0][at + lo..at + hi]);
+            convective = dot(r, &self.loads[1][at + lo..at + hi]);
         }
         [
             dot(&p.phi, &self.q[modes.clone()]) + residual,
@@ -707,8 +944,8 @@ impl DeckResponse for ModalDeck<'_> {
         ]
     }
 
-    /// `Φ q` plus the residual displacement of the last loads on the band
-    /// DOFs (it has no velocity).
+    /// `Φ q` plus the residual displacement `R N^T net` of the last loads on
+    /// the band DOFs (it has no velocity).
     fn final_state(&self) -> (Vec<f64>, Vec<f64>) {
         let ns = self.span.dofs();
         let shapes = &self.basis.modes.shapes;
@@ -723,17 +960,14 @@ impl DeckResponse for ModalDeck<'_> {
                 }
             }
         }
-        if self.basis.has_residual() {
+        if let Some(r) = &self.basis.residual {
             let nb = self.basis.band.len();
-            for (i, (b, &f)) in self.bound[..self.n_bound].iter().zip(&self.net).enumerate() {
-                for (&dof, z) in self
-                    .basis
-                    .band
-                    .dofs
-                    .iter()
-                    .zip(&self.z[i * nb..(i + 1) * nb])
-                {
-                    u[b.span * ns + dof] += z * f;
+            for (b, &f) in self.bound[..self.n_bound].iter().zip(&self.net) {
+                // R is symmetric: column c is row c.
+                for &(c, value) in &b.row {
+                    for (&dof, rv) in self.basis.band.dofs.iter().zip(&r[c * nb..(c + 1) * nb]) {
+                        u[b.span * ns + dof] += rv * value * f;
+                    }
                 }
             }
         }
