@@ -22,9 +22,8 @@ use std::time::Instant;
 use tbis::app::Server;
 use tbis::config::ServeConfig;
 use tbis::solver::prepared::Operators;
-use tbis::solver::{BridgeOrigin, Control, PreparedBridge, simulate, simulate_on};
+use tbis::solver::{BridgeCache, BridgeOrigin, Control, PreparedBridge, simulate, simulate_on};
 use tbis::spec::Spec;
-use tbis::sweep::run_spec;
 
 struct Case {
     name: &'static str,
@@ -316,20 +315,18 @@ fn ratios() {
     let b = median(11, || run(&beam_direct));
     let beam = median(11, || run(&beam_modal));
     // One run of a design-check sweep on the paper's beam: HSLM-A1 at
-    // 300 km/h, modal, on the prepared bridge the sweep reuses.
+    // 300 km/h, modal, on the prepared bridge (and tables) the sweep reuses.
     let sweep = parse(
         r#"{"bridge":{"model":"beam"},"analysis":{"solver":"modal"},
             "irregularity":{"kind":"none"},
             "sweep":{"trains":[{"kind":"preset","name":"HSLM-A1"}],"speeds_kmh":[300]}}"#,
     );
-    let sweep_run = run_spec(&sweep, &sweep.sweep_runs()[0]);
-    let sweep_bridge = PreparedBridge::prepare(&sweep_run).expect("prepares");
-    let per_sweep_run = median(21, || {
-        simulate_on(&sweep_bridge, BridgeOrigin::Reused, &sweep_run, &mut |_| {
-            Control::Continue
-        })
-        .expect("runs");
-    });
+    let bridges = BridgeCache::new(1 << 30);
+    let sweep_run = || {
+        tbis::sweep::run(&sweep, 0, &bridges, &mut |_| Control::Continue).expect("runs");
+    };
+    sweep_run();
+    let per_sweep_run = median(21, sweep_run);
     let mut integration = 0.0;
     let direct = median(1, || {
         let out = simulate(&plate_direct, &mut |_| Control::Continue).expect("runs");
