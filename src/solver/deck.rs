@@ -71,20 +71,9 @@ pub trait DeckResponse {
     ///
     /// `r` and `s` are zero for a deck that keeps every DOF (the default).
     fn contact_matrices(&self, spans: &[usize], h: &mut [f64], r: &mut [f64], s: &mut [f64]) {
-        let n = spans.len();
         r.fill(0.0);
         s.fill(0.0);
-        for i in 0..n {
-            for j in 0..=i {
-                let value = if spans[i] == spans[j] {
-                    self.flexibility(i, j)
-                } else {
-                    0.0
-                };
-                h[i * n + j] = value;
-                h[j * n + i] = value;
-            }
-        }
+        flexibility_matrix(self, spans, h);
     }
     /// The new displacement under the net upward loads `net[i]` at the bound
     /// contacts: `x = x_0 + A^-1 N^T net` plus the residual `R N^T net`.
@@ -122,6 +111,23 @@ pub fn dot(a: &[f64], b: &[f64]) -> f64 {
         }
     }
     lanes.iter().sum::<f64>() + tail
+}
+
+/// `h = [flexibility(i, j)]` between the bound contacts, row-major (0
+/// between contacts on different spans).
+pub fn flexibility_matrix<D: DeckResponse + ?Sized>(deck: &D, spans: &[usize], h: &mut [f64]) {
+    let n = spans.len();
+    for i in 0..n {
+        for j in 0..=i {
+            let value = if spans[i] == spans[j] {
+                deck.flexibility(i, j)
+            } else {
+                0.0
+            };
+            h[i * n + j] = value;
+            h[j * n + i] = value;
+        }
+    }
 }
 
 /// `sum of value * x[dof]` over a row.

@@ -43,7 +43,7 @@ use std::sync::{Arc, Mutex};
 use faer::Mat;
 
 use super::SolveError;
-use super::deck::{Band, BoundContact, BoundRow, DeckResponse, dot};
+use super::deck::{Band, BoundContact, BoundRow, DeckResponse, dot, flexibility_matrix};
 use super::eigen::{
     DENSE_LIMIT, EigenError, Modes, lowest_modes_factored, modes_through_factored, stiffness_factor,
 };
@@ -814,17 +814,7 @@ impl DeckResponse for ModalDeck<'_> {
     /// convective acceleration (computed by `bind`).
     fn contact_matrices(&self, spans: &[usize], h: &mut [f64], r: &mut [f64], s: &mut [f64]) {
         let n = spans.len();
-        for i in 0..n {
-            for j in 0..=i {
-                let value = if spans[i] == spans[j] {
-                    self.flexibility(i, j)
-                } else {
-                    0.0
-                };
-                h[i * n + j] = value;
-                h[j * n + i] = value;
-            }
-        }
+        flexibility_matrix(self, spans, h);
         for (out, table) in [(r, &self.residual_c), (s, &self.convective)] {
             if table.is_empty() {
                 out.fill(0.0);

@@ -39,6 +39,22 @@ fn peak(values: &Value) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// The largest displacement of the kept run's history over its probes is
+/// its row's `max_deck_displacement`, to `tolerance` relative.
+fn assert_peak_is_the_rows(series: &Value, row: &Value, tolerance: f64) {
+    let history_peak = series["columns"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| peak(&c["values"]))
+        .fold(0.0, f64::max);
+    let stored = row["max_deck_displacement"].as_f64().unwrap();
+    assert!(
+        (history_peak - stored).abs() <= tolerance * stored,
+        "{history_peak} vs {stored}"
+    );
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn two_workers_share_a_sweep_and_its_report_agrees_with_its_rows() {
     let dir = tempfile::tempdir().unwrap();
@@ -161,17 +177,7 @@ async fn two_workers_share_a_sweep_and_its_report_agrees_with_its_rows() {
         format!("{base}/v1/jobs/{id}/results/bridge_displacement"),
     )
     .await;
-    let history_peak = series["columns"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|c| peak(&c["values"]))
-        .fold(0.0, f64::max);
-    let stored = row["max_deck_displacement"].as_f64().unwrap();
-    assert!(
-        (history_peak - stored).abs() <= 1e-12 * stored,
-        "{history_peak} vs {stored}"
-    );
+    assert_peak_is_the_rows(&series, row, 1e-12);
 
     // Resonance speeds v_i = n0 D / i inside 250..300 km/h, n0 from the kept run.
     let index = get_json(&client, format!("{base}/v1/jobs/{id}/results")).await;
@@ -362,17 +368,7 @@ async fn a_modal_sweep_keeps_the_deciding_run_that_its_row_reports() {
         .json()
         .await
         .unwrap();
-    let history_peak = series["columns"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|c| peak(&c["values"]))
-        .fold(0.0, f64::max);
-    let stored = row["max_deck_displacement"].as_f64().unwrap();
-    assert!(
-        (history_peak - stored).abs() <= 1e-4 * stored,
-        "{history_peak} vs {stored}"
-    );
+    assert_peak_is_the_rows(&series, row, 1e-4);
     app.shutdown().await;
 }
 
