@@ -292,14 +292,8 @@ impl ProbeResponse {
     }
 }
 
-/// The response of the tabulated deck to `run` at the tables' probes.
-pub fn respond(tables: &RailTables, run: &MovingForces<'_>) -> Result<ProbeResponse, SolveError> {
-    let mut response = ProbeResponse::default();
-    respond_into(tables, run, &mut response)?;
-    Ok(response)
-}
-
-/// [`respond`] into the buffers of `response`.
+/// The response of the tabulated deck to `run` at the tables' probes,
+/// into the buffers of `response`.
 pub fn respond_into(
     tables: &RailTables,
     run: &MovingForces<'_>,
