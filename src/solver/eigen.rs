@@ -358,7 +358,7 @@ fn sparse_modes_factored(
         diagonal.push(a);
         // Classical Gram–Schmidt in the M inner product against the whole
         // basis, W -= Q (M Q)^T W; `m_orthonormalise` does the second pass.
-        project_out(w.as_mut(), &q, &mq);
+        let _ = project_out(w.as_mut(), &q, &mq);
         let mw = symmetric_spmm(m, w.as_ref());
         let Orthonormalised {
             basis: next,
@@ -466,8 +466,8 @@ const LANCZOS_BLOCK: usize = 4;
 const DEFLATION_TOLERANCE: f64 = 1e-14;
 
 /// `W -= Q (M Q)^T W`: one pass of classical Gram–Schmidt in the `M` inner
-/// product as two matrix products.
-fn project_out(mut w: MatMut<'_, f64>, q: &Mat<f64>, mq: &Mat<f64>) {
+/// product as two matrix products; returns the coefficients `(M Q)^T W`.
+fn project_out(mut w: MatMut<'_, f64>, q: &Mat<f64>, mq: &Mat<f64>) -> Mat<f64> {
     let mut c = Mat::<f64>::zeros(q.ncols(), w.ncols());
     matmul(
         c.as_mut(),
@@ -485,6 +485,7 @@ fn project_out(mut w: MatMut<'_, f64>, q: &Mat<f64>, mq: &Mat<f64>) {
         -1.0,
         Par::Seq,
     );
+    c
 }
 
 /// An `M`-orthonormal basis `V` (with `M V`) of the columns of `w`
@@ -508,23 +509,7 @@ fn m_orthonormalise(
             break;
         }
         if pass == 1 && q.ncols() > 0 {
-            let mut c = Mat::<f64>::zeros(q.ncols(), w.ncols());
-            matmul(
-                c.as_mut(),
-                Accum::Replace,
-                mq.transpose(),
-                w.as_ref(),
-                1.0,
-                Par::Seq,
-            );
-            matmul(
-                w.as_mut(),
-                Accum::Add,
-                q.as_ref(),
-                c.as_ref(),
-                -1.0,
-                Par::Seq,
-            );
+            let c = project_out(w.as_mut(), q, mq);
             matmul(
                 mw.as_mut(),
                 Accum::Add,

@@ -251,7 +251,7 @@ impl ModalBasis {
     /// (`N_p R_full g = r_p . g` for loads `g` on the band), empty without
     /// the residual. One solve with several right-hand sides for the rows
     /// not seen before.
-    fn probe_residuals(&self, rows: &[&InterpolationRow]) -> Vec<Arc<Vec<f64>>> {
+    pub fn probe_residuals(&self, rows: &[&InterpolationRow]) -> Vec<Arc<Vec<f64>>> {
         let Some(factor) = &self.stiffness else {
             return vec![Arc::default(); rows.len()];
         };
@@ -283,13 +283,7 @@ impl ModalBasis {
                 cache.clear();
             }
             for (k, row) in missing.iter().enumerate() {
-                let phi: Vec<f64> = (0..m)
-                    .map(|i| {
-                        row.iter()
-                            .map(|&(d, v)| v * self.modes.shapes[(d, i)])
-                            .sum()
-                    })
-                    .collect();
+                let phi = self.project(row);
                 let residual: Vec<f64> = self
                     .band
                     .dofs
@@ -328,35 +322,6 @@ impl ModalBasis {
         out: &mut Vec<(usize, f64)>,
     ) -> Result<(), SolveError> {
         self.band.map_row(row, out)
-    }
-
-    /// `r` on the band with `N_c R_full N^T = (N_c on the band) . r` for
-    /// the deflection row `N` of a point anywhere on the span (`phi` its
-    /// [`Self::project`]): the residual deflection on the rail lines under a
-    /// unit load there, `(K^-1 N^T)_band - Φ_band Ω^-2 (N Φ)^T`. `None`
-    /// without the residual.
-    pub fn residual_towards(&self, row: &InterpolationRow, phi: &[f64]) -> Option<Vec<f64>> {
-        let factor = self.stiffness.as_ref()?;
-        let m = self.modes();
-        let mut x = vec![0.0; self.modes.shapes.nrows()];
-        for &(d, v) in row {
-            x[d] += v;
-        }
-        factor.solve_in_place(&mut x);
-        let w = self.omegas();
-        Some(
-            self.band
-                .dofs
-                .iter()
-                .enumerate()
-                .map(|(b, &dof)| {
-                    let modal: f64 = (0..m)
-                        .map(|i| self.phi_band[b * m + i] * phi[i] / (w[i] * w[i]))
-                        .sum();
-                    x[dof] - modal
-                })
-                .collect(),
-        )
     }
 
     /// `N Φ` of a row on the band (`row` in band columns).

@@ -12,7 +12,7 @@
 //!
 //! and a probe's displacement is `w_p = N_p Φ q - Σ_c P_c N_c R N_p^T`, the
 //! modes kept plus the quasi-static residual of the modes left out
-//! ([`super::modal::ModalBasis::residual_towards`]). Each mode is
+//! ([`super::modal::ModalBasis::probe_residuals`]). Each mode is
 //! integrated exactly for a force linear over each step ([`ExactStep`]),
 //! so the only time discretisation is the sampling of `F_i` and of the
 //! peaks; the coupled loop of `coupled.rs` (Newmark) on the same deck
@@ -82,14 +82,18 @@ impl RailTables {
         let length = span.length();
         let points = TABLE_INTERVALS + 1;
         let mut probe_phi = Vec::with_capacity(m * probes.len());
-        let mut towards = Vec::with_capacity(probes.len());
-        let mut row = InterpolationRow::new();
-        for probe in probes {
-            span.deflection_row(probe.x, probe.y, &mut row)?;
-            let phi = basis.project(&row);
-            towards.extend(basis.residual_towards(&row, &phi));
-            probe_phi.extend(phi);
+        let mut probe_rows = vec![InterpolationRow::new(); probes.len()];
+        for (probe, row) in probes.iter().zip(&mut probe_rows) {
+            span.deflection_row(probe.x, probe.y, row)?;
+            probe_phi.extend(basis.project(row));
         }
+        // Empty without the residual (every row's or none).
+        let towards: Vec<_> = basis
+            .probe_residuals(&probe_rows.iter().collect::<Vec<_>>())
+            .into_iter()
+            .filter(|r| !r.is_empty())
+            .collect();
+        let mut row = InterpolationRow::new();
 
         let mut phi = [Vec::new(), Vec::new(), Vec::new()];
         let mut residual = [Vec::new(), Vec::new(), Vec::new()];
