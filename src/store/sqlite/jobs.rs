@@ -88,7 +88,7 @@ impl SqliteStore {
         plan: Option<&TaskPlan>,
         now: DateTime<Utc>,
     ) -> Result<JobRecord, StoreError> {
-        let mut tx = self.pool.begin().await?;
+        let mut tx = self.writer.begin().await?;
         let row: JobRow = sqlx::query_as(concat!(
             "INSERT INTO jobs (id, name, status, spec, created_at, runs) \
              VALUES (?1, ?2, 'queued', ?3, ?4, ?5) RETURNING ",
@@ -159,7 +159,7 @@ impl SqliteStore {
         max_attempts: u32,
         now: DateTime<Utc>,
     ) -> Result<(), StoreError> {
-        let mut tx = self.pool.begin().await?;
+        let mut tx = self.writer.begin().await?;
         sqlx::query(concat!(
             "UPDATE jobs SET status = 'cancelled', finished_at = ?1, lease_until = NULL, \
                  revision = revision + 1 \
@@ -227,7 +227,7 @@ impl SqliteStore {
         .bind(timestamp(now))
         .bind(lease_modifier(lease))
         .bind(i64::from(max_attempts))
-        .fetch_optional(&self.pool)
+        .fetch_optional(&self.writer)
         .await?;
         row.map(|r| {
             Ok(ClaimedJob {
@@ -256,7 +256,7 @@ impl SqliteStore {
         .bind(i64::from(attempt))
         .bind(progress)
         .bind(lease_modifier(lease))
-        .fetch_optional(&self.pool)
+        .fetch_optional(&self.writer)
         .await?)
     }
 
@@ -268,7 +268,7 @@ impl SqliteStore {
         now: DateTime<Utc>,
     ) -> Result<bool, StoreError> {
         let id_text = id.to_string();
-        let mut tx = self.pool.begin().await?;
+        let mut tx = self.writer.begin().await?;
         let done = sqlx::query(
             "UPDATE jobs SET status = 'succeeded', progress = 1, finished_at = ?3, \
                  lease_until = NULL, error_title = NULL, error_detail = NULL, \
@@ -340,7 +340,7 @@ impl SqliteStore {
         .bind(timestamp(now))
         .bind(failure.title.clone())
         .bind(failure.detail.clone())
-        .execute(&self.pool)
+        .execute(&self.writer)
         .await?;
         Ok(done.rows_affected() == 1)
     }
@@ -359,7 +359,7 @@ impl SqliteStore {
         .bind(id.to_string())
         .bind(i64::from(attempt))
         .bind(timestamp(now))
-        .execute(&self.pool)
+        .execute(&self.writer)
         .await?;
         Ok(done.rows_affected() == 1)
     }
@@ -383,7 +383,7 @@ impl SqliteStore {
         .bind(id.to_string())
         .bind(i64::from(attempt))
         .bind(timestamp(now))
-        .execute(&self.pool)
+        .execute(&self.writer)
         .await?;
         Ok(done.rows_affected() == 1)
     }
@@ -409,7 +409,7 @@ impl SqliteStore {
         ))
         .bind(id.to_string())
         .bind(timestamp(now))
-        .fetch_optional(&self.pool)
+        .fetch_optional(&self.writer)
         .await?;
         row.map(JobRecord::try_from).transpose()
     }
@@ -420,7 +420,7 @@ impl SqliteStore {
             "DELETE FROM jobs WHERE id = ?1 AND status IN ('succeeded', 'failed', 'cancelled')",
         )
         .bind(id.to_string())
-        .execute(&self.pool)
+        .execute(&self.writer)
         .await?;
         Ok(done.rows_affected() == 1)
     }
@@ -434,7 +434,7 @@ impl SqliteStore {
                AND status IN ('succeeded', 'failed', 'cancelled')",
         )
         .bind(timestamp(cutoff))
-        .execute(&self.pool)
+        .execute(&self.writer)
         .await?;
         Ok(done.rows_affected())
     }

@@ -39,7 +39,7 @@ impl SqliteStore {
         .bind(failure.title)
         .bind(failure.detail)
         .bind(i64::from(max_attempts))
-        .execute(&self.pool)
+        .execute(&self.writer)
         .await?;
         Ok(())
     }
@@ -49,7 +49,7 @@ impl SqliteStore {
         lease: Duration,
         max_attempts: u32,
     ) -> Result<Option<ClaimedTask>, StoreError> {
-        let mut tx = self.pool.begin().await?;
+        let mut tx = self.writer.begin().await?;
         let row: Option<TaskRow> = sqlx::query_as(concat!(
             "UPDATE sweep_tasks SET status = 'running', attempts = attempts + 1, \
                  lease_until = strftime('%Y-%m-%dT%H:%M:%fZ', 'now', ?1) \
@@ -105,7 +105,7 @@ impl SqliteStore {
         .bind(i64::from(task.task))
         .bind(i64::from(task.attempt))
         .bind(lease_modifier(lease))
-        .fetch_optional(&self.pool)
+        .fetch_optional(&self.writer)
         .await?)
     }
 
@@ -127,7 +127,7 @@ impl SqliteStore {
         runs: &[(u32, String)],
     ) -> Result<bool, StoreError> {
         let id = task.job_id.to_string();
-        let mut tx = self.pool.begin().await?;
+        let mut tx = self.writer.begin().await?;
         for (run, row_json) in runs {
             let stored = sqlx::query(
                 "INSERT INTO sweep_rows (job_id, run, row) \
@@ -188,7 +188,7 @@ impl SqliteStore {
             .bind(task.job_id.to_string())
             .bind(i64::from(task.task))
             .bind(i64::from(task.attempt))
-            .execute(&self.pool)
+            .execute(&self.writer)
             .await?;
         Ok(done.rows_affected() == 1)
     }
@@ -208,7 +208,7 @@ impl SqliteStore {
         .bind(timestamp(now))
         .bind(failure.title.clone())
         .bind(failure.detail.clone())
-        .execute(&self.pool)
+        .execute(&self.writer)
         .await?;
         Ok(done.rows_affected() == 1)
     }
