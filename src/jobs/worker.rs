@@ -36,6 +36,11 @@ use crate::sweep;
 /// How often a running job's progress is written (at most).
 pub const PROGRESS_PERIOD: Duration = Duration::from_millis(250);
 
+/// How long a finished sweep run waits for others to share its
+/// transaction: runs of the modal recursion finish every few milliseconds,
+/// and a transaction costs about as much as a run.
+const COMMIT_WINDOW: Duration = Duration::from_millis(20);
+
 /// How long a stopping worker waits for its solver to honour `Stop` before
 /// giving the job back to the queue regardless.
 const SHUTDOWN_GRACE: Duration = Duration::from_secs(5);
@@ -390,7 +395,8 @@ impl Worker {
 
     /// Runs `work` on the blocking pool and watches it: heartbeats (with
     /// the progress of a job), cancel, shutdown, and the finished runs of a
-    /// sweep task, stored as they arrive.
+    /// sweep task, stored within [`COMMIT_WINDOW`] of finishing (those
+    /// finished meanwhile in the same transaction).
     async fn supervise<T: Send + 'static>(
         &mut self,
         claim: &Claim,
@@ -416,12 +422,14 @@ impl Worker {
         let mut last_beat = tokio::time::Instant::now();
         let mut interrupted = false;
         let mut deadline = None;
+        let mut pending = Vec::new();
+        let mut commit_at = None;
         loop {
             tokio::select! {
                 outcome = &mut solve => {
                     // Runs sent just before the work returned.
                     if let Some(receiver) = runs.as_mut() {
-                        let finished = waiting(receiver, Vec::new());
+                        let finished = waiting(receiver, std::mem::take(&mut pending));
                         if !finished.is_empty() && !self.store_runs(claim, finished).await {
                             return Supervised::LeaseLost;
                         }
@@ -432,8 +440,14 @@ impl Worker {
                     };
                 }
                 Some(run) = next_run(&mut runs) => {
-                    // With every run finished meanwhile: one transaction.
-                    let finished = waiting(runs.as_mut().expect("a run came"), vec![run]);
+                    pending.push(run);
+                    commit_at.get_or_insert(tokio::time::Instant::now() + COMMIT_WINDOW);
+                }
+                _ = tokio::time::sleep_until(commit_at.unwrap_or_else(tokio::time::Instant::now)),
+                    if commit_at.is_some() => {
+                    commit_at = None;
+                    let receiver = runs.as_mut().expect("runs are pending");
+                    let finished = waiting(receiver, std::mem::take(&mut pending));
                     if !self.store_runs(claim, finished).await {
                         control.request_stop();
                         return Supervised::LeaseLost;
@@ -622,9 +636,7 @@ fn finish_sweep(
             "a finished sweep has no run to keep".into(),
         ));
     };
-    let run_spec = sweep::run_spec(spec, &run);
-    let (bridge, origin) = bridges.get_or_prepare(&run_spec)?;
-    let output = solver::simulate_on(&bridge, origin, &run_spec, control)?;
+    let output = sweep::deciding_output(spec, &run, bridges, control)?;
     let document = sweep_document(
         &report,
         runs,

@@ -24,7 +24,7 @@ use super::deck::{BoundContact, BoundRow, DeckResponse, dot};
 use super::direct::{DirectDeck, DirectOperators};
 use super::newmark::Newmark;
 use super::output::{Probe, RayleighCoefficients};
-use super::record::{Recorder, Sample};
+use super::record::{Recorder, Sample, contact_labels};
 use super::{Control, SolveError};
 use crate::model::bridge::{InterpolationRow, SpanModel};
 use crate::model::train::{ContactPoint, Rail, Train};
@@ -706,7 +706,7 @@ pub fn integrate_on(
         problem.every,
         problem.probes.clone(),
         problem.train.car_count(),
-        contact_labels(problem.train, &system.contacts),
+        contact_labels(problem.train, system.contacts.iter().map(|c| &c.point)),
         system
             .contacts
             .iter()
@@ -779,22 +779,4 @@ pub fn integrate_on(
             train_velocity: state.v_v,
         },
     })
-}
-
-/// `car0 axle0 left`, … (openapi.yaml, `ResultsIndex`); `axle0 left` for moving forces.
-fn contact_labels(train: &Train, contacts: &[Contact]) -> Vec<String> {
-    let mut first_axle_of_car: Vec<Option<usize>> = vec![None; train.car_count()];
-    contacts
-        .iter()
-        .map(|c| {
-            let p = &c.point;
-            match p.bogie {
-                Some(b) => {
-                    let first = *first_axle_of_car[b.car].get_or_insert(p.axle);
-                    format!("car{} axle{} {}", b.car, p.axle - first, p.rail.label())
-                }
-                None => format!("axle{} {}", p.axle, p.rail.label()),
-            }
-        })
-        .collect()
 }

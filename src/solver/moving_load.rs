@@ -147,8 +147,14 @@ impl RailTables {
         8 * (values + self.probe_phi.len())
     }
 
-    fn has_residual(&self) -> bool {
+    /// Whether the probes carry the residual of the modes left out.
+    pub fn has_residual(&self) -> bool {
         !self.residual[0].is_empty()
+    }
+
+    /// Circular frequencies of the modes kept, rad/s.
+    pub fn omegas(&self) -> &[f64] {
+        &self.omegas
     }
 
     /// Table `table`'s functions (`phi` or `residual`), each resampled at

@@ -5,6 +5,7 @@ use super::output::{
     CarEnvelope, Column, ContactEnvelope, ContactLoss, Envelopes, Extremes, Probe, ProbeEnvelope,
     SERIES, Series, Summary,
 };
+use crate::model::train::{ContactPoint, Train};
 
 /// Running minimum and maximum of one signal.
 #[derive(Debug, Clone, Copy)]
@@ -113,6 +114,24 @@ struct LossTracker {
     lost: Vec<bool>,
     steps: usize,
     first: Option<(f64, usize, bool)>,
+}
+
+/// `car0 axle0 left`, … (openapi.yaml, `ResultsIndex`); `axle0 left` for moving forces.
+pub fn contact_labels<'a>(
+    train: &Train,
+    points: impl IntoIterator<Item = &'a ContactPoint>,
+) -> Vec<String> {
+    let mut first_axle_of_car: Vec<Option<usize>> = vec![None; train.car_count()];
+    points
+        .into_iter()
+        .map(|p| match p.bogie {
+            Some(b) => {
+                let first = *first_axle_of_car[b.car].get_or_insert(p.axle);
+                format!("car{} axle{} {}", b.car, p.axle - first, p.rail.label())
+            }
+            None => format!("axle{} {}", p.axle, p.rail.label()),
+        })
+        .collect()
 }
 
 /// A probe's column label, `span0 x=16 y=1.857`: positions to the millimetre,

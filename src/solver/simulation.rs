@@ -14,6 +14,7 @@ use super::output::{
     BridgeOrigin, ModalResults, Probe, ResultsIndex, SERIES, SimulationOutput, Timing,
 };
 use super::prepared::{Operators, PreparedBridge};
+use super::record::{Recorder, Sample, contact_labels};
 use super::{Control, SolveError};
 use crate::model::beam::{BeamParameters, BeamSpan};
 use crate::model::bridge::SpanModel;
@@ -197,17 +198,36 @@ pub fn simulate_on(
             (response, Some(modal))
         }
     };
-    let integration_s = started.elapsed().as_secs_f64();
-    let (series, envelopes, summary) = response.recorder.finish();
+    Ok(finished(
+        bridge,
+        origin,
+        spec,
+        response.recorder,
+        modal,
+        started.elapsed().as_secs_f64(),
+    ))
+}
+
+/// The output of a run of `spec` on `bridge`, from what its recorder saw.
+fn finished(
+    bridge: &PreparedBridge,
+    origin: BridgeOrigin,
+    spec: &Spec,
+    recorder: Recorder,
+    modal: Option<ModalResults>,
+    integration_s: f64,
+) -> SimulationOutput {
+    let grid = spec.time_grid();
+    let (series, envelopes, summary) = recorder.finish();
     let built = origin == BridgeOrigin::Built;
     let phase = |s: f64| if built { s } else { 0.0 };
-    Ok(SimulationOutput {
+    SimulationOutput {
         results: ResultsIndex {
             steps: grid.steps,
             dt: grid.dt,
             every: spec.outputs.every,
             frequencies_hz: bridge.omegas().iter().map(|w| w / TAU).collect(),
-            rayleigh,
+            rayleigh: bridge.rayleigh(),
             modal,
             series: SERIES.iter().map(|(name, _)| name.to_string()).collect(),
             summary,
@@ -221,7 +241,100 @@ pub fn simulate_on(
         },
         envelopes,
         series,
-    })
+    }
+}
+
+/// A moving-force run on a modal deck straight from the modal recursion
+/// (`solver::moving_load`: exact per mode, no contact system), recorded as
+/// the coupled loop records it, with accelerations counting the modes up
+/// to `band_hz`; `None` for a direct deck or sprung cars. A design-check
+/// sweep keeps its deciding run this way, the way its row was computed.
+pub fn moving_force_output(
+    bridge: &PreparedBridge,
+    origin: BridgeOrigin,
+    spec: &Spec,
+    band_hz: f64,
+    progress: &mut dyn FnMut(f64) -> Control,
+) -> Result<Option<SimulationOutput>, SolveError> {
+    if !bridge.fits(spec) {
+        return Err(SolveError::ModelContract(
+            "the prepared bridge was built for another deck or solver".into(),
+        ));
+    }
+    if progress(0.0) == Control::Stop {
+        return Err(SolveError::Cancelled { step: 0 });
+    }
+    let started = Instant::now();
+    let mut response = ProbeResponse::default();
+    let Some(tables) = moving_force_response(spec, bridge, false, &mut response)? else {
+        return Ok(None);
+    };
+    let (n, probes) = (response.samples, tables.probes());
+    let mut acceleration = Vec::with_capacity(probes.len() * n);
+    let mut history = Vec::new();
+    for p in 0..probes.len() {
+        response.acceleration(&tables, p, band_hz, &mut history);
+        acceleration.extend_from_slice(&history);
+    }
+    let train = spec.train();
+    let contacts = train.contact_points();
+    let forces: Vec<f64> = contacts.iter().map(|c| c.static_force).collect();
+    let mut recorder = Recorder::new(
+        1,
+        probes.to_vec(),
+        0,
+        contact_labels(&train, &contacts),
+        forces.clone(),
+    );
+    recorder.reserve(n - 1);
+    let grid = spec.time_grid();
+    let bridge_length = spec.bridge_length();
+    let (mut u, mut a) = (vec![0.0; probes.len()], vec![0.0; probes.len()]);
+    let mut on_bridge = vec![false; contacts.len()];
+    for step in 0..n {
+        let t = step as f64 * grid.dt;
+        for p in 0..probes.len() {
+            (u[p], a[p]) = (
+                response.displacement[p * n + step],
+                acceleration[p * n + step],
+            );
+        }
+        for (on, c) in on_bridge.iter_mut().zip(&contacts) {
+            let x = grid.start_position + grid.speed * t - c.offset;
+            *on = (0.0..bridge_length).contains(&x);
+        }
+        recorder.push(
+            step,
+            &Sample {
+                t,
+                probe_displacement: &u,
+                probe_acceleration: &a,
+                carbody_acceleration: &[],
+                contact_force: &forces,
+                contact_on_bridge: &on_bridge,
+            },
+        );
+    }
+    let frequencies_hz: Vec<f64> = tables.omegas().iter().map(|w| w / TAU).collect();
+    let modal = ModalResults {
+        modes: frequencies_hz.len(),
+        acceleration_band_hz: frequencies_hz
+            .iter()
+            .copied()
+            .filter(|&f| f <= band_hz)
+            .fold(0.0, f64::max),
+        frequencies_hz,
+        residual_flexibility: tables.has_residual(),
+    };
+    progress(1.0);
+    Ok(Some(finished(
+        bridge,
+        origin,
+        spec,
+        recorder,
+        Some(modal),
+        started.elapsed().as_secs_f64(),
+    )))
 }
 
 /// The modal response to a moving-force run, straight from the modal

@@ -15,7 +15,9 @@ use std::f64::consts::TAU;
 
 use crate::solver::moving_load::ProbeResponse;
 use crate::solver::output::{Probe, SimulationOutput};
-use crate::solver::{BridgeCache, Control, SolveError, moving_force_response, simulate_on};
+use crate::solver::{
+    BridgeCache, Control, SolveError, moving_force_output, moving_force_response, simulate_on,
+};
 use crate::spec::{
     AnalysisSpec, BridgeModelKind, IrregularitySpec, ProbeSpec, Spec, SweepRun, TrainSpec,
 };
@@ -25,7 +27,10 @@ use crate::spec::{
 pub const NOT_RUN_BY_THE_CLI: &str = "is a sweep: submit it to the service (`POST /v1/jobs`), or run it in-process with `cargo run --release --example design_check -- SPEC.json`";
 
 pub use filter::low_pass_zero_phase;
-pub use runs::{RUNS_PER_TASK, RunOutcome, deciding_run, report, run, run_count, run_label, tasks};
+pub use runs::{
+    RECURSION_RUNS_PER_TASK, RUNS_PER_TASK, RunOutcome, deciding_run, report, run, run_count,
+    run_label, runs_per_task, tasks,
+};
 
 /// Crawl speed of the static response of [`static_peak`], km/h: the speed
 /// parameter `v / (2 n0 L)` of the paper's beam is then 0.005, so the
@@ -234,6 +239,25 @@ pub fn run_row(
         }
     };
     Ok((row.into_row(run), n0))
+}
+
+/// The deciding run with every output, as the job's results: from the modal
+/// recursion when its row came from there (so that its histories are the
+/// row's, accelerations in the EN band), else from the coupled loop.
+pub fn deciding_output(
+    sweep: &Spec,
+    run: &SweepRun,
+    bridges: &BridgeCache,
+    control: &mut dyn FnMut(f64) -> Control,
+) -> Result<SimulationOutput, SolveError> {
+    let spec = run_spec(sweep, run);
+    let edition = sweep.design.map_or(Edition::default(), |d| d.edition);
+    let (bridge, origin) = bridges.get_or_prepare(&spec)?;
+    let band = acceleration_band(edition, bridge.omegas());
+    match moving_force_output(&bridge, origin, &spec, band, control)? {
+        Some(out) => Ok(out),
+        None => simulate_on(&bridge, origin, &spec, control),
+    }
 }
 
 /// The EN band of the deck acceleration (EN 1990 A2.4.4.2.1(4)P) from the

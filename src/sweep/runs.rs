@@ -2,7 +2,7 @@
 //! train at every speed (indices `0..N`, the order of
 //! [`Spec::sweep_runs`]), then one static crawl per train (`N..N + T`,
 //! the `y_stat` of `φ'_dyn`). Runs are grouped into tasks of
-//! [`RUNS_PER_TASK`] consecutive indices; each run's [`RunOutcome`] is
+//! [`runs_per_task`] consecutive indices; each run's [`RunOutcome`] is
 //! stored as it finishes, and [`report`] builds the sweep's report from
 //! whichever outcomes exist.
 
@@ -13,11 +13,31 @@ use serde::{Deserialize, Serialize};
 use super::{SweepReport, SweepRow, aggregate, run_row, static_peak};
 use crate::design::{self, Edition};
 use crate::solver::{BridgeCache, Control, SolveError};
-use crate::spec::{Spec, SweepRun};
+use crate::spec::{SolverKind, Spec, SweepRun, TrainSpec};
 
 /// Runs a task holds: small enough that two workers share even a
 /// one-train sweep, large enough that claims are rare next to the runs.
 pub const RUNS_PER_TASK: usize = 8;
+
+/// Runs a task holds when every run takes the modal recursion (moving
+/// forces on a modal deck): 0.5 to 5 ms a run, against about 2 ms of
+/// store round trips to claim, check and end a task.
+pub const RECURSION_RUNS_PER_TASK: usize = 32;
+
+/// The runs of a task of `sweep`.
+pub fn runs_per_task(sweep: &Spec) -> usize {
+    let recursion = sweep.analysis.solver == SolverKind::Modal
+        && sweep.sweep.as_ref().is_some_and(|s| {
+            s.trains
+                .iter()
+                .all(|t| matches!(t.train, TrainSpec::MovingForces(_)))
+        });
+    if recursion {
+        RECURSION_RUNS_PER_TASK
+    } else {
+        RUNS_PER_TASK
+    }
+}
 
 /// What one run of a sweep found.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -38,10 +58,10 @@ pub fn run_count(sweep: &Spec) -> usize {
 /// The tasks of a sweep job: consecutive index ranges covering
 /// `0..run_count`.
 pub fn tasks(sweep: &Spec) -> Vec<Range<usize>> {
-    let n = run_count(sweep);
+    let (n, size) = (run_count(sweep), runs_per_task(sweep));
     (0..n)
-        .step_by(RUNS_PER_TASK)
-        .map(|start| start..(start + RUNS_PER_TASK).min(n))
+        .step_by(size)
+        .map(|start| start..(start + size).min(n))
         .collect()
 }
 

@@ -39,16 +39,16 @@ fn peak(values: &Value) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// The largest displacement of the kept run's history over its probes is
-/// its row's `max_deck_displacement`, to `tolerance` relative.
-fn assert_peak_is_the_rows(series: &Value, row: &Value, tolerance: f64) {
+/// The largest value of the kept run's history over its probes is its
+/// row's `field`, to `tolerance` relative.
+fn assert_peak_is_the_rows(series: &Value, row: &Value, field: &str, tolerance: f64) {
     let history_peak = series["columns"]
         .as_array()
         .unwrap()
         .iter()
         .map(|c| peak(&c["values"]))
         .fold(0.0, f64::max);
-    let stored = row["max_deck_displacement"].as_f64().unwrap();
+    let stored = row[field].as_f64().unwrap();
     assert!(
         (history_peak - stored).abs() <= tolerance * stored,
         "{history_peak} vs {stored}"
@@ -177,7 +177,7 @@ async fn two_workers_share_a_sweep_and_its_report_agrees_with_its_rows() {
         format!("{base}/v1/jobs/{id}/results/bridge_displacement"),
     )
     .await;
-    assert_peak_is_the_rows(&series, row, 1e-12);
+    assert_peak_is_the_rows(&series, row, "max_deck_displacement", 1e-12);
 
     // Resonance speeds v_i = n0 D / i inside 250..300 km/h, n0 from the kept run.
     let index = get_json(&client, format!("{base}/v1/jobs/{id}/results")).await;
@@ -321,11 +321,10 @@ async fn a_cancelled_sweep_stops_every_run() {
     app.shutdown().await;
 }
 
-/// On the modal solver the rows come from the exact modal recursion and
-/// the kept run from the coupled loop (Newmark, the job's histories): its
-/// displacement peak is the row's to that loop's second-order error
-/// (1e-4 here), and every row's dynamic increment `φ'_dyn = w / y_stat -
-/// 1` comes from one static peak `y_stat` per train.
+/// On the modal solver the rows and the kept run's histories both come from
+/// the exact modal recursion: its peaks are its row's, and every row's
+/// dynamic increment `φ'_dyn = w / y_stat - 1` comes from one static peak
+/// `y_stat` per train.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_modal_sweep_keeps_the_deciding_run_that_its_row_reports() {
     let app = TestApp::spawn_with(2).await;
@@ -362,13 +361,20 @@ async fn a_modal_sweep_keeps_the_deciding_run_that_its_row_reports() {
         .iter()
         .find(|r| r["train"] == kept["train"] && r["speed_kmh"] == kept["speed_kmh"])
         .unwrap();
-    let series: Value = app
-        .get(&format!("/v1/jobs/{id}/results/bridge_displacement"))
-        .await
-        .json()
-        .await
-        .unwrap();
-    assert_peak_is_the_rows(&series, row, 1e-4);
+    // The kept run is the row's own computation (the modal recursion), its
+    // accelerations in the row's EN band.
+    for (name, field) in [
+        ("bridge_displacement", "max_deck_displacement"),
+        ("bridge_acceleration", "max_deck_acceleration"),
+    ] {
+        let series: Value = app
+            .get(&format!("/v1/jobs/{id}/results/{name}"))
+            .await
+            .json()
+            .await
+            .unwrap();
+        assert_peak_is_the_rows(&series, row, field, 1e-12);
+    }
     app.shutdown().await;
 }
 

@@ -13,7 +13,8 @@ use tbis::solver::modal::{ModalBasis, ModalDamping, ModalDeck, ModeSelection};
 use tbis::solver::newmark::Newmark;
 use tbis::solver::output::{Probe, RayleighCoefficients};
 use tbis::solver::{
-    BridgeCache, BridgeOrigin, Control, PreparedBridge, SimulationOutput, simulate, simulate_on,
+    BridgeCache, BridgeOrigin, Control, PreparedBridge, SimulationOutput, moving_force_output,
+    simulate, simulate_on,
 };
 use tbis::spec::{Spec, SpecError};
 
@@ -494,6 +495,87 @@ fn modal_agrees_with_direct_on_a_plate() {
         ),
         7e-2,
     );
+}
+
+/// The recursion's output (`moving_force_output`, a sweep's deciding run)
+/// against the coupled loop's on the same modal deck: the same series,
+/// columns and times, and histories that agree within Newmark's error,
+/// which falls as `dt²` (the recursion integrates each mode exactly).
+#[test]
+fn the_recursion_records_what_the_coupled_loop_records() {
+    let spec_at = |dx: f64| {
+        Spec::parse(
+            format!(
+                r#"{{"bridge": {{"model": "beam", "spans": 2, "beam": {{"elements_per_span": 32}}}},
+                    "train": {{"kind": "moving_forces", "axles": [{{"offset": 0, "force": 170000}},
+                        {{"offset": 3, "force": 170000}}, {{"offset": 18, "force": 170000}}]}},
+                    "analysis": {{"dx": {dx}, "lead_in": 0, "solver": "modal"}}}}"#
+            )
+            .as_bytes(),
+        )
+        .unwrap()
+    };
+    let statics = [85_000.0; 6];
+    let mut differences = Vec::new();
+    for dx in [0.2, 0.1] {
+        let spec = spec_at(dx);
+        let bridge = PreparedBridge::prepare(&spec).unwrap();
+        let go = &mut |_| Control::Continue;
+        let looped = simulate_on(&bridge, BridgeOrigin::Built, &spec, go).unwrap();
+        let recursion =
+            moving_force_output(&bridge, BridgeOrigin::Reused, &spec, f64::INFINITY, go)
+                .unwrap()
+                .expect("moving forces on a modal deck");
+        for (a, b) in recursion.series.iter().zip(&looped.series) {
+            assert_eq!(a.name, b.name);
+            assert_eq!(a.t, b.t, "{}", a.name);
+            let labels = |s: &tbis::solver::output::Series| -> Vec<String> {
+                s.columns.iter().map(|c| c.label.clone()).collect()
+            };
+            assert_eq!(labels(a), labels(b), "{}", a.name);
+        }
+        assert_eq!(recursion.series.len(), looped.series.len());
+        let (r, l) = (&recursion.results, &looped.results);
+        assert_eq!(r.modal, l.modal, "every mode kept counts");
+        assert_eq!(r.summary.min_contact_force, l.summary.min_contact_force);
+        assert_eq!(
+            recursion.envelopes.probes.len(),
+            looped.envelopes.probes.len()
+        );
+        let agree = agreement(&recursion, &looped, &statics);
+        assert_eq!(agree.contact_force, 0.0, "{agree:?}");
+        differences.push(agree);
+    }
+    let [coarse, fine] = [differences[0], differences[1]];
+    println!("dx 0.2: {coarse:?}\ndx 0.1: {fine:?}");
+    assert!(fine.displacement <= 2e-3, "{fine:?}");
+    // Acceleration peaks sit where a load enters or leaves a span, which the
+    // recursion ramps over one step and Newmark does not: ~1 % at both dx,
+    // inside issue 9's 2 % for modal against direct.
+    assert!(coarse.bridge_acceleration_peak <= 2e-2, "{coarse:?}");
+    assert!(fine.bridge_acceleration_peak <= 2e-2, "{fine:?}");
+    let rate = coarse.displacement / fine.displacement;
+    assert!(
+        (3.0..=5.0).contains(&rate),
+        "halving dx: {rate} ({coarse:?}, {fine:?})"
+    );
+
+    // Below the highest mode the band counts fewer modes, and says so.
+    let spec = spec_at(0.2);
+    let bridge = PreparedBridge::prepare(&spec).unwrap();
+    let frequencies = bridge
+        .omegas()
+        .iter()
+        .map(|w| w / std::f64::consts::TAU)
+        .collect::<Vec<_>>();
+    let band = 0.5 * (frequencies[1] + frequencies[2]);
+    let banded = moving_force_output(&bridge, BridgeOrigin::Built, &spec, band, &mut |_| {
+        Control::Continue
+    })
+    .unwrap()
+    .unwrap();
+    let m = banded.results.modal.unwrap();
+    assert_eq!(m.acceleration_band_hz, frequencies[1]);
 }
 
 #[test]
