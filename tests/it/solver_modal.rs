@@ -516,49 +516,57 @@ fn the_recursion_records_what_the_coupled_loop_records() {
         .unwrap()
     };
     let statics = [85_000.0; 6];
-    let mut differences = Vec::new();
-    for dx in [0.2, 0.1] {
-        let spec = spec_at(dx);
-        let bridge = PreparedBridge::prepare(&spec).unwrap();
-        let go = &mut |_| Control::Continue;
-        let looped = simulate_on(&bridge, BridgeOrigin::Built, &spec, go).unwrap();
-        let recursion =
-            moving_force_output(&bridge, BridgeOrigin::Reused, &spec, f64::INFINITY, go)
-                .unwrap()
-                .expect("moving forces on a modal deck");
-        for (a, b) in recursion.series.iter().zip(&looped.series) {
-            assert_eq!(a.name, b.name);
-            assert_eq!(a.t, b.t, "{}", a.name);
-            let labels = |s: &tbis::solver::output::Series| -> Vec<String> {
-                s.columns.iter().map(|c| c.label.clone()).collect()
-            };
-            assert_eq!(labels(a), labels(b), "{}", a.name);
-        }
-        assert_eq!(recursion.series.len(), looped.series.len());
-        let (r, l) = (&recursion.results, &looped.results);
-        assert_eq!(r.modal, l.modal, "every mode kept counts");
-        assert_eq!(r.summary.min_contact_force, l.summary.min_contact_force);
-        assert_eq!(
-            recursion.envelopes.probes.len(),
-            looped.envelopes.probes.len()
-        );
-        let agree = agreement(&recursion, &looped, &statics);
-        assert_eq!(agree.contact_force, 0.0, "{agree:?}");
-        differences.push(agree);
-    }
-    let [coarse, fine] = [differences[0], differences[1]];
-    println!("dx 0.2: {coarse:?}\ndx 0.1: {fine:?}");
-    assert!(fine.displacement <= 2e-3, "{fine:?}");
-    // Acceleration peaks sit where a load enters or leaves a span, which the
-    // recursion ramps over one step and Newmark does not: ~1 % at both dx,
-    // inside issue 9's 2 % for modal against direct.
+    let differences = |residual: bool| -> Vec<Agreement> {
+        [0.2, 0.1]
+            .into_iter()
+            .map(|dx| {
+                let spec = spec_at(dx);
+                let bridge = PreparedBridge::prepare_with(&spec, residual).unwrap();
+                let go = &mut |_| Control::Continue;
+                let looped = simulate_on(&bridge, BridgeOrigin::Built, &spec, go).unwrap();
+                let recursion =
+                    moving_force_output(&bridge, BridgeOrigin::Reused, &spec, f64::INFINITY, go)
+                        .unwrap()
+                        .expect("moving forces on a modal deck");
+                assert_eq!(recursion.series.len(), looped.series.len());
+                for (a, b) in recursion.series.iter().zip(&looped.series) {
+                    assert_eq!(a.name, b.name);
+                    assert_eq!(a.t, b.t, "{}", a.name);
+                    let labels = |s: &tbis::solver::output::Series| -> Vec<String> {
+                        s.columns.iter().map(|c| c.label.clone()).collect()
+                    };
+                    assert_eq!(labels(a), labels(b), "{}", a.name);
+                }
+                let (r, l) = (&recursion.results, &looped.results);
+                assert_eq!(r.modal, l.modal, "every mode kept counts");
+                assert_eq!(r.summary.min_contact_force, l.summary.min_contact_force);
+                assert_eq!(
+                    recursion.envelopes.probes.len(),
+                    looped.envelopes.probes.len()
+                );
+                let agree = agreement(&recursion, &looped, &statics);
+                assert_eq!(agree.contact_force, 0.0, "{agree:?}");
+                agree
+            })
+            .collect()
+    };
+    let [coarse, fine] = differences(false)[..] else {
+        unreachable!()
+    };
+    println!("modes only, dx 0.2: {coarse:?}\n            dx 0.1: {fine:?}");
+    assert!(fine.displacement <= 2e-4, "{fine:?}");
+    assert!(fine.bridge_acceleration_peak <= 1e-4, "{fine:?}");
+    let rate = coarse.displacement / fine.displacement;
+    assert!((3.5..=4.5).contains(&rate), "halving dx: {rate}");
+    // With the residual the loop's probe accelerations add its convective
+    // part, which the recursion's modes leave out: about 1 % at both dx.
+    let [coarse, fine] = differences(true)[..] else {
+        unreachable!()
+    };
+    println!("residual,   dx 0.2: {coarse:?}\n            dx 0.1: {fine:?}");
+    assert!(fine.displacement <= 2e-4, "{fine:?}");
     assert!(coarse.bridge_acceleration_peak <= 2e-2, "{coarse:?}");
     assert!(fine.bridge_acceleration_peak <= 2e-2, "{fine:?}");
-    let rate = coarse.displacement / fine.displacement;
-    assert!(
-        (3.0..=5.0).contains(&rate),
-        "halving dx: {rate} ({coarse:?}, {fine:?})"
-    );
 
     // Below the highest mode the band counts fewer modes, and says so.
     let spec = spec_at(0.2);
