@@ -20,16 +20,18 @@
 //!
 //! The mode shapes and the residual towards the probes are tabulated along
 //! each rail line once per deck and probe set ([`RailTables`]: values at
-//! `TABLE_INTERVALS + 1` equally spaced points), and resampled per run at
-//! the distance a load travels in one step, `v dt`: every load then sits
+//! `TABLE_INTERVALS + 1` equally spaced points), and resampled at the
+//! distance a load travels in one step, `h = v dt`: every load then sits
 //! at a fixed fraction between two resampled points for its whole
 //! crossing, so its contribution to every mode and probe is one
 //! contiguous `axpy` over the samples it spends on a span (linear
-//! interpolation throughout, error `h²/8 max|f''|` with `h = v dt`). A run
-//! evaluates no row of the span model: it costs `O(contacts × samples on a
-//! span × (modes + probes))` for the loads, `O(samples × modes)` for the
-//! recursion and `O(samples × modes × probes)` for the probes, all but the
-//! recursion vectorised over the samples.
+//! interpolation throughout, error `h²/8 max|f''|`). These load histories
+//! depend on the train and `h` only, so the runs of one train at every
+//! speed of a sweep (`dt = dx / v`, `h = dx`) share them. A run evaluates
+//! no row of the span model: it costs `O(contacts × samples on a span ×
+//! (modes + probes))` for the loads (once per train), `O(samples × modes)`
+//! for the recursion (four modes side by side) and `O(samples × modes ×
+//! probes)` for the probes (matrix products).
 
 use std::f64::consts::TAU;
 
@@ -52,6 +54,8 @@ const BOTH_RAILS: usize = 2;
 /// A modal deck's modes, and its residual flexibility towards a set of
 /// probes, along both rail lines; and the modes at the probes.
 pub struct RailTables {
+    /// Tells these tables from any other (unlike an address, never reused).
+    id: u64,
     probes: Vec<Probe>,
     spans: usize,
     modes: usize,
@@ -119,7 +123,9 @@ impl RailTables {
         let sum = |t: &[Vec<f64>; 3]| t[0].iter().zip(&t[1]).map(|(l, r)| l + r).collect();
         phi[BOTH_RAILS] = sum(&phi);
         residual[BOTH_RAILS] = sum(&residual);
+        static TABLES: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
         Ok(Self {
+            id: TABLES.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
             probes: probes.to_vec(),
             spans,
             modes: m,
@@ -159,6 +165,7 @@ impl RailTables {
 
     /// Table `table`'s functions (`phi` or `residual`), each resampled at
     /// `j h`, `j = 0..=L / h + 1` (0 past the span's end).
+    #[inline(always)]
     fn resampled(&self, values: &[f64], h: f64) -> (Vec<f64>, usize) {
         let points = TABLE_INTERVALS + 1;
         let count = (self.length / h).floor() as usize + 2;
@@ -187,6 +194,9 @@ struct ExactStep {
     phi: [[f64; 2]; 2],
     g0: [f64; 2],
     g1: [f64; 2],
+    /// `c` and `ω²`, for the acceleration `F - c q' - ω² q`.
+    damping: f64,
+    stiffness: f64,
 }
 
 impl ExactStep {
@@ -207,20 +217,15 @@ impl ExactStep {
             phi: [[e[(0, 0)], e[(0, 1)]], [e[(1, 0)], e[(1, 1)]]],
             g0: [a0, b0],
             g1: [a1, b1],
+            damping: c,
+            stiffness: omega * omega,
         }
-    }
-
-    fn advance(&self, q: f64, v: f64, f0: f64, f1: f64) -> (f64, f64) {
-        let [[p00, p01], [p10, p11]] = self.phi;
-        (
-            p00 * q + p01 * v + self.g0[0] * f0 + self.g1[0] * f1,
-            p10 * q + p11 * v + self.g0[1] * f0 + self.g1[1] * f1,
-        )
     }
 }
 
 /// A downward force moving along one rail line, or along both with the
 /// same force on each (a moving-force axle: one table for both).
+#[derive(PartialEq)]
 struct RailLoad {
     offset: f64,
     /// N on each rail it is on.
@@ -281,24 +286,179 @@ pub struct ProbeResponse {
     modal_displacement: Vec<f64>,
     /// `q_i''`, the same layout.
     modal_acceleration: Vec<f64>,
+    /// Those of the last run, which the next run of the train may share.
+    loads: LoadHistories,
+}
+
+/// The loads' generalised forces and the probes' quasi-static residual
+/// along one crossing, sample by sample. They depend on the tables, the
+/// loads, the start and the distance a load travels in one step, `h = v
+/// dt`, only: every speed of one train in a sweep (`dt = dx / v`) shares
+/// them, and only the recursion and the probes are redone per run.
+#[derive(Default)]
+struct LoadHistories {
+    key: Option<LoadKey>,
+    /// Samples held: until every load has left the bridge (zero after).
+    samples: usize,
+    /// `force[(s * modes + i) * samples + n]`.
+    force: Vec<f64>,
+    /// `residual[p * samples + n]`; empty without the residual.
+    residual: Vec<f64>,
+}
+
+/// What [`LoadHistories`] depend on.
+struct LoadKey {
+    /// [`RailTables::id`].
+    tables: u64,
+    loads: Vec<RailLoad>,
+    start_position: f64,
+    h: f64,
+}
+
+impl LoadKey {
+    /// The same histories, to rounding: `v (dx / v)` is `dx` to an ulp or two.
+    fn matches(&self, other: &LoadKey) -> bool {
+        self.tables == other.tables
+            && self.loads == other.loads
+            && self.start_position == other.start_position
+            && (self.h - other.h).abs() <= 1e-12 * self.h
+    }
+}
+
+impl LoadHistories {
+    /// The histories of `key` for `run` (whose `h` and start it carries).
+    #[inline(always)]
+    fn fill(&mut self, tables: &RailTables, run: &MovingForces<'_>, key: LoadKey) {
+        let (m, spans, length) = (tables.modes, tables.spans, tables.length);
+        let (np, dt, h) = (tables.probes.len(), run.dt, key.h);
+        let bridge_length = length * spans as f64;
+        let last = key.loads.iter().map(|l| l.offset).fold(0.0, f64::max);
+        let samples = ((bridge_length + last - key.start_position) / h)
+            .ceil()
+            .max(0.0) as usize
+            + 2;
+        let mut used = [false; 3];
+        for l in &key.loads {
+            used[l.table] = true;
+        }
+        let resample = |t: &[Vec<f64>; 3]| -> [(Vec<f64>, usize); 3] {
+            std::array::from_fn(|i| {
+                if used[i] {
+                    tables.resampled(&t[i], h)
+                } else {
+                    (Vec::new(), 0)
+                }
+            })
+        };
+        let (phi, residual) = (resample(&tables.phi), resample(&tables.residual));
+        let reset = |v: &mut Vec<f64>, len: usize| {
+            v.clear();
+            v.resize(len, 0.0);
+        };
+        self.samples = samples;
+        let (force, displacement) = (&mut self.force, &mut self.residual);
+        reset(force, spans * m * samples);
+        reset(
+            displacement,
+            if tables.has_residual() {
+                np * samples
+            } else {
+                0
+            },
+        );
+        for load in &key.loads {
+            let x_at = |n: usize| key.start_position + run.speed * (n as f64 * dt) - load.offset;
+            // The coupled loop's own test of being on the bridge, from the first
+            // sample that can pass it.
+            let first = ((load.offset - key.start_position) / h).floor() - 1.0;
+            let mut n = if first > 0.0 { first as usize } else { 0 };
+            while n < samples && x_at(n) < 0.0 {
+                n += 1;
+            }
+            // One span at a time: the samples on it and the load's fixed
+            // fraction between two resampled points.
+            while n < samples {
+                let x = x_at(n);
+                if x >= bridge_length {
+                    break;
+                }
+                let s = ((x / length) as usize).min(spans - 1);
+                // The samples with x_at < end, from an estimate: x_at rises
+                // with n, so the test is true and then false.
+                let end = ((s + 1) as f64 * length).min(bridge_length);
+                let mut count = (((end - x) / h).ceil().max(0.0) as usize).min(samples - n);
+                while count > 0 && x_at(n + count - 1) >= end {
+                    count -= 1;
+                }
+                while n + count < samples && x_at(n + count) < end {
+                    count += 1;
+                }
+                let u = ((x - s as f64 * length) / h).max(0.0);
+                let (j, w) = (u as usize, u.fract());
+                let (a, b) = (-load.force * (1.0 - w), -load.force * w);
+                let add = |out: &mut [f64], f: &[f64]| {
+                    let len = out.len().min(f.len().saturating_sub(j + 1));
+                    let (l, r) = (&f[j..][..len], &f[j + 1..][..len]);
+                    for ((o, l), r) in out[..len].iter_mut().zip(l).zip(r) {
+                        *o += a * l + b * r;
+                    }
+                };
+                let (table, points) = (&phi[load.table].0, phi[load.table].1);
+                for i in 0..m {
+                    add(
+                        &mut force[(s * m + i) * samples + n..][..count],
+                        &table[i * points..][..points],
+                    );
+                }
+                let (table, points) = (&residual[load.table].0, residual[load.table].1);
+                if tables.has_residual() {
+                    for (p, probe) in tables.probes.iter().enumerate() {
+                        if probe.span == s {
+                            add(
+                                &mut displacement[p * samples + n..][..count],
+                                &table[p * points..][..points],
+                            );
+                        }
+                    }
+                }
+                n += count;
+            }
+        }
+        self.key = Some(key);
+    }
+
+    /// `rows` histories of `held` (this struct's layout) into `out`, `samples`
+    /// each: cut, or padded with zeros; all zero when `held` is empty.
+    #[inline(always)]
+    fn copy_padded(&self, held: &[f64], rows: usize, out: &mut Vec<f64>, samples: usize) {
+        out.clear();
+        if held.is_empty() {
+            out.resize(rows * samples, 0.0);
+            return;
+        }
+        let n = self.samples.min(samples);
+        for h in held.chunks_exact(self.samples).take(rows) {
+            out.extend_from_slice(&h[..n]);
+            out.resize(out.len() + samples - n, 0.0);
+        }
+    }
 }
 
 impl ProbeResponse {
-    /// Probe `p`'s acceleration history counting every mode up to
+    /// Every probe's acceleration history counting the modes up to
     /// `band_hz` (EN 1990 A2.4.4.2.1(4)P; the residual stands for modes
-    /// above those kept), m/s², into `out`.
-    pub fn acceleration(&self, tables: &RailTables, p: usize, band_hz: f64, out: &mut Vec<f64>) {
-        let n = self.samples;
+    /// above those kept), m/s², into `out` as `displacement` is laid out.
+    pub fn accelerations(&self, tables: &RailTables, band_hz: f64, out: &mut Vec<f64>) {
+        let (n, np) = (self.samples, tables.probes.len());
         out.clear();
-        out.resize(n, 0.0);
-        let (m, span) = (tables.modes, tables.probes[p].span);
-        for i in (0..m).filter(|&i| tables.omegas[i] / TAU <= band_hz) {
-            let phi = tables.probe_phi[p * m + i];
-            let history = &self.modal_acceleration[(span * m + i) * n..][..n];
-            for (o, a) in out.iter_mut().zip(history) {
-                *o += phi * a;
-            }
-        }
+        out.resize(np * n, 0.0);
+        // The modes are in ascending order: the band's are the first.
+        let band = tables
+            .omegas
+            .iter()
+            .take_while(|&&w| w / TAU <= band_hz)
+            .count();
+        project(tables, &self.modal_acceleration, band, n, out);
     }
 }
 
@@ -309,101 +469,47 @@ pub fn respond_into(
     run: &MovingForces<'_>,
     response: &mut ProbeResponse,
 ) -> Result<(), SolveError> {
+    // The loops over samples vectorise with the machine's widest SIMD.
+    pulp::Arch::new().dispatch(|| respond_inline(tables, run, response))
+}
+
+#[inline(always)]
+fn respond_inline(
+    tables: &RailTables,
+    run: &MovingForces<'_>,
+    response: &mut ProbeResponse,
+) -> Result<(), SolveError> {
     if run.contacts.iter().any(|c| c.bogie.is_some()) {
         return Err(SolveError::ModelContract(
             "moving-force response of a train with vehicle DOFs".into(),
         ));
     }
-    let (m, spans, length) = (tables.modes, tables.spans, tables.length);
+    let (m, spans) = (tables.modes, tables.spans);
     let samples = run.steps + 1;
     let np = tables.probes.len();
     let dt = run.dt;
-    let bridge_length = length * spans as f64;
-    let h = run.speed * dt;
-    let loads = rail_loads(run.contacts);
-    let mut used = [false; 3];
-    for l in &loads {
-        used[l.table] = true;
+    let key = LoadKey {
+        tables: tables.id,
+        loads: rail_loads(run.contacts),
+        start_position: run.start_position,
+        h: run.speed * dt,
+    };
+    if !response.loads.key.as_ref().is_some_and(|k| k.matches(&key)) {
+        response.loads.fill(tables, run, key);
     }
-    let resample = |t: &[Vec<f64>; 3]| -> [(Vec<f64>, usize); 3] {
-        std::array::from_fn(|i| {
-            if used[i] {
-                tables.resampled(&t[i], h)
-            } else {
-                (Vec::new(), 0)
-            }
-        })
-    };
-    let (phi, residual) = (resample(&tables.phi), resample(&tables.residual));
 
-    // Generalised forces and the probes' residual, mode- and probe-major.
-    let reset = |v: &mut Vec<f64>, len: usize| {
-        v.clear();
-        v.resize(len, 0.0);
-    };
+    // Generalised forces and the probes' residual, mode- and probe-major,
+    // zero once every load has left.
     response.samples = samples;
+    let held = &response.loads;
     let (force, displacement) = (&mut response.modal_displacement, &mut response.displacement);
-    reset(force, spans * m * samples);
-    reset(displacement, np * samples);
-    for load in &loads {
-        let x_at = |n: usize| run.start_position + run.speed * (n as f64 * dt) - load.offset;
-        // The coupled loop's own test of being on the bridge, from the first
-        // sample that can pass it.
-        let first = ((load.offset - run.start_position) / h).floor() - 1.0;
-        let mut n = if first > 0.0 { first as usize } else { 0 };
-        while n < samples && x_at(n) < 0.0 {
-            n += 1;
-        }
-        // One span at a time: the samples on it and the load's fixed
-        // fraction between two resampled points.
-        while n < samples {
-            let x = x_at(n);
-            if x >= bridge_length {
-                break;
-            }
-            let s = ((x / length) as usize).min(spans - 1);
-            let end = (s + 1) as f64 * length;
-            let mut count = 0;
-            while n + count < samples && x_at(n + count) < end.min(bridge_length) {
-                count += 1;
-            }
-            let u = ((x - s as f64 * length) / h).max(0.0);
-            let (j, w) = (u as usize, u.fract());
-            let (a, b) = (-load.force * (1.0 - w), -load.force * w);
-            let add = |out: &mut [f64], f: &[f64]| {
-                let len = out.len().min(f.len().saturating_sub(j + 1));
-                let (l, r) = (&f[j..][..len], &f[j + 1..][..len]);
-                for ((o, l), r) in out[..len].iter_mut().zip(l).zip(r) {
-                    *o += a * l + b * r;
-                }
-            };
-            let (table, points) = (&phi[load.table].0, phi[load.table].1);
-            for i in 0..m {
-                add(
-                    &mut force[(s * m + i) * samples + n..][..count],
-                    &table[i * points..][..points],
-                );
-            }
-            let (table, points) = (&residual[load.table].0, residual[load.table].1);
-            if tables.has_residual() {
-                for (p, probe) in tables.probes.iter().enumerate() {
-                    if probe.span == s {
-                        add(
-                            &mut displacement[p * samples + n..][..count],
-                            &table[p * points..][..points],
-                        );
-                    }
-                }
-            }
-            n += count;
-        }
-    }
+    held.copy_padded(&held.force, spans * m, force, samples);
+    held.copy_padded(&held.residual, np, displacement, samples);
 
-    // Each mode in place: the force history becomes the displacement's.
-    // All modes of a span advance together (independent recursions).
     let q = force;
     let modal_acceleration = &mut response.modal_acceleration;
-    reset(modal_acceleration, spans * m * samples);
+    modal_acceleration.clear();
+    modal_acceleration.resize(spans * m * samples, 0.0);
     let omegas = &tables.omegas;
     if run.quasi_static {
         for (k, q) in q.chunks_exact_mut(samples).enumerate() {
@@ -413,33 +519,90 @@ pub fn respond_into(
             }
         }
     } else {
-        let c: Vec<f64> = omegas.iter().map(|&w| run.damping.coefficient(w)).collect();
-        let steps: Vec<ExactStep> = (0..m)
-            .map(|i| ExactStep::new(omegas[i], c[i], dt))
+        let steps: Vec<ExactStep> = omegas
+            .iter()
+            .map(|&w| ExactStep::new(w, run.damping.coefficient(w), dt))
             .collect();
         for s in 0..spans {
-            let block = s * m * samples..(s + 1) * m * samples;
-            let (q, a) = (&mut q[block.clone()], &mut modal_acceleration[block]);
-            // At rest at t = 0; the force there (if any) accelerates the mode.
-            let (mut u, mut v) = (vec![0.0; m], vec![0.0; m]);
-            let mut f0: Vec<f64> = (0..m).map(|i| q[i * samples]).collect();
-            for i in 0..m {
-                a[i * samples] = f0[i];
-                q[i * samples] = 0.0;
-            }
-            for n in 1..samples {
-                for i in 0..m {
-                    let f1 = q[i * samples + n];
-                    (u[i], v[i]) = steps[i].advance(u[i], v[i], f0[i], f1);
-                    q[i * samples + n] = u[i];
-                    a[i * samples + n] = f1 - c[i] * v[i] - omegas[i] * omegas[i] * u[i];
-                    f0[i] = f1;
-                }
+            for first in (0..m).step_by(LANES) {
+                let rows = (s * m + first)..(s * m + (first + LANES).min(m));
+                advance_modes(&steps[first..], q, modal_acceleration, rows, samples);
             }
         }
     }
 
-    // w_p += Σ_i (N_p φ_i) q_i: one product per run of probes on one span.
+    project(tables, q, m, samples, displacement);
+    if displacement.iter().any(|v| !v.is_finite()) {
+        return Err(SolveError::Diverged {
+            step: run.steps,
+            t: run.steps as f64 * dt,
+        });
+    }
+    Ok(())
+}
+
+/// Modes a pass of [`advance_modes`] takes together.
+const LANES: usize = 4;
+
+/// Up to [`LANES`] modes (rows `rows` of `q` and `a`, `samples` each, and
+/// their `steps`) from rest: each row of `q` holds the mode's force history
+/// on entry and its displacement on return, and `a` its acceleration
+/// `F - c q' - ω² q`. The recursions are independent and advance side by
+/// side, so that they vectorise.
+#[inline(always)]
+fn advance_modes(
+    steps: &[ExactStep],
+    q: &mut [f64],
+    a: &mut [f64],
+    rows: std::ops::Range<usize>,
+    samples: usize,
+) {
+    let k = rows.len();
+    let lane = |f: &dyn Fn(&ExactStep) -> f64| -> [f64; LANES] {
+        std::array::from_fn(|l| steps.get(l).filter(|_| l < k).map_or(0.0, f))
+    };
+    let (p00, p01) = (lane(&|e| e.phi[0][0]), lane(&|e| e.phi[0][1]));
+    let (p10, p11) = (lane(&|e| e.phi[1][0]), lane(&|e| e.phi[1][1]));
+    let (g00, g01) = (lane(&|e| e.g0[0]), lane(&|e| e.g0[1]));
+    let (g10, g11) = (lane(&|e| e.g1[0]), lane(&|e| e.g1[1]));
+    let (c, w2) = (lane(&|e| e.damping), lane(&|e| e.stiffness));
+    let (q, a) = (
+        &mut q[rows.start * samples..rows.end * samples],
+        &mut a[rows.start * samples..rows.end * samples],
+    );
+    let (mut u, mut v) = ([0.0; LANES], [0.0; LANES]);
+    let mut f0 = [0.0; LANES];
+    for l in 0..k {
+        f0[l] = q[l * samples];
+        q[l * samples] = 0.0;
+        // At rest at t = 0: the force there (if any) accelerates the mode.
+        a[l * samples] = f0[l];
+    }
+    for n in 1..samples {
+        let mut f1 = [0.0; LANES];
+        for l in 0..k {
+            f1[l] = q[l * samples + n];
+        }
+        let mut acceleration = [0.0; LANES];
+        for l in 0..LANES {
+            let un = p00[l] * u[l] + p01[l] * v[l] + g00[l] * f0[l] + g10[l] * f1[l];
+            let vn = p10[l] * u[l] + p11[l] * v[l] + g01[l] * f0[l] + g11[l] * f1[l];
+            (u[l], v[l]) = (un, vn);
+            acceleration[l] = f1[l] - c[l] * vn - w2[l] * un;
+        }
+        for l in 0..k {
+            q[l * samples + n] = u[l];
+            a[l * samples + n] = acceleration[l];
+        }
+        f0 = f1;
+    }
+}
+
+/// `out_p += Σ_{i < modes} (N_p φ_i) x_i` for every probe `p` of `tables`,
+/// `x` laid out as `ProbeResponse::modal_displacement`, `out` as its
+/// `displacement`: one product per run of probes on one span.
+fn project(tables: &RailTables, x: &[f64], modes: usize, samples: usize, out: &mut [f64]) {
+    let (m, np) = (tables.modes, tables.probes.len());
     let phi = MatRef::from_column_major_slice(&tables.probe_phi, m, np);
     let mut start = 0;
     while start < np {
@@ -448,30 +611,22 @@ pub fn respond_into(
             .iter()
             .take_while(|p| p.span == s)
             .count();
-        let modes =
-            MatRef::from_column_major_slice(&q[s * m * samples..][..m * samples], samples, m);
+        let x = MatRef::from_column_major_slice(&x[s * m * samples..][..m * samples], samples, m);
         let out = MatMut::from_column_major_slice_mut(
-            &mut displacement[start * samples..][..len * samples],
+            &mut out[start * samples..][..len * samples],
             samples,
             len,
         );
         matmul(
             out,
             Accum::Add,
-            modes,
-            phi.subcols(start, len),
+            x.subcols(0, modes),
+            phi.subcols(start, len).subrows(0, modes),
             1.0,
             Par::Seq,
         );
         start += len;
     }
-    if displacement.iter().any(|v| !v.is_finite()) {
-        return Err(SolveError::Diverged {
-            step: run.steps,
-            t: run.steps as f64 * dt,
-        });
-    }
-    Ok(())
 }
 
 #[cfg(test)]
@@ -520,12 +675,8 @@ mod tests {
         let n = response.samples;
         assert_eq!(n, out.series[0].t.len());
         let np = tables.probes().len();
-        let mut acceleration = Vec::with_capacity(np * n);
-        let mut history = Vec::new();
-        for p in 0..np {
-            response.acceleration(&tables, p, f64::INFINITY, &mut history);
-            acceleration.extend_from_slice(&history);
-        }
+        let mut acceleration = Vec::new();
+        response.accelerations(&tables, f64::INFINITY, &mut acceleration);
         let worst = |name: &str, fast: &[f64]| {
             (0..np)
                 .map(|p| {
@@ -589,39 +740,94 @@ mod tests {
         }
     }
 
-    /// The exact step against closed forms over 200 steps: a damped
-    /// oscillator under a suddenly applied constant force, and an undamped
-    /// one under a ramp `F = α t`, `q = α / ω² (t - sin(ω t) / ω)`; to 1e-10
-    /// of the static deflection.
+    /// The exact step against closed forms over 200 steps, two modes in one
+    /// pass: a damped oscillator under a suddenly applied constant force, and
+    /// an undamped one under a ramp `F = α t`, `q = α / ω² (t - sin(ω t) /
+    /// ω)`, `q'' = α sin(ω t) / ω`; to 1e-10 of the static deflection.
     #[test]
     fn the_exact_step_reproduces_step_and_ramp_responses() {
         let (omega, dt) = (2.0 * std::f64::consts::PI * 4.0, 0.003);
         let zeta: f64 = 0.05;
         let wd = omega * (1.0 - zeta * zeta).sqrt();
-        let step = super::ExactStep::new(omega, 2.0 * zeta * omega, dt);
-        let (mut q, mut v) = (0.0, 0.0);
-        for n in 1..=200 {
-            (q, v) = step.advance(q, v, 1.0, 1.0);
+        // Two modes in one pass: a suddenly applied unit force on a damped
+        // oscillator, and a ramp `F = alpha t` on an undamped one.
+        let steps = [
+            super::ExactStep::new(omega, 2.0 * zeta * omega, dt),
+            super::ExactStep::new(omega, 0.0, dt),
+        ];
+        let (samples, alpha) = (201, 3.0);
+        let mut q: Vec<f64> = (0..samples)
+            .map(|_| 1.0)
+            .chain((0..samples).map(|n| alpha * n as f64 * dt))
+            .collect();
+        let mut a = vec![0.0; 2 * samples];
+        super::advance_modes(&steps, &mut q, &mut a, 0..2, samples);
+        let scale = 1.0 / (omega * omega);
+        for n in 1..samples {
             let t = n as f64 * dt;
-            let exact = (1.0
+            let step = (1.0
                 - (-zeta * omega * t).exp()
                     * ((wd * t).cos() + zeta / (1.0 - zeta * zeta).sqrt() * (wd * t).sin()))
-                / (omega * omega);
+                * scale;
             assert!(
-                (q - exact).abs() < 1e-10 / (omega * omega),
-                "step at {t}: {q} against {exact}"
+                (q[n] - step).abs() < 1e-10 * scale,
+                "step at {t}: {} against {step}",
+                q[n]
+            );
+            let ramp = alpha * scale * (t - (omega * t).sin() / omega);
+            let ramp_acceleration = alpha * (omega * t).sin() / omega;
+            assert!(
+                (q[samples + n] - ramp).abs() < 1e-10 * alpha * scale,
+                "ramp at {t}: {} against {ramp}",
+                q[samples + n]
+            );
+            assert!(
+                (a[samples + n] - ramp_acceleration).abs() < 1e-10 * alpha / omega,
+                "ramp acceleration at {t}: {} against {ramp_acceleration}",
+                a[samples + n]
             );
         }
-        let step = super::ExactStep::new(omega, 0.0, dt);
-        let (mut q, mut v, alpha) = (0.0, 0.0, 3.0);
-        for n in 1..=200 {
-            let t = n as f64 * dt;
-            (q, v) = step.advance(q, v, alpha * (t - dt), alpha * t);
-            let exact = alpha / (omega * omega) * (t - (omega * t).sin() / omega);
-            assert!(
-                (q - exact).abs() < 1e-10 * alpha / (omega * omega),
-                "ramp at {t}: {q} against {exact}"
+    }
+
+    /// One train at three speeds through one reused response: the speeds
+    /// share their load histories (`LoadHistories`, `h = v dt = dx`), and
+    /// each run is a fresh response's to rounding.
+    #[test]
+    fn a_reused_response_matches_a_fresh_one() {
+        let at = |speed: f64| {
+            let json = format!(
+                r#"{{"bridge": {{"model": "beam", "spans": 2}}, "irregularity": {{"kind": "none"}},
+                    "train": {{"kind": "moving_forces", "speed_kmh": {speed}, "axles": [
+                        {{"offset": 0, "force": 150000}}, {{"offset": 2.5, "force": 150000}},
+                        {{"offset": 17, "force": 200000}}]}},
+                    "analysis": {{"solver": "modal", "lead_in": 0, "lead_out": 5, "tail": 0.2}}}}"#
             );
+            Spec::parse(json.as_bytes()).expect("test specs are valid")
+        };
+        let bridge = PreparedBridge::prepare(&at(200.0)).unwrap();
+        let mut shared = super::ProbeResponse::default();
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        for speed in [200.0, 290.0, 200.0] {
+            let spec = at(speed);
+            let tables = moving_force_response(&spec, &bridge, false, &mut shared)
+                .unwrap()
+                .unwrap();
+            let mut fresh = super::ProbeResponse::default();
+            moving_force_response(&spec, &bridge, false, &mut fresh).unwrap();
+            assert_eq!(shared.samples, fresh.samples);
+            shared.accelerations(&tables, f64::INFINITY, &mut a);
+            fresh.accelerations(&tables, f64::INFINITY, &mut b);
+            for (x, y) in [(&shared.displacement, &fresh.displacement), (&a, &b)] {
+                let peak = y.iter().fold(0f64, |m, v| m.max(v.abs()));
+                let worst = x
+                    .iter()
+                    .zip(y.iter())
+                    .fold(0f64, |m, (x, y)| m.max((x - y).abs()));
+                assert!(
+                    peak > 0.0 && worst <= 1e-12 * peak,
+                    "{speed} km/h: {worst} of {peak}"
+                );
+            }
         }
     }
 

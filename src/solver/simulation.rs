@@ -270,12 +270,8 @@ pub fn moving_force_output(
         return Ok(None);
     };
     let (n, probes) = (response.samples, tables.probes());
-    let mut acceleration = Vec::with_capacity(probes.len() * n);
-    let mut history = Vec::new();
-    for p in 0..probes.len() {
-        response.acceleration(&tables, p, band_hz, &mut history);
-        acceleration.extend_from_slice(&history);
-    }
+    let mut acceleration = Vec::new();
+    response.accelerations(&tables, band_hz, &mut acceleration);
     let train = spec.train();
     let contacts = train.contact_points();
     let forces: Vec<f64> = contacts.iter().map(|c| c.static_force).collect();

@@ -215,16 +215,11 @@ pub fn run_row(
             return Ok::<_, SolveError>(None);
         };
         let (n, d) = (response.samples, &response.displacement);
-        let mut history = Vec::new();
-        let acceleration = (0..tables.probes().len())
-            .map(|p| {
-                response.acceleration(&tables, p, band, &mut history);
-                max_abs(&history)
-            })
-            .fold(0.0, f64::max);
+        let mut accelerations = Vec::new();
+        response.accelerations(&tables, band, &mut accelerations);
         Ok(Some(Peaks {
             displacement: max_abs(d),
-            acceleration,
+            acceleration: max_abs(&accelerations),
             twist: (spec.bridge.model == BridgeModelKind::Plate)
                 .then(|| max_twist(&spec, tables.probes(), n, |k, p| d[p * n + k])),
             carbody: None,
@@ -338,8 +333,20 @@ fn peaks_of(spec: &Spec, out: &SimulationOutput, band: f64) -> Peaks {
     }
 }
 
+/// `max |v|`, in 32 lanes so that it vectorises without a chain of
+/// dependent maxima (the values are finite).
 fn max_abs(values: &[f64]) -> f64 {
-    values.iter().fold(0f64, |m, v| m.max(v.abs()))
+    pulp::Arch::new().dispatch(|| {
+        let mut lanes = [0f64; 32];
+        let mut chunks = values.chunks_exact(32);
+        for chunk in &mut chunks {
+            for (l, v) in lanes.iter_mut().zip(chunk) {
+                *l = l.max(v.abs());
+            }
+        }
+        let tail = chunks.remainder().iter().fold(0f64, |m, v| m.max(v.abs()));
+        lanes.into_iter().fold(tail, f64::max)
+    })
 }
 
 fn series<'a>(out: &'a SimulationOutput, name: &str) -> Option<&'a crate::solver::output::Series> {
