@@ -282,7 +282,7 @@ impl Worker {
                 };
                 let (bridge, origin) = bridges.get_or_prepare(&spec)?;
                 let output = solver::simulate_on(&bridge, origin, &spec, &mut progress)?;
-                encode_output(&output, None).map_err(|e| SolveError::ModelContract(e.to_string()))
+                encode_output(output, None).map_err(|e| SolveError::ModelContract(e.to_string()))
             })
         };
         match self.supervise(claim, control, work, None).await {
@@ -647,7 +647,7 @@ fn finish_sweep(
             speed_kmh: run.speed_kmh,
         }),
     );
-    encode_output(&output, Some(document)).map_err(|e| SolveError::ModelContract(e.to_string()))
+    encode_output(output, Some(document)).map_err(|e| SolveError::ModelContract(e.to_string()))
 }
 
 /// Which run's histories the results of a finished sweep are.
@@ -729,29 +729,30 @@ fn failure_of(e: &SolveError) -> JobFailure {
     }
 }
 
-/// The index and envelopes as JSON text, the series as stored columns.
+/// The index and envelopes as JSON text, the series as stored columns
+/// (moved, not copied: they can be tens of MB).
 fn encode_output(
-    output: &SimulationOutput,
+    output: SimulationOutput,
     sweep: Option<serde_json::Value>,
 ) -> Result<Encoded, serde_json::Error> {
     let results = serde_json::to_string(&output.results)?;
     let envelopes = serde_json::to_string(&output.envelopes)?;
     let series = output
         .series
-        .iter()
+        .into_iter()
         .map(|s| {
             Ok(StoredSeries {
-                name: s.name.clone(),
-                unit: s.unit.clone(),
-                t: s.t.clone(),
+                name: s.name,
+                unit: s.unit,
+                t: s.t,
                 columns: s
                     .columns
-                    .iter()
+                    .into_iter()
                     .map(|c| {
                         Ok(StoredColumn {
-                            label: c.label.clone(),
+                            label: c.label,
                             probe: c.probe.as_ref().map(serde_json::to_value).transpose()?,
-                            values: c.values.clone(),
+                            values: c.values,
                         })
                     })
                     .collect::<Result<Vec<_>, serde_json::Error>>()?,

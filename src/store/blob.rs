@@ -1,6 +1,31 @@
-//! Samples as BLOBs: little-endian f64, 8 bytes each, no header.
+//! Samples as BLOBs: little-endian f64, 8 bytes each, no header. A column
+//! whose samples are all one value (a moving force's contact force, its
+//! axle load) is stored as that one value.
 
 use super::StoreError;
+
+/// A column of a series: [`encode`], or its one value when every sample is
+/// it (bit for bit).
+pub(super) fn encode_column(values: &[f64]) -> Vec<u8> {
+    match values.split_first() {
+        Some((first, rest)) if rest.iter().all(|v| v.to_bits() == first.to_bits()) => {
+            encode(&[*first])
+        }
+        _ => encode(values),
+    }
+}
+
+/// The inverse of [`encode_column`] for a series of `samples` samples.
+pub(super) fn decode_column(bytes: &[u8], samples: usize) -> Result<Vec<f64>, StoreError> {
+    let values = decode(bytes)?;
+    match values.len() {
+        1 => Ok(vec![values[0]; samples]),
+        n if n == samples => Ok(values),
+        n => Err(StoreError::Corrupt(format!(
+            "a column of {n} samples in a series of {samples}"
+        ))),
+    }
+}
 
 /// `values` as little-endian f64 bytes.
 pub(super) fn encode(values: &[f64]) -> Vec<u8> {
@@ -35,6 +60,26 @@ mod tests {
         let back = decode(&encode(&v)).unwrap();
         let bits = |x: &[f64]| x.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
         assert_eq!(bits(&back), bits(&v));
+    }
+
+    #[test]
+    fn a_constant_column_is_one_value() {
+        let constant = vec![85_000.0; 1000];
+        assert_eq!(encode_column(&constant).len(), 8);
+        assert_eq!(
+            decode_column(&encode_column(&constant), 1000).unwrap(),
+            constant
+        );
+        // -0.0 and 0.0 differ in their bits: not one value.
+        let signed = [0.0, -0.0, 0.0];
+        assert_eq!(encode_column(&signed).len(), 24);
+        let back = decode_column(&encode_column(&signed), 3).unwrap();
+        assert_eq!(back[1].to_bits(), (-0.0f64).to_bits());
+        assert!(decode_column(&encode(&[1.0, 2.0]), 3).is_err());
+        assert_eq!(
+            decode_column(&encode_column(&[]), 0).unwrap(),
+            Vec::<f64>::new()
+        );
     }
 
     #[test]

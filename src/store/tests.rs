@@ -262,11 +262,19 @@ async fn a_stale_attempt_cannot_finish_the_job(db: Db) {
         name: "s".into(),
         unit: "m".into(),
         t: vec![0.0, 1.0, -0.0],
-        columns: vec![StoredColumn {
-            label: "a".into(),
-            probe: Some(serde_json::json!({"span": 0, "x": 12.5, "y": 0.0})),
-            values: vec![1.0, 2.0, f64::MIN_POSITIVE],
-        }],
+        columns: vec![
+            StoredColumn {
+                label: "a".into(),
+                probe: Some(serde_json::json!({"span": 0, "x": 12.5, "y": 0.0})),
+                values: vec![1.0, 2.0, f64::MIN_POSITIVE],
+            },
+            // Stored as its one value, read back at every sample.
+            StoredColumn {
+                label: "axle0 left".into(),
+                probe: None,
+                values: vec![85_000.0; 3],
+            },
+        ],
     }];
     assert!(
         !store

@@ -312,7 +312,7 @@ impl PgStore {
                 .bind(position as i32)
                 .bind(c.label.clone())
                 .bind(c.probe.as_ref().map(|p| p.to_string()))
-                .bind(blob::encode(&c.values))
+                .bind(blob::encode_column(&c.values))
                 .execute(&mut *tx)
                 .await?;
             }

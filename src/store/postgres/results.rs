@@ -66,20 +66,21 @@ impl PgStore {
         .fetch_all(&mut *tx)
         .await?;
         tx.commit().await?;
+        let t = blob::decode(&head.t)?;
         let columns = rows
             .into_iter()
             .map(|r| {
                 Ok(StoredColumn {
                     label: r.label,
                     probe: r.probe.as_deref().map(serde_json::from_str).transpose()?,
-                    values: blob::decode(&r.samples)?,
+                    values: blob::decode_column(&r.samples, t.len())?,
                 })
             })
             .collect::<Result<Vec<_>, StoreError>>()?;
         Ok(Some(StoredSeries {
             name: name.to_owned(),
             unit: head.unit,
-            t: blob::decode(&head.t)?,
+            t,
             columns,
         }))
     }

@@ -314,7 +314,7 @@ impl SqliteStore {
                 .bind(position as i64)
                 .bind(c.label.clone())
                 .bind(c.probe.as_ref().map(|p| p.to_string()))
-                .bind(blob::encode(&c.values))
+                .bind(blob::encode_column(&c.values))
                 .execute(&mut *tx)
                 .await?;
             }

@@ -66,13 +66,14 @@ impl SqliteStore {
         .bind(name.to_owned())
         .fetch_all(&mut *conn)
         .await?;
+        let t = blob::decode(&head.t)?;
         let columns = rows
             .into_iter()
             .map(|r| {
                 Ok(StoredColumn {
                     label: r.label,
                     probe: r.probe.as_deref().map(serde_json::from_str).transpose()?,
-                    values: blob::decode(&r.samples)?,
+                    values: blob::decode_column(&r.samples, t.len())?,
                 })
             })
             .collect::<Result<Vec<_>, StoreError>>()?;
@@ -80,7 +81,7 @@ impl SqliteStore {
         Ok(Some(StoredSeries {
             name: name.to_owned(),
             unit: head.unit,
-            t: blob::decode(&head.t)?,
+            t,
             columns,
         }))
     }
