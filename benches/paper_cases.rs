@@ -161,6 +161,10 @@ fn run_sweeps(filter: &[String]) {
     }
 }
 
+/// How often the client reads the job: the wall time is late by half of it
+/// on average.
+const POLL: std::time::Duration = std::time::Duration::from_millis(5);
+
 /// Submits a sweep to a fresh server (2 workers, SQLite) and waits until it
 /// has succeeded: its run count and the wall time, s.
 async fn sweep_over_http(json: &str) -> (u64, f64) {
@@ -195,9 +199,7 @@ async fn sweep_over_http(json: &str) -> (u64, f64) {
             .expect("a job");
         match job["status"].as_str() {
             Some("succeeded") => break,
-            Some("queued" | "running") => {
-                tokio::time::sleep(std::time::Duration::from_millis(20)).await
-            }
+            Some("queued" | "running") => tokio::time::sleep(POLL).await,
             _ => panic!("the sweep ended {job}"),
         }
     }

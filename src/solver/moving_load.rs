@@ -426,22 +426,6 @@ impl LoadHistories {
         }
         self.key = Some(key);
     }
-
-    /// `rows` histories of `held` (this struct's layout) into `out`, `samples`
-    /// each: cut, or padded with zeros; all zero when `held` is empty.
-    #[inline(always)]
-    fn copy_padded(&self, held: &[f64], rows: usize, out: &mut Vec<f64>, samples: usize) {
-        out.clear();
-        if held.is_empty() {
-            out.resize(rows * samples, 0.0);
-            return;
-        }
-        let n = self.samples.min(samples);
-        for h in held.chunks_exact(self.samples).take(rows) {
-            out.extend_from_slice(&h[..n]);
-            out.resize(out.len() + samples - n, 0.0);
-        }
-    }
 }
 
 impl ProbeResponse {
@@ -450,7 +434,7 @@ impl ProbeResponse {
     /// above those kept), m/s², into `out` as `displacement` is laid out.
     pub fn accelerations(&self, tables: &RailTables, band_hz: f64, out: &mut Vec<f64>) {
         let (n, np) = (self.samples, tables.probes.len());
-        out.clear();
+        // Every value is written: no zeros first.
         out.resize(np * n, 0.0);
         // The modes are in ascending order: the band's are the first.
         let band = tables
@@ -458,7 +442,14 @@ impl ProbeResponse {
             .iter()
             .take_while(|&&w| w / TAU <= band_hz)
             .count();
-        project(tables, &self.modal_acceleration, band, n, out);
+        project(
+            tables,
+            &self.modal_acceleration,
+            band,
+            n,
+            out,
+            Accum::Replace,
+        );
     }
 }
 
@@ -469,8 +460,29 @@ pub fn respond_into(
     run: &MovingForces<'_>,
     response: &mut ProbeResponse,
 ) -> Result<(), SolveError> {
-    // The loops over samples vectorise with the machine's widest SIMD.
-    pulp::Arch::new().dispatch(|| respond_inline(tables, run, response))
+    pulp::Arch::new().dispatch(Respond {
+        tables,
+        run,
+        response,
+    })
+}
+
+/// [`respond_into`] compiled for the machine's widest SIMD: pulp's
+/// dispatch calls `with_simd` inside a function with those features, and
+/// everything it inlines (not a closure's body) vectorises with them.
+struct Respond<'a> {
+    tables: &'a RailTables,
+    run: &'a MovingForces<'a>,
+    response: &'a mut ProbeResponse,
+}
+
+impl pulp::WithSimd for Respond<'_> {
+    type Output = Result<(), SolveError>;
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) -> Self::Output {
+        respond_inline(self.tables, self.run, self.response)
+    }
 }
 
 #[inline(always)]
@@ -498,26 +510,26 @@ fn respond_inline(
         response.loads.fill(tables, run, key);
     }
 
-    // Generalised forces and the probes' residual, mode- and probe-major,
-    // zero once every load has left.
+    // Every value of the buffers is written below: no zeros first.
     response.samples = samples;
-    let held = &response.loads;
-    let (force, displacement) = (&mut response.modal_displacement, &mut response.displacement);
-    held.copy_padded(&held.force, spans * m, force, samples);
-    held.copy_padded(&held.residual, np, displacement, samples);
-
-    let q = force;
-    let modal_acceleration = &mut response.modal_acceleration;
-    modal_acceleration.clear();
-    modal_acceleration.resize(spans * m * samples, 0.0);
+    let (loads, held) = (&response.loads, response.loads.samples.min(samples));
+    let (q, a) = (
+        &mut response.modal_displacement,
+        &mut response.modal_acceleration,
+    );
+    q.resize(spans * m * samples, 0.0);
+    a.resize(spans * m * samples, 0.0);
     let omegas = &tables.omegas;
     if run.quasi_static {
-        for (k, q) in q.chunks_exact_mut(samples).enumerate() {
+        let rows = loads.force.chunks_exact(loads.samples);
+        for (k, (q, f)) in q.chunks_exact_mut(samples).zip(rows).enumerate() {
             let stiffness = omegas[k % m] * omegas[k % m];
-            for q in q.iter_mut() {
-                *q /= stiffness;
+            for (q, f) in q[..held].iter_mut().zip(f) {
+                *q = f / stiffness;
             }
+            q[held..].fill(0.0);
         }
+        a.fill(0.0);
     } else {
         let steps: Vec<ExactStep> = omegas
             .iter()
@@ -526,12 +538,24 @@ fn respond_inline(
         for s in 0..spans {
             for first in (0..m).step_by(LANES) {
                 let rows = (s * m + first)..(s * m + (first + LANES).min(m));
-                advance_modes(&steps[first..], q, modal_acceleration, rows, samples);
+                let force = (&loads.force[..], loads.samples);
+                advance_modes(&steps[first..], force, q, a, rows, samples);
             }
         }
     }
 
-    project(tables, q, m, samples, displacement);
+    // w_p = Σ_i (N_p φ_i) q_i, plus the residual while the loads are on.
+    let displacement = &mut response.displacement;
+    displacement.resize(np * samples, 0.0);
+    project(tables, q, m, samples, displacement, Accum::Replace);
+    if !loads.residual.is_empty() {
+        let rows = loads.residual.chunks_exact(loads.samples);
+        for (w, r) in displacement.chunks_exact_mut(samples).zip(rows) {
+            for (w, r) in w[..held].iter_mut().zip(r) {
+                *w += r;
+            }
+        }
+    }
     if displacement.iter().any(|v| !v.is_finite()) {
         return Err(SolveError::Diverged {
             step: run.steps,
@@ -544,14 +568,15 @@ fn respond_inline(
 /// Modes a pass of [`advance_modes`] takes together.
 const LANES: usize = 4;
 
-/// Up to [`LANES`] modes (rows `rows` of `q` and `a`, `samples` each, and
-/// their `steps`) from rest: each row of `q` holds the mode's force history
-/// on entry and its displacement on return, and `a` its acceleration
-/// `F - c q' - ω² q`. The recursions are independent and advance side by
-/// side, so that they vectorise.
+/// Up to [`LANES`] modes from rest, rows `rows` of `q` and `a` (`samples`
+/// each) and their `steps`: the force history of row `r` is
+/// `force[r * held..][..held]`, zero after; its displacement goes to `q`
+/// and its acceleration `F - c q' - ω² q` to `a`. The recursions are
+/// independent and advance side by side, so that they vectorise.
 #[inline(always)]
 fn advance_modes(
     steps: &[ExactStep],
+    (force, held): (&[f64], usize),
     q: &mut [f64],
     a: &mut [f64],
     rows: std::ops::Range<usize>,
@@ -570,18 +595,25 @@ fn advance_modes(
         &mut q[rows.start * samples..rows.end * samples],
         &mut a[rows.start * samples..rows.end * samples],
     );
+    let f = |l: usize, n: usize| {
+        if n < held {
+            force[(rows.start + l) * held + n]
+        } else {
+            0.0
+        }
+    };
     let (mut u, mut v) = ([0.0; LANES], [0.0; LANES]);
     let mut f0 = [0.0; LANES];
     for l in 0..k {
-        f0[l] = q[l * samples];
+        f0[l] = f(l, 0);
         q[l * samples] = 0.0;
         // At rest at t = 0: the force there (if any) accelerates the mode.
         a[l * samples] = f0[l];
     }
     for n in 1..samples {
         let mut f1 = [0.0; LANES];
-        for l in 0..k {
-            f1[l] = q[l * samples + n];
+        for (l, f1) in f1.iter_mut().enumerate().take(k) {
+            *f1 = f(l, n);
         }
         let mut acceleration = [0.0; LANES];
         for l in 0..LANES {
@@ -598,10 +630,17 @@ fn advance_modes(
     }
 }
 
-/// `out_p += Σ_{i < modes} (N_p φ_i) x_i` for every probe `p` of `tables`,
+/// `out_p (+)= Σ_{i < modes} (N_p φ_i) x_i` for every probe `p` of `tables`,
 /// `x` laid out as `ProbeResponse::modal_displacement`, `out` as its
 /// `displacement`: one product per run of probes on one span.
-fn project(tables: &RailTables, x: &[f64], modes: usize, samples: usize, out: &mut [f64]) {
+fn project(
+    tables: &RailTables,
+    x: &[f64],
+    modes: usize,
+    samples: usize,
+    out: &mut [f64],
+    accum: Accum,
+) {
     let (m, np) = (tables.modes, tables.probes.len());
     let phi = MatRef::from_column_major_slice(&tables.probe_phi, m, np);
     let mut start = 0;
@@ -619,7 +658,7 @@ fn project(tables: &RailTables, x: &[f64], modes: usize, samples: usize, out: &m
         );
         matmul(
             out,
-            Accum::Add,
+            accum,
             x.subcols(0, modes),
             phi.subcols(start, len).subrows(0, modes),
             1.0,
@@ -756,12 +795,12 @@ mod tests {
             super::ExactStep::new(omega, 0.0, dt),
         ];
         let (samples, alpha) = (201, 3.0);
-        let mut q: Vec<f64> = (0..samples)
+        let force: Vec<f64> = (0..samples)
             .map(|_| 1.0)
             .chain((0..samples).map(|n| alpha * n as f64 * dt))
             .collect();
-        let mut a = vec![0.0; 2 * samples];
-        super::advance_modes(&steps, &mut q, &mut a, 0..2, samples);
+        let (mut q, mut a) = (vec![0.0; 2 * samples], vec![0.0; 2 * samples]);
+        super::advance_modes(&steps, (&force, samples), &mut q, &mut a, 0..2, samples);
         let scale = 1.0 / (omega * omega);
         for n in 1..samples {
             let t = n as f64 * dt;

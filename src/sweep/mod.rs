@@ -107,9 +107,10 @@ fn governed_by_minimum(quantity: &str) -> bool {
 }
 
 thread_local! {
-    /// The buffers of the modal moving-force runs of this thread (a
-    /// sweep's runs are alike: reusing them spares the allocator).
-    static RESPONSE: std::cell::RefCell<ProbeResponse> = Default::default();
+    /// The buffers of the modal moving-force runs of this thread and of
+    /// their accelerations (a sweep's runs are alike: reusing them spares
+    /// the allocator, and the load histories of a train are shared).
+    static RESPONSE: std::cell::RefCell<(ProbeResponse, Vec<f64>)> = Default::default();
 }
 
 /// The single-run spec of a sweep run with the probes the peaks need: a
@@ -185,7 +186,7 @@ pub fn static_peak(
         ..spec.analysis
     };
     let (bridge, origin) = bridges.get_or_prepare(&spec)?;
-    let modal = RESPONSE.with_borrow_mut(|response| {
+    let modal = RESPONSE.with_borrow_mut(|(response, _)| {
         let tables = moving_force_response(&spec, &bridge, true, response)?;
         Ok::<_, SolveError>(tables.map(|_| max_abs(&response.displacement)))
     })?;
@@ -210,16 +211,15 @@ pub fn run_row(
     let (bridge, origin) = bridges.get_or_prepare(&spec)?;
     let n0 = bridge.omegas().first().map_or(0.0, |w| w / TAU);
     let band = acceleration_band(edition, bridge.omegas());
-    let modal = RESPONSE.with_borrow_mut(|response| {
+    let modal = RESPONSE.with_borrow_mut(|(response, accelerations)| {
         let Some(tables) = moving_force_response(&spec, &bridge, false, response)? else {
             return Ok::<_, SolveError>(None);
         };
         let (n, d) = (response.samples, &response.displacement);
-        let mut accelerations = Vec::new();
-        response.accelerations(&tables, band, &mut accelerations);
+        response.accelerations(&tables, band, accelerations);
         Ok(Some(Peaks {
             displacement: max_abs(d),
-            acceleration: max_abs(&accelerations),
+            acceleration: max_abs(accelerations),
             twist: (spec.bridge.model == BridgeModelKind::Plate)
                 .then(|| max_twist(&spec, tables.probes(), n, |k, p| d[p * n + k])),
             carbody: None,
@@ -333,20 +333,32 @@ fn peaks_of(spec: &Spec, out: &SimulationOutput, band: f64) -> Peaks {
     }
 }
 
-/// `max |v|`, in 32 lanes so that it vectorises without a chain of
-/// dependent maxima (the values are finite).
+/// `max |v|` (the values are finite).
 fn max_abs(values: &[f64]) -> f64 {
-    pulp::Arch::new().dispatch(|| {
-        let mut lanes = [0f64; 32];
-        let mut chunks = values.chunks_exact(32);
+    pulp::Arch::new().dispatch(MaxAbs(values))
+}
+
+/// [`max_abs`] in the machine's widest SIMD (see `moving_load::Respond`),
+/// 16 lanes at a time so that no chain of dependent maxima sets its pace.
+struct MaxAbs<'a>(&'a [f64]);
+
+impl pulp::WithSimd for MaxAbs<'_> {
+    type Output = f64;
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) -> f64 {
+        let mut lanes = [0f64; 16];
+        let mut chunks = self.0.chunks_exact(16);
         for chunk in &mut chunks {
             for (l, v) in lanes.iter_mut().zip(chunk) {
-                *l = l.max(v.abs());
+                // Not f64::max: its NaN rule costs two instructions a lane.
+                let v = v.abs();
+                *l = if v > *l { v } else { *l };
             }
         }
         let tail = chunks.remainder().iter().fold(0f64, |m, v| m.max(v.abs()));
         lanes.into_iter().fold(tail, f64::max)
-    })
+    }
 }
 
 fn series<'a>(out: &'a SimulationOutput, name: &str) -> Option<&'a crate::solver::output::Series> {
