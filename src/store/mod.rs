@@ -445,12 +445,15 @@ impl Store {
     /// Stores finished runs (`(run, row)`) and counts them in the job's
     /// progress (one transaction). `false`, and nothing stored, when the
     /// attempt no longer holds the task, the job is no longer running or
-    /// a run was already stored.
+    /// a run was already stored. No runs: nothing to store, `true`.
     pub async fn store_runs(
         &self,
         task: &ClaimedTask,
         runs: &[(u32, String)],
     ) -> Result<bool, StoreError> {
+        if runs.is_empty() {
+            return Ok(true);
+        }
         dispatch!(self, s => s.store_runs(task, runs).await)
     }
 

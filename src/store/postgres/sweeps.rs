@@ -124,27 +124,31 @@ impl PgStore {
         runs: &[(u32, String)],
     ) -> Result<bool, StoreError> {
         let id = task.job_id;
+        let (numbers, rows): (Vec<i32>, Vec<String>) = runs
+            .iter()
+            .map(|(run, row)| (count(*run), row.clone()))
+            .unzip();
         let mut tx = self.pool.begin().await?;
-        for (run, row_json) in runs {
-            let stored = sqlx::query(
-                "INSERT INTO sweep_rows (job_id, run, row) \
-                 SELECT $1, $2, $3 WHERE EXISTS ( \
-                     SELECT 1 FROM sweep_tasks t JOIN jobs j ON j.id = t.job_id \
-                     WHERE t.job_id = $1 AND t.task = $4 AND t.attempts = $5 \
-                       AND t.status = 'running' AND j.status = 'running') \
-                 ON CONFLICT DO NOTHING",
-            )
-            .bind(id)
-            .bind(count(*run))
-            .bind(row_json.to_owned())
-            .bind(count(task.task))
-            .bind(count(task.attempt))
-            .execute(&mut *tx)
-            .await?;
-            if stored.rows_affected() == 0 {
-                tx.rollback().await?;
-                return Ok(false);
-            }
+        // One statement for the batch; a run stored before leaves it short.
+        let stored = sqlx::query(
+            "INSERT INTO sweep_rows (job_id, run, row) \
+             SELECT $1, r.run, r.row FROM UNNEST($2::int4[], $3::text[]) AS r(run, row) \
+             WHERE EXISTS ( \
+                 SELECT 1 FROM sweep_tasks t JOIN jobs j ON j.id = t.job_id \
+                 WHERE t.job_id = $1 AND t.task = $4 AND t.attempts = $5 \
+                   AND t.status = 'running' AND j.status = 'running') \
+             ON CONFLICT DO NOTHING",
+        )
+        .bind(id)
+        .bind(numbers)
+        .bind(rows)
+        .bind(count(task.task))
+        .bind(count(task.attempt))
+        .execute(&mut *tx)
+        .await?;
+        if stored.rows_affected() != runs.len() as u64 {
+            tx.rollback().await?;
+            return Ok(false);
         }
         sqlx::query(
             "UPDATE jobs SET runs_done = runs_done + $2, \

@@ -127,27 +127,33 @@ impl SqliteStore {
         runs: &[(u32, String)],
     ) -> Result<bool, StoreError> {
         let id = task.job_id.to_string();
-        let mut tx = self.writer.begin().await?;
-        for (run, row_json) in runs {
-            let stored = sqlx::query(
-                "INSERT INTO sweep_rows (job_id, run, row) \
-                 SELECT ?1, ?2, ?3 WHERE EXISTS ( \
-                     SELECT 1 FROM sweep_tasks t JOIN jobs j ON j.id = t.job_id \
-                     WHERE t.job_id = ?1 AND t.task = ?4 AND t.attempts = ?5 \
-                       AND t.status = 'running' AND j.status = 'running') \
-                 ON CONFLICT DO NOTHING",
-            )
+        // One statement for the batch (?4, ?5 the first run and its row, then
+        // the next pair); a run stored before leaves it short.
+        let values: Vec<String> = (0..runs.len())
+            .map(|i| format!("(?{}, ?{})", 4 + 2 * i, 5 + 2 * i))
+            .collect();
+        let sql = format!(
+            "INSERT INTO sweep_rows (job_id, run, row) \
+             SELECT ?1, column1, column2 FROM (VALUES {}) \
+             WHERE EXISTS ( \
+                 SELECT 1 FROM sweep_tasks t JOIN jobs j ON j.id = t.job_id \
+                 WHERE t.job_id = ?1 AND t.task = ?2 AND t.attempts = ?3 \
+                   AND t.status = 'running' AND j.status = 'running') \
+             ON CONFLICT DO NOTHING",
+            values.join(", ")
+        );
+        let mut insert = sqlx::query(sqlx::AssertSqlSafe(sql))
             .bind(id.clone())
-            .bind(i64::from(*run))
-            .bind(row_json.to_owned())
             .bind(i64::from(task.task))
-            .bind(i64::from(task.attempt))
-            .execute(&mut *tx)
-            .await?;
-            if stored.rows_affected() == 0 {
-                tx.rollback().await?;
-                return Ok(false);
-            }
+            .bind(i64::from(task.attempt));
+        for (run, row) in runs {
+            insert = insert.bind(i64::from(*run)).bind(row.as_str());
+        }
+        let mut tx = self.writer.begin().await?;
+        let stored = insert.execute(&mut *tx).await?;
+        if stored.rows_affected() != runs.len() as u64 {
+            tx.rollback().await?;
+            return Ok(false);
         }
         sqlx::query(
             "UPDATE jobs SET runs_done = runs_done + ?2, \
