@@ -51,7 +51,7 @@ use super::linear::{SymmetricFactor, symmetric_spmv_add};
 use super::newmark::Newmark;
 use super::output::RayleighCoefficients;
 use crate::model::bridge::{InterpolationRow, SpanModel};
-use rail_table::{Located, RailTables};
+use rail_table::{Located, RailRows};
 
 /// Which modes of a span are kept.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -140,7 +140,7 @@ pub struct ModalBasis {
     probe_residuals: Mutex<HashMap<ProbeKey, Arc<Vec<f64>>>>,
     /// The rows along the rail lines (`rail_table.rs`); `None` if they
     /// could not be tabulated, and the rows are then evaluated exactly.
-    rails: Option<RailTables>,
+    rails: Option<RailRows>,
 }
 
 /// Rows longer than this are tabulated along the rail lines.
@@ -205,7 +205,7 @@ impl ModalBasis {
         let mut row = InterpolationRow::new();
         span.deflection_row(span.length() / 2.0, rail_y[0], &mut row)?;
         let rails = (row.len() > TABULATED_ROW_ENTRIES)
-            .then(|| RailTables::new(span, rail_y, &band, &phi_band, nm, residual.as_deref()).ok())
+            .then(|| RailRows::new(span, rail_y, &band, &phi_band, nm, residual.as_deref()).ok())
             .flatten();
         Ok(Self {
             modes,
@@ -240,7 +240,7 @@ impl ModalBasis {
         };
         8 * (shapes + self.phi_band.len() + residual + factor + self.modes.omegas.len() + probes)
             + self.band.bytes()
-            + self.rails.as_ref().map_or(0, RailTables::bytes)
+            + self.rails.as_ref().map_or(0, RailRows::bytes)
     }
 
     fn modes(&self) -> usize {

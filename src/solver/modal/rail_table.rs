@@ -485,13 +485,13 @@ impl Builder<'_> {
     }
 }
 
-/// Both rail lines of a deck.
+/// The deflection rows along both rail lines of a deck.
 #[derive(Debug, Clone)]
-pub struct RailTables {
+pub struct RailRows {
     lines: Vec<RailLine>,
 }
 
-impl RailTables {
+impl RailRows {
     /// [`RailLine::new`] of each rail line.
     pub fn new(
         span: &dyn SpanModel,
