@@ -20,8 +20,9 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::deck::{BoundContact, BoundRow, DeckResponse, dot};
+use super::deck::{BoundContact, BoundRow, DeckResponse};
 use super::direct::{DirectDeck, DirectOperators};
+use super::linear::dot;
 use super::newmark::Newmark;
 use super::output::{Probe, RayleighCoefficients};
 use super::record::{Recorder, Sample, contact_labels};

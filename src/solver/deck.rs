@@ -92,27 +92,6 @@ pub trait DeckResponse {
     fn final_state(&self) -> (Vec<f64>, Vec<f64>);
 }
 
-/// `a . b` over their common length, in eight running sums (so that it
-/// vectorises; the order of the additions is not that of a plain sum).
-pub fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len().min(b.len());
-    let (a, b) = (&a[..n], &b[..n]);
-    let mut lanes = [0.0; 8];
-    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
-    let tail: f64 = ca
-        .remainder()
-        .iter()
-        .zip(cb.remainder())
-        .map(|(x, y)| x * y)
-        .sum();
-    for (x, y) in ca.zip(cb) {
-        for k in 0..8 {
-            lanes[k] += x[k] * y[k];
-        }
-    }
-    lanes.iter().sum::<f64>() + tail
-}
-
 /// `h = [flexibility(i, j)]` between the bound contacts, row-major (0
 /// between contacts on different spans).
 pub fn flexibility_matrix<D: DeckResponse + ?Sized>(deck: &D, spans: &[usize], h: &mut [f64]) {

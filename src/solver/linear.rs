@@ -428,10 +428,14 @@ impl SymmetricFactor {
     }
 }
 
-/// `sum a[k] b[k]` in eight interleaved parts, so that the additions do
-/// not wait on one another and the compiler can keep them in vector lanes.
+/// `sum a[k] b[k]` over their common length, in eight interleaved parts,
+/// so that the additions do not wait on one another and the compiler can
+/// keep them in vector lanes (the order of the additions is not that of a
+/// plain sum).
 #[inline(always)]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
+pub fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
     let mut parts = [0.0; 8];
     let mut a_chunks = a.chunks_exact(8);
     let mut b_chunks = b.chunks_exact(8);

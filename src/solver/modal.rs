@@ -43,11 +43,11 @@ use std::sync::{Arc, Mutex};
 use faer::Mat;
 
 use super::SolveError;
-use super::deck::{Band, BoundContact, BoundRow, DeckResponse, dot, flexibility_matrix};
+use super::deck::{Band, BoundContact, BoundRow, DeckResponse, flexibility_matrix};
 use super::eigen::{
     DENSE_LIMIT, EigenError, Modes, lowest_modes_factored, modes_through_factored, stiffness_factor,
 };
-use super::linear::{SymmetricFactor, symmetric_spmv_add};
+use super::linear::{SymmetricFactor, dot, symmetric_spmv_add};
 use super::newmark::Newmark;
 use super::output::RayleighCoefficients;
 use crate::model::bridge::{InterpolationRow, SpanModel};

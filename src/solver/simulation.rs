@@ -138,11 +138,7 @@ pub fn simulate_on(
     spec: &Spec,
     progress: &mut dyn FnMut(f64) -> Control,
 ) -> Result<SimulationOutput, SolveError> {
-    if !bridge.fits(spec) {
-        return Err(SolveError::ModelContract(
-            "the prepared bridge was built for another deck or solver".into(),
-        ));
-    }
+    ensure_fits(bridge, spec)?;
     let span = bridge.span();
     let rayleigh = bridge.rayleigh();
     let grid = spec.time_grid();
@@ -208,6 +204,17 @@ pub fn simulate_on(
     ))
 }
 
+/// An error unless `bridge` was prepared for `spec` ([`PreparedBridge::fits`]).
+fn ensure_fits(bridge: &PreparedBridge, spec: &Spec) -> Result<(), SolveError> {
+    if bridge.fits(spec) {
+        Ok(())
+    } else {
+        Err(SolveError::ModelContract(
+            "the prepared bridge was built for another deck or solver".into(),
+        ))
+    }
+}
+
 /// The output of a run of `spec` on `bridge`, from what its recorder saw.
 fn finished(
     bridge: &PreparedBridge,
@@ -256,11 +263,7 @@ pub fn moving_force_output(
     band_hz: f64,
     progress: &mut dyn FnMut(f64) -> Control,
 ) -> Result<Option<SimulationOutput>, SolveError> {
-    if !bridge.fits(spec) {
-        return Err(SolveError::ModelContract(
-            "the prepared bridge was built for another deck or solver".into(),
-        ));
-    }
+    ensure_fits(bridge, spec)?;
     if progress(0.0) == Control::Stop {
         return Err(SolveError::Cancelled { step: 0 });
     }

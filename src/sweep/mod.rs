@@ -207,10 +207,9 @@ pub fn run_row(
     control: &mut dyn FnMut(f64) -> Control,
 ) -> Result<(SweepRow, f64), SolveError> {
     let spec = run_spec(sweep, run);
-    let edition = sweep.design.map_or(Edition::default(), |d| d.edition);
     let (bridge, origin) = bridges.get_or_prepare(&spec)?;
     let n0 = bridge.omegas().first().map_or(0.0, |w| w / TAU);
-    let band = acceleration_band(edition, bridge.omegas());
+    let band = acceleration_band(sweep, bridge.omegas());
     let modal = RESPONSE.with_borrow_mut(|(response, accelerations)| {
         let Some(tables) = moving_force_response(&spec, &bridge, false, response)? else {
             return Ok::<_, SolveError>(None);
@@ -246,18 +245,19 @@ pub fn deciding_output(
     control: &mut dyn FnMut(f64) -> Control,
 ) -> Result<SimulationOutput, SolveError> {
     let spec = run_spec(sweep, run);
-    let edition = sweep.design.map_or(Edition::default(), |d| d.edition);
     let (bridge, origin) = bridges.get_or_prepare(&spec)?;
-    let band = acceleration_band(edition, bridge.omegas());
+    let band = acceleration_band(sweep, bridge.omegas());
     match moving_force_output(&bridge, origin, &spec, band, control)? {
         Some(out) => Ok(out),
         None => simulate_on(&bridge, origin, &spec, control),
     }
 }
 
-/// The EN band of the deck acceleration (EN 1990 A2.4.4.2.1(4)P) from the
-/// span's lowest circular frequencies, Hz; the third stands in for f3.
-fn acceleration_band(edition: Edition, omegas: &[f64]) -> f64 {
+/// The EN band of the deck acceleration (EN 1990 A2.4.4.2.1(4)P) in the
+/// sweep's edition, from the span's lowest circular frequencies, Hz; the
+/// third stands in for f3.
+fn acceleration_band(sweep: &Spec, omegas: &[f64]) -> f64 {
+    let edition = sweep.design.map_or(Edition::default(), |d| d.edition);
     let f1 = omegas.first().map_or(0.0, |w| w / TAU);
     let f3 = omegas.get(2).map_or(f1, |w| w / TAU);
     design::acceleration_band(edition, f1, f3).value
@@ -369,8 +369,8 @@ fn peak_abs(out: &SimulationOutput, name: &str) -> f64 {
     series(out, name).map_or(0.0, |s| {
         s.columns
             .iter()
-            .flat_map(|c| c.values.iter())
-            .fold(0f64, |m, v| m.max(v.abs()))
+            .map(|c| max_abs(&c.values))
+            .fold(0.0, f64::max)
     })
 }
 

@@ -19,7 +19,8 @@
 
 use crate::model::bridge::{InterpolationRow, SpanModel};
 use crate::solver::SolveError;
-use crate::solver::deck::{Band, dot};
+use crate::solver::deck::Band;
+use crate::solver::linear::dot;
 
 /// Largest accepted difference between a tabulated and an exact row entry,
 /// relative to the largest row entry on the line.
@@ -61,6 +62,21 @@ impl Piece {
     /// The local coordinate of `x` in `[-1, 1]`.
     fn local(&self, x: f64) -> f64 {
         (2.0 * x - self.a - self.b) / (self.b - self.a)
+    }
+
+    /// The row in band columns for Chebyshev weights `t`.
+    fn row(&self, t: &[f64], out: &mut Vec<(usize, f64)>) {
+        let cols = self.columns.len();
+        out.clear();
+        out.extend(self.columns.iter().map(|&c| (c, 0.0)));
+        for (k, &w) in t.iter().enumerate() {
+            for (o, v) in out
+                .iter_mut()
+                .zip(&self.coefficients[k * cols..(k + 1) * cols])
+            {
+                o.1 += w * v;
+            }
+        }
     }
 }
 
@@ -240,18 +256,7 @@ impl RailLine {
     /// The row in band columns for Chebyshev weights `t` on `at`'s piece
     /// (a point's [`Self::basis`], or a combination of several on that piece).
     pub fn row(&self, at: Located, t: &[f64], out: &mut Vec<(usize, f64)>) {
-        let p = &self.pieces[at.piece];
-        let cols = p.columns.len();
-        out.clear();
-        out.extend(p.columns.iter().map(|&c| (c, 0.0)));
-        for (k, &w) in t.iter().enumerate() {
-            for (o, v) in out
-                .iter_mut()
-                .zip(&p.coefficients[k * cols..(k + 1) * cols])
-            {
-                o.1 += w * v;
-            }
-        }
+        self.pieces[at.piece].row(t, out);
     }
 
     /// `N Φ` for Chebyshev weights `t` on `at`'s piece.
@@ -467,16 +472,7 @@ impl Builder<'_> {
                 return Ok(None);
             }
             chebyshev(s, degree, &mut t);
-            row.clear();
-            row.extend(piece.columns.iter().map(|&c| (c, 0.0)));
-            for (k, &w) in t.iter().enumerate() {
-                for (o, v) in row
-                    .iter_mut()
-                    .zip(&piece.coefficients[k * cols..(k + 1) * cols])
-                {
-                    o.1 += w * v;
-                }
-            }
+            piece.row(&t, &mut row);
             for (r, &(_, exact)) in row.iter().zip(&self.row) {
                 error = error.max((r.1 - exact).abs());
             }
