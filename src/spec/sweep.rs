@@ -205,28 +205,38 @@ impl Spec {
 
     /// Every run of a sweep, train-major (empty for a single run).
     pub fn sweep_runs(&self) -> Vec<SweepRun> {
-        let Some(sweep) = &self.sweep else {
-            return Vec::new();
-        };
         let speeds = self.sweep_speeds();
-        sweep
-            .trains
-            .iter()
-            .enumerate()
-            .flat_map(|(t, train)| {
-                let label = train
-                    .label
-                    .clone()
-                    .unwrap_or_else(|| format!("train {}", t + 1));
-                let n = speeds.len();
-                speeds.iter().enumerate().map(move |(s, &v)| SweepRun {
-                    index: t * n + s,
-                    train: t,
-                    label: label.clone(),
-                    speed_kmh: v,
-                })
-            })
+        (0..self.sweep_run_count())
+            .filter_map(|i| self.sweep_run_in(&speeds, i))
             .collect()
+    }
+
+    /// How many runs [`Self::sweep_runs`] lists: trains x speeds.
+    pub fn sweep_run_count(&self) -> usize {
+        self.sweep
+            .as_ref()
+            .map_or(0, |s| s.trains.len() * self.sweep_speeds().len())
+    }
+
+    /// Run `index` of [`Self::sweep_runs`], without listing the others
+    /// (a worker looks up one run at a time).
+    pub fn sweep_run_at(&self, index: usize) -> Option<SweepRun> {
+        self.sweep_run_in(&self.sweep_speeds(), index)
+    }
+
+    fn sweep_run_in(&self, speeds: &[f64], index: usize) -> Option<SweepRun> {
+        let trains = &self.sweep.as_ref()?.trains;
+        let (t, s) = (index.checked_div(speeds.len())?, index % speeds.len());
+        let train = trains.get(t)?;
+        Some(SweepRun {
+            index,
+            train: t,
+            label: train
+                .label
+                .clone()
+                .unwrap_or_else(|| format!("train {}", t + 1)),
+            speed_kmh: speeds[s],
+        })
     }
 
     /// The single-run spec of train `train` of the sweep at `speed_kmh`,

@@ -52,7 +52,7 @@ pub enum RunOutcome {
 
 /// Sweep runs and static crawls of a sweep job.
 pub fn run_count(sweep: &Spec) -> usize {
-    sweep.sweep_runs().len() + sweep.sweep.as_ref().map_or(0, |s| s.trains.len())
+    sweep.sweep_run_count() + sweep.sweep.as_ref().map_or(0, |s| s.trains.len())
 }
 
 /// The tasks of a sweep job: consecutive index ranges covering
@@ -73,13 +73,14 @@ enum Indexed {
 }
 
 fn indexed(sweep: &Spec, index: usize) -> Option<Indexed> {
-    let mut runs = sweep.sweep_runs();
-    if index < runs.len() {
-        return Some(Indexed::Dynamic(runs.swap_remove(index)));
+    let dynamic = sweep.sweep_run_count();
+    if index < dynamic {
+        return sweep.sweep_run_at(index).map(Indexed::Dynamic);
     }
-    let train = index - runs.len();
-    runs.into_iter()
-        .find(|r| r.train == train)
+    // A train's static crawl is described by its first run.
+    let speeds = dynamic.checked_div(sweep.sweep.as_ref()?.trains.len())?;
+    sweep
+        .sweep_run_at((index - dynamic) * speeds)
         .map(Indexed::Static)
 }
 

@@ -147,6 +147,12 @@ fn runs_are_the_trains_at_every_speed_then_one_static_crawl_per_train() {
     assert_eq!(run_count(&s), 2 * 3 + 2);
     assert_eq!(RUNS_PER_TASK, 8);
     assert_eq!(tasks(&s), vec![(0..8)], "eight runs are one task");
+    let runs = s.sweep_runs();
+    assert_eq!(runs.len(), s.sweep_run_count());
+    for run in &runs {
+        assert_eq!(s.sweep_run_at(run.index).as_ref(), Some(run));
+    }
+    assert_eq!(s.sweep_run_at(runs.len()), None);
     let labels: Vec<String> = (0..9).map(|i| run_label(&s, i)).collect();
     assert_eq!(
         labels,
