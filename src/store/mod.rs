@@ -275,6 +275,10 @@ fn abandoned_task(max_attempts: u32) -> JobFailure {
     }
 }
 
+/// Rows one multi-row INSERT carries at most: with a few parameters a row,
+/// far below either database's limit on parameters in one statement.
+const ROWS_PER_INSERT: usize = 1000;
+
 /// The database of the service: SQLite or PostgreSQL, by URL.
 #[derive(Debug, Clone)]
 pub enum Store {

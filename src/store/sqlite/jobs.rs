@@ -8,9 +8,10 @@ use uuid::Uuid;
 
 use super::{SqliteStore, db_now, lease_modifier, parse_timestamp, timestamp, unsigned};
 use crate::store::{
-    ClaimedJob, JobFailure, JobRecord, JobStatus, Page, StoreError, StoredResults, TaskPlan,
-    abandoned, blob,
+    ClaimedJob, JobFailure, JobRecord, JobStatus, Page, ROWS_PER_INSERT, StoreError, StoredResults,
+    TaskPlan, abandoned, blob,
 };
+use sqlx::{QueryBuilder, Sqlite};
 
 /// The columns of a [`JobRow`], in its order.
 macro_rules! job_columns {
@@ -293,31 +294,42 @@ impl SqliteStore {
         .bind(results.sweep.map(str::to_owned))
         .execute(&mut *tx)
         .await?;
-        for (position, s) in results.series.iter().enumerate() {
-            sqlx::query(
-                "INSERT INTO series (job_id, name, unit, position, t) VALUES (?1, ?2, ?3, ?4, ?5)",
-            )
-            .bind(id_text.clone())
-            .bind(s.name.clone())
-            .bind(s.unit.clone())
-            .bind(position as i64)
-            .bind(blob::encode(&s.t))
-            .execute(&mut *tx)
-            .await?;
-            for (position, c) in s.columns.iter().enumerate() {
-                sqlx::query(
-                    "INSERT INTO series_columns (job_id, name, position, label, probe, samples) \
-                     VALUES (?1, ?2, ?3, ?4, ?5, ?6)",
-                )
-                .bind(id_text.clone())
-                .bind(s.name.clone())
-                .bind(position as i64)
-                .bind(c.label.clone())
-                .bind(c.probe.as_ref().map(|p| p.to_string()))
-                .bind(blob::encode_column(&c.values))
-                .execute(&mut *tx)
-                .await?;
-            }
+        // Multi-row INSERTs: a job's results are a few series and up to
+        // hundreds of columns, one round trip each otherwise.
+        if !results.series.is_empty() {
+            let mut insert = QueryBuilder::<Sqlite>::new(
+                "INSERT INTO series (job_id, name, unit, position, t) ",
+            );
+            insert.push_values(
+                results.series.iter().enumerate(),
+                |mut row, (position, s)| {
+                    row.push_bind(id_text.clone())
+                        .push_bind(s.name.clone())
+                        .push_bind(s.unit.clone())
+                        .push_bind(position as i64)
+                        .push_bind(blob::encode(&s.t));
+                },
+            );
+            insert.build().execute(&mut *tx).await?;
+        }
+        let columns: Vec<_> = results
+            .series
+            .iter()
+            .flat_map(|s| s.columns.iter().enumerate().map(move |(p, c)| (s, p, c)))
+            .collect();
+        for chunk in columns.chunks(ROWS_PER_INSERT) {
+            let mut insert = QueryBuilder::<Sqlite>::new(
+                "INSERT INTO series_columns (job_id, name, position, label, probe, samples) ",
+            );
+            insert.push_values(chunk, |mut row, &(s, position, c)| {
+                row.push_bind(id_text.clone())
+                    .push_bind(s.name.clone())
+                    .push_bind(position as i64)
+                    .push_bind(c.label.clone())
+                    .push_bind(c.probe.as_ref().map(|p| p.to_string()))
+                    .push_bind(blob::encode_column(&c.values));
+            });
+            insert.build().execute(&mut *tx).await?;
         }
         tx.commit().await?;
         Ok(true)
