@@ -455,6 +455,21 @@ pub fn dot(a: &[f64], b: &[f64]) -> f64 {
         + tail
 }
 
+/// Whether every value is finite: `x * 0` is zero for a finite `x` and
+/// NaN for an infinite or NaN one, summed in eight independent parts that
+/// vectorise (a per-value `is_finite` with an early exit does not).
+#[inline(always)]
+pub fn all_finite(x: &[f64]) -> bool {
+    let mut parts = [0.0; 8];
+    let mut chunks = x.chunks_exact(8);
+    for c in &mut chunks {
+        for k in 0..8 {
+            parts[k] += c[k] * 0.0;
+        }
+    }
+    parts.iter().all(|p| *p == 0.0) && chunks.remainder().iter().all(|v| v.is_finite())
+}
+
 /// `L L^T` of a symmetric positive definite matrix in profile (envelope,
 /// "skyline") storage: row `i` of `L` is stored densely from its first
 /// entry in `A` to the diagonal. A Cholesky factor fills only inside that
@@ -741,6 +756,21 @@ pub fn reverse_cuthill_mckee(a: &SparseColMat<usize, f64>) -> Vec<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn all_finite_finds_one_infinite_or_nan_value_anywhere() {
+        let mut x: Vec<f64> = (0..37).map(|i| (i as f64 - 18.0) * 1e300).collect();
+        assert!(all_finite(&x), "large finite values and -0 * 0 are finite");
+        assert!(all_finite(&[]));
+        for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+            for at in [0, 7, 8, 31, 32, 36] {
+                let kept = x[at];
+                x[at] = bad;
+                assert!(!all_finite(&x), "{bad} at {at}");
+                x[at] = kept;
+            }
+        }
+    }
     use faer::linalg::solvers::Solve;
 
     fn tridiagonal(n: usize) -> SparseColMat<usize, f64> {

@@ -21,7 +21,9 @@ use crate::model::irregularity::IrregularityError;
 pub use output::BridgeOrigin;
 pub use output::SimulationOutput;
 pub use prepared::{BridgeCache, PreparedBridge};
-pub use simulation::{moving_force_output, moving_force_response, simulate, simulate_on};
+pub use simulation::{
+    moving_force_blocks, moving_force_output, moving_force_response, simulate, simulate_on,
+};
 
 /// What a progress callback tells the solver.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -39,6 +39,7 @@ use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
 
 use super::SolveError;
+use super::linear::all_finite;
 use super::modal::{ModalBasis, ModalDamping};
 use super::output::Probe;
 use crate::model::bridge::{InterpolationRow, SpanModel};
@@ -286,8 +287,36 @@ pub struct ProbeResponse {
     modal_displacement: Vec<f64>,
     /// `q_i''`, the same layout.
     modal_acceleration: Vec<f64>,
+    /// The probes' displacement and acceleration over one block of
+    /// [`respond_blocks`], laid out as [`Block`].
+    block: [Vec<f64>; 2],
     /// Those of the last run, which the next run of the train may share.
     loads: LoadHistories,
+}
+
+/// Samples in a block of [`respond_blocks`]: a block's modal and probe
+/// buffers stay in the core's cache, where a whole history (megabytes on
+/// a long train) would not.
+pub const BLOCK: usize = 512;
+
+/// Samples `start..start + len` of the response at `probes`:
+/// `displacement[p * len + k]` (m) and `acceleration[p * len + k]` (m/s²,
+/// the modes up to the band) at sample `start + k`.
+pub struct Block<'a> {
+    pub start: usize,
+    pub len: usize,
+    pub probes: &'a [Probe],
+    pub displacement: &'a [f64],
+    pub acceleration: &'a [f64],
+}
+
+/// The recursion's state of [`LANES`] modes between two blocks of samples:
+/// `q`, `q'` and the force at the last sample.
+#[derive(Clone, Copy, Default)]
+struct LaneState {
+    u: [f64; LANES],
+    v: [f64; LANES],
+    f0: [f64; LANES],
 }
 
 /// The loads' generalised forces and the probes' quasi-static residual
@@ -454,16 +483,42 @@ impl ProbeResponse {
 }
 
 /// The response of the tabulated deck to `run` at the tables' probes,
-/// into the buffers of `response`.
+/// into the buffers of `response`: every sample of `displacement` and of
+/// the modal histories ([`ProbeResponse::accelerations`]).
 pub fn respond_into(
     tables: &RailTables,
     run: &MovingForces<'_>,
     response: &mut ProbeResponse,
 ) -> Result<(), SolveError> {
+    let samples = run.steps + 1;
     pulp::Arch::new().dispatch(Respond {
         tables,
         run,
         response,
+        block: samples,
+        band_hz: None,
+        visit: &mut |_| {},
+    })
+}
+
+/// [`respond_into`] [`BLOCK`] samples at a time, handing each block of the
+/// probes' displacement and acceleration (modes up to `band_hz`) to
+/// `visit`: the same values, without a whole history in memory (what a
+/// sweep's peaks need). The response's history buffers are left as scratch.
+pub fn respond_blocks(
+    tables: &RailTables,
+    run: &MovingForces<'_>,
+    band_hz: f64,
+    response: &mut ProbeResponse,
+    visit: &mut dyn FnMut(Block<'_>),
+) -> Result<(), SolveError> {
+    pulp::Arch::new().dispatch(Respond {
+        tables,
+        run,
+        response,
+        block: BLOCK,
+        band_hz: Some(band_hz),
+        visit,
     })
 }
 
@@ -474,6 +529,9 @@ struct Respond<'a> {
     tables: &'a RailTables,
     run: &'a MovingForces<'a>,
     response: &'a mut ProbeResponse,
+    block: usize,
+    band_hz: Option<f64>,
+    visit: &'a mut dyn FnMut(Block<'_>),
 }
 
 impl pulp::WithSimd for Respond<'_> {
@@ -481,15 +539,20 @@ impl pulp::WithSimd for Respond<'_> {
 
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _: S) -> Self::Output {
-        respond_inline(self.tables, self.run, self.response)
+        respond_inline(self)
     }
 }
 
 #[inline(always)]
 fn respond_inline(
-    tables: &RailTables,
-    run: &MovingForces<'_>,
-    response: &mut ProbeResponse,
+    Respond {
+        tables,
+        run,
+        response,
+        block,
+        band_hz,
+        visit,
+    }: Respond<'_>,
 ) -> Result<(), SolveError> {
     if run.contacts.iter().any(|c| c.bogie.is_some()) {
         return Err(SolveError::ModelContract(
@@ -509,57 +572,92 @@ fn respond_inline(
     if !response.loads.key.as_ref().is_some_and(|k| k.matches(&key)) {
         response.loads.fill(tables, run, key);
     }
+    // The modes are in ascending order: the band's are the first.
+    let band = band_hz.map_or(0, |hz| {
+        tables.omegas.iter().take_while(|&&w| w / TAU <= hz).count()
+    });
 
     // Every value of the buffers is written below: no zeros first.
     response.samples = samples;
+    let block = block.clamp(1, samples);
     let (loads, held) = (&response.loads, response.loads.samples.min(samples));
     let (q, a) = (
         &mut response.modal_displacement,
         &mut response.modal_acceleration,
     );
-    q.resize(spans * m * samples, 0.0);
-    a.resize(spans * m * samples, 0.0);
-    let omegas = &tables.omegas;
-    if run.quasi_static {
-        let rows = loads.force.chunks_exact(loads.samples);
-        for (k, (q, f)) in q.chunks_exact_mut(samples).zip(rows).enumerate() {
-            let stiffness = omegas[k % m] * omegas[k % m];
-            for (q, f) in q[..held].iter_mut().zip(f) {
-                *q = f / stiffness;
-            }
-            q[held..].fill(0.0);
-        }
-        a.fill(0.0);
+    q.resize(spans * m * block, 0.0);
+    a.resize(spans * m * block, 0.0);
+    let [block_displacement, block_acceleration] = &mut response.block;
+    // A whole history goes straight to `displacement`; blocks to scratch.
+    let displacement = if block == samples {
+        &mut response.displacement
     } else {
-        let steps: Vec<ExactStep> = omegas
-            .iter()
-            .map(|&w| ExactStep::new(w, run.damping.coefficient(w), dt))
-            .collect();
-        for s in 0..spans {
-            for first in (0..m).step_by(LANES) {
-                let rows = (s * m + first)..(s * m + (first + LANES).min(m));
-                let force = (&loads.force[..], loads.samples);
-                advance_modes(&steps[first..], force, q, a, rows, samples);
+        block_displacement
+    };
+    displacement.resize(np * block, 0.0);
+    block_acceleration.resize(if band > 0 { np * block } else { 0 }, 0.0);
+    let omegas = &tables.omegas;
+    let steps: Vec<ExactStep> = omegas
+        .iter()
+        .map(|&w| ExactStep::new(w, run.damping.coefficient(w), dt))
+        .collect();
+    let groups = m.div_ceil(LANES);
+    let mut states = vec![LaneState::default(); spans * groups];
+    for start in (0..samples).step_by(block) {
+        let len = block.min(samples - start);
+        let (q, a) = (&mut q[..spans * m * len], &mut a[..spans * m * len]);
+        if run.quasi_static {
+            let rows = loads.force.chunks_exact(loads.samples);
+            for (k, (q, f)) in q.chunks_exact_mut(len).zip(rows).enumerate() {
+                let stiffness = omegas[k % m] * omegas[k % m];
+                for (n, q) in (start..).zip(q) {
+                    *q = if n < held { f[n] / stiffness } else { 0.0 };
+                }
+            }
+            a.fill(0.0);
+        } else {
+            for s in 0..spans {
+                for (g, first) in (0..m).step_by(LANES).enumerate() {
+                    let rows = (s * m + first)..(s * m + (first + LANES).min(m));
+                    advance_modes(
+                        &steps[first..],
+                        (&loads.force[..], loads.samples),
+                        &mut states[s * groups + g],
+                        (q, a),
+                        rows,
+                        start..start + len,
+                    );
+                }
             }
         }
-    }
 
-    // w_p = Σ_i (N_p φ_i) q_i, plus the residual while the loads are on.
-    let displacement = &mut response.displacement;
-    displacement.resize(np * samples, 0.0);
-    project(tables, q, m, samples, displacement, Accum::Replace);
-    if !loads.residual.is_empty() {
-        let rows = loads.residual.chunks_exact(loads.samples);
-        for (w, r) in displacement.chunks_exact_mut(samples).zip(rows) {
-            for (w, r) in w[..held].iter_mut().zip(r) {
-                *w += r;
+        // w_p = Σ_i (N_p φ_i) q_i, plus the residual while the loads are on.
+        let displacement = &mut displacement[..np * len];
+        project(tables, q, m, len, displacement, Accum::Replace);
+        if !loads.residual.is_empty() && start < held {
+            let rows = loads.residual.chunks_exact(loads.samples);
+            for (w, r) in displacement.chunks_exact_mut(len).zip(rows) {
+                for (w, r) in w.iter_mut().zip(&r[start..held]) {
+                    *w += r;
+                }
             }
         }
-    }
-    if displacement.iter().any(|v| !v.is_finite()) {
-        return Err(SolveError::Diverged {
-            step: run.steps,
-            t: run.steps as f64 * dt,
+        if !all_finite(displacement) {
+            return Err(SolveError::Diverged {
+                step: run.steps,
+                t: run.steps as f64 * dt,
+            });
+        }
+        let acceleration = &mut block_acceleration[..if band > 0 { np * len } else { 0 }];
+        if band > 0 {
+            project(tables, a, band, len, acceleration, Accum::Replace);
+        }
+        visit(Block {
+            start,
+            len,
+            probes: &tables.probes,
+            displacement,
+            acceleration,
         });
     }
     Ok(())
@@ -568,8 +666,9 @@ fn respond_inline(
 /// Modes a pass of [`advance_modes`] takes together.
 const LANES: usize = 4;
 
-/// Up to [`LANES`] modes from rest, rows `rows` of `q` and `a` (`samples`
-/// each) and their `steps`: the force history of row `r` is
+/// Up to [`LANES`] modes, rows `rows` of the block buffers `q` and `a`
+/// (`range.len()` samples each, for samples `range`), from `state` (from
+/// rest at sample 0) and their `steps`: the force history of row `r` is
 /// `force[r * held..][..held]`, zero after; its displacement goes to `q`
 /// and its acceleration `F - c q' - ω² q` to `a`. The recursions are
 /// independent and advance side by side, so that they vectorise.
@@ -577,12 +676,13 @@ const LANES: usize = 4;
 fn advance_modes(
     steps: &[ExactStep],
     (force, held): (&[f64], usize),
-    q: &mut [f64],
-    a: &mut [f64],
+    state: &mut LaneState,
+    (q, a): (&mut [f64], &mut [f64]),
     rows: std::ops::Range<usize>,
-    samples: usize,
+    range: std::ops::Range<usize>,
 ) {
     let k = rows.len();
+    let len = range.len();
     let lane = |f: &dyn Fn(&ExactStep) -> f64| -> [f64; LANES] {
         std::array::from_fn(|l| steps.get(l).filter(|_| l < k).map_or(0.0, f))
     };
@@ -592,8 +692,8 @@ fn advance_modes(
     let (g10, g11) = (lane(&|e| e.g1[0]), lane(&|e| e.g1[1]));
     let (c, w2) = (lane(&|e| e.damping), lane(&|e| e.stiffness));
     let (q, a) = (
-        &mut q[rows.start * samples..rows.end * samples],
-        &mut a[rows.start * samples..rows.end * samples],
+        &mut q[rows.start * len..rows.end * len],
+        &mut a[rows.start * len..rows.end * len],
     );
     let f = |l: usize, n: usize| {
         if n < held {
@@ -602,15 +702,23 @@ fn advance_modes(
             0.0
         }
     };
-    let (mut u, mut v) = ([0.0; LANES], [0.0; LANES]);
-    let mut f0 = [0.0; LANES];
-    for l in 0..k {
-        f0[l] = f(l, 0);
-        q[l * samples] = 0.0;
-        // At rest at t = 0: the force there (if any) accelerates the mode.
-        a[l * samples] = f0[l];
+    let LaneState {
+        mut u,
+        mut v,
+        mut f0,
+    } = *state;
+    let mut first = range.start;
+    if first == 0 {
+        (u, v, f0) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
+        for l in 0..k {
+            f0[l] = f(l, 0);
+            q[l * len] = 0.0;
+            // At rest at t = 0: the force there (if any) accelerates the mode.
+            a[l * len] = f0[l];
+        }
+        first = 1;
     }
-    for n in 1..samples {
+    for n in first..range.end {
         let mut f1 = [0.0; LANES];
         for (l, f1) in f1.iter_mut().enumerate().take(k) {
             *f1 = f(l, n);
@@ -622,12 +730,14 @@ fn advance_modes(
             (u[l], v[l]) = (un, vn);
             acceleration[l] = f1[l] - c[l] * vn - w2[l] * un;
         }
+        let at = n - range.start;
         for l in 0..k {
-            q[l * samples + n] = u[l];
-            a[l * samples + n] = acceleration[l];
+            q[l * len + at] = u[l];
+            a[l * len + at] = acceleration[l];
         }
         f0 = f1;
     }
+    *state = LaneState { u, v, f0 };
 }
 
 /// `out_p (+)= Σ_{i < modes} (N_p φ_i) x_i` for every probe `p` of `tables`,
@@ -780,7 +890,7 @@ mod tests {
     }
 
     /// The exact step against closed forms over 200 steps, two modes in one
-    /// pass: a damped oscillator under a suddenly applied constant force, and
+    /// pass, in three blocks: a damped oscillator under a suddenly applied constant force, and
     /// an undamped one under a ramp `F = α t`, `q = α / ω² (t - sin(ω t) /
     /// ω)`, `q'' = α sin(ω t) / ω`; to 1e-10 of the static deflection.
     #[test]
@@ -799,8 +909,26 @@ mod tests {
             .map(|_| 1.0)
             .chain((0..samples).map(|n| alpha * n as f64 * dt))
             .collect();
+        // In blocks of uneven length, each resuming from the last's state.
         let (mut q, mut a) = (vec![0.0; 2 * samples], vec![0.0; 2 * samples]);
-        super::advance_modes(&steps, (&force, samples), &mut q, &mut a, 0..2, samples);
+        let mut state = super::LaneState::default();
+        for range in [0..7, 7..64, 64..samples] {
+            let len = range.len();
+            let (mut qb, mut ab) = (vec![0.0; 2 * len], vec![0.0; 2 * len]);
+            let block = (&mut qb[..], &mut ab[..]);
+            super::advance_modes(
+                &steps,
+                (&force, samples),
+                &mut state,
+                block,
+                0..2,
+                range.clone(),
+            );
+            for row in 0..2 {
+                q[row * samples + range.start..][..len].copy_from_slice(&qb[row * len..][..len]);
+                a[row * samples + range.start..][..len].copy_from_slice(&ab[row * len..][..len]);
+            }
+        }
         let scale = 1.0 / (omega * omega);
         for n in 1..samples {
             let t = n as f64 * dt;
@@ -867,6 +995,54 @@ mod tests {
                     "{speed} km/h: {worst} of {peak}"
                 );
             }
+        }
+    }
+
+    /// The response block by block (`respond_blocks`, several blocks and a
+    /// short last one) is the whole history's (`respond_into`) to rounding,
+    /// on two spans with the residual, for displacement and acceleration.
+    #[test]
+    fn blocks_of_the_response_are_the_whole_history() {
+        let json = r#"{"bridge": {"model": "beam", "spans": 2}, "irregularity": {"kind": "none"},
+            "train": {"kind": "moving_forces", "speed_kmh": 250, "axles": [
+                {"offset": 0, "force": 150000}, {"offset": 2.5, "force": 150000},
+                {"offset": 17, "force": 200000}]},
+            "analysis": {"solver": "modal", "lead_in": 0, "lead_out": 5, "tail": 0.2}}"#;
+        let spec = Spec::parse(json.as_bytes()).unwrap();
+        let bridge = PreparedBridge::prepare(&spec).unwrap();
+        let band = 40.0;
+        let mut whole = super::ProbeResponse::default();
+        let tables = moving_force_response(&spec, &bridge, false, &mut whole)
+            .unwrap()
+            .unwrap();
+        let n = whole.samples;
+        assert!(n > 2 * super::BLOCK && n % super::BLOCK != 0, "{n} samples");
+        let mut acceleration = Vec::new();
+        whole.accelerations(&tables, band, &mut acceleration);
+        let np = tables.probes().len();
+        let (mut d, mut a) = (vec![f64::NAN; np * n], vec![f64::NAN; np * n]);
+        let mut blocks = super::ProbeResponse::default();
+        crate::solver::moving_force_blocks(&spec, &bridge, band, &mut blocks, &mut |b| {
+            for p in 0..np {
+                d[p * n + b.start..][..b.len]
+                    .copy_from_slice(&b.displacement[p * b.len..][..b.len]);
+                a[p * n + b.start..][..b.len]
+                    .copy_from_slice(&b.acceleration[p * b.len..][..b.len]);
+            }
+        })
+        .unwrap()
+        .unwrap();
+        assert!(
+            d.iter().chain(&a).all(|v| v.is_finite()),
+            "every sample in a block"
+        );
+        for (x, y) in [(&d, &whole.displacement), (&a, &acceleration)] {
+            let peak = y.iter().fold(0f64, |m, v| m.max(v.abs()));
+            let worst = x
+                .iter()
+                .zip(y.iter())
+                .fold(0f64, |m, (x, y)| m.max((x - y).abs()));
+            assert!(peak > 0.0 && worst <= 1e-12 * peak, "{worst} of {peak}");
         }
     }
 

@@ -8,7 +8,9 @@ use std::f64::consts::TAU;
 use super::coupled::{Problem, integrate_on};
 use super::direct::DirectDeck;
 use super::modal::{ModalDamping, ModalDeck};
-use super::moving_load::{MovingForces, ProbeResponse, RailTables, respond_into};
+use super::moving_load::{
+    Block, MovingForces, ProbeResponse, RailTables, respond_blocks, respond_into,
+};
 use super::newmark::Newmark;
 use super::output::{
     BridgeOrigin, ModalResults, Probe, ResultsIndex, SERIES, SimulationOutput, Timing,
@@ -346,6 +348,34 @@ pub fn moving_force_response(
     quasi_static: bool,
     response: &mut ProbeResponse,
 ) -> Result<Option<Arc<RailTables>>, SolveError> {
+    moving_force_run(spec, bridge, quasi_static, |tables, run| {
+        respond_into(tables, run, response)
+    })
+}
+
+/// [`moving_force_response`] (not quasi-static) a block of samples at a
+/// time, each handed to `visit` ([`respond_blocks`]): what the peaks of a
+/// sweep run need. `None` for a direct deck or sprung cars.
+pub fn moving_force_blocks(
+    spec: &Spec,
+    bridge: &PreparedBridge,
+    band_hz: f64,
+    response: &mut ProbeResponse,
+    visit: &mut dyn FnMut(Block<'_>),
+) -> Result<Option<Arc<RailTables>>, SolveError> {
+    moving_force_run(spec, bridge, false, |tables, run| {
+        respond_blocks(tables, run, band_hz, response, visit)
+    })
+}
+
+/// The tables and the moving forces of `spec` on a modal `bridge`, given
+/// to `respond`.
+fn moving_force_run(
+    spec: &Spec,
+    bridge: &PreparedBridge,
+    quasi_static: bool,
+    respond: impl FnOnce(&RailTables, &MovingForces<'_>) -> Result<(), SolveError>,
+) -> Result<Option<Arc<RailTables>>, SolveError> {
     let (Operators::Modal(_), TrainSpec::MovingForces(_)) = (bridge.operators(), &spec.train)
     else {
         return Ok(None);
@@ -367,6 +397,6 @@ pub fn moving_force_response(
         },
         quasi_static,
     };
-    respond_into(&tables, &run, response)?;
+    respond(&tables, &run)?;
     Ok(Some(tables))
 }

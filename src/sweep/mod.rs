@@ -16,7 +16,8 @@ use std::f64::consts::TAU;
 use crate::solver::moving_load::ProbeResponse;
 use crate::solver::output::{Probe, SimulationOutput};
 use crate::solver::{
-    BridgeCache, Control, SolveError, moving_force_output, moving_force_response, simulate_on,
+    BridgeCache, Control, SolveError, moving_force_blocks, moving_force_output,
+    moving_force_response, simulate_on,
 };
 use crate::spec::{
     AnalysisSpec, BridgeModelKind, IrregularitySpec, ProbeSpec, Spec, SweepRun, TrainSpec,
@@ -107,10 +108,10 @@ fn governed_by_minimum(quantity: &str) -> bool {
 }
 
 thread_local! {
-    /// The buffers of the modal moving-force runs of this thread and of
-    /// their accelerations (a sweep's runs are alike: reusing them spares
-    /// the allocator, and the load histories of a train are shared).
-    static RESPONSE: std::cell::RefCell<(ProbeResponse, Vec<f64>)> = Default::default();
+    /// The buffers of the modal moving-force runs of this thread (a
+    /// sweep's runs are alike: reusing them spares the allocator, and the
+    /// load histories of a train are shared).
+    static RESPONSE: std::cell::RefCell<ProbeResponse> = Default::default();
 }
 
 /// The single-run spec of a sweep run with the probes the peaks need: a
@@ -186,7 +187,7 @@ pub fn static_peak(
         ..spec.analysis
     };
     let (bridge, origin) = bridges.get_or_prepare(&spec)?;
-    let modal = RESPONSE.with_borrow_mut(|(response, _)| {
+    let modal = RESPONSE.with_borrow_mut(|response| {
         let tables = moving_force_response(&spec, &bridge, true, response)?;
         Ok::<_, SolveError>(tables.map(|_| max_abs(&response.displacement)))
     })?;
@@ -210,21 +211,26 @@ pub fn run_row(
     let (bridge, origin) = bridges.get_or_prepare(&spec)?;
     let n0 = bridge.omegas().first().map_or(0.0, |w| w / TAU);
     let band = acceleration_band(sweep, bridge.omegas());
-    let modal = RESPONSE.with_borrow_mut(|(response, accelerations)| {
-        let Some(tables) = moving_force_response(&spec, &bridge, false, response)? else {
-            return Ok::<_, SolveError>(None);
-        };
-        let (n, d) = (response.samples, &response.displacement);
-        response.accelerations(&tables, band, accelerations);
-        Ok(Some(Peaks {
-            displacement: max_abs(d),
-            acceleration: max_abs(accelerations),
-            twist: (spec.bridge.model == BridgeModelKind::Plate)
-                .then(|| max_twist(&spec, tables.probes(), n, |k, p| d[p * n + k])),
-            carbody: None,
-            min_contact_force: None,
-        }))
+    let plate = spec.bridge.model == BridgeModelKind::Plate;
+    let mut peaks = Peaks {
+        displacement: 0.0,
+        acceleration: 0.0,
+        twist: plate.then_some(0.0),
+        carbody: None,
+        min_contact_force: None,
+    };
+    let modal = RESPONSE.with_borrow_mut(|response| {
+        moving_force_blocks(&spec, &bridge, band, response, &mut |b| {
+            peaks.displacement = peaks.displacement.max(max_abs(b.displacement));
+            peaks.acceleration = peaks.acceleration.max(max_abs(b.acceleration));
+            if let Some(twist) = &mut peaks.twist {
+                let twist_here =
+                    max_twist(&spec, b.probes, b.len, |k, p| b.displacement[p * b.len + k]);
+                *twist = twist.max(twist_here);
+            }
+        })
     })?;
+    let modal = modal.map(|_| peaks);
     let row = match modal {
         Some(peaks) => peaks,
         None => {
