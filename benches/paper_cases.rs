@@ -12,7 +12,8 @@
 //! 5 km/h steps (560 runs, plus one static crawl per train) on the modal
 //! solver, from submit to succeeded over HTTP on a server with 2 workers and
 //! a fresh SQLite file, as a ratio to the direct beam paper case `B`
-//! (measured first, in the same run):
+//! (measured first, in the same run); the median of several sweeps, each on
+//! a fresh server:
 //!
 //!     cargo bench --bench paper_cases -- sweep          # both sweeps
 //!     cargo bench --bench paper_cases -- "sweep beam"
@@ -80,11 +81,13 @@ const CASES: &[Case] = &[
 
 // ---- design-check sweeps (issue 10) ----
 
-/// A sweep case: its spec, and the target as a multiple of `B`.
+/// A sweep case: its spec, the target as a multiple of `B`, and how many
+/// times it is timed (each on a fresh server and database).
 struct SweepCase {
     name: &'static str,
     spec: &'static str,
     target_b: f64,
+    repeats: usize,
 }
 
 const HSLM_SWEEP: &str = r#""sweep": {"trains": [
@@ -101,11 +104,13 @@ fn sweep_cases() -> Vec<(SweepCase, String)> {
             name: "sweep beam HSLM-A (560 runs)",
             spec: r#""bridge": {"model": "beam", "damping_model": "modal"}"#,
             target_b: 3.0,
+            repeats: 7,
         },
         SweepCase {
             name: "sweep plate 27 x 65 HSLM-A (560 runs)",
             spec: r#""bridge": {"model": "plate", "damping_model": "modal"}"#,
             target_b: 50.0,
+            repeats: 3,
         },
     ]
     .into_iter()
@@ -146,15 +151,28 @@ fn run_sweeps(filter: &[String]) {
     let b = paper_beam_b();
     println!();
     println!("B (direct beam paper case) = {b:.3} s");
-    println!("| sweep | runs | wall (s) | / B | target | peak RSS (MiB) |");
-    println!("|---|---|---|---|---|---|");
+    println!(
+        "| sweep | runs | median wall (s) | min | max | median / B | target | peak RSS (MiB) |"
+    );
+    println!("|---|---|---|---|---|---|---|---|");
     let runtime = tokio::runtime::Runtime::new().expect("a runtime");
     for (case, json) in selected {
-        let (runs, wall) = runtime.block_on(sweep_over_http(&json));
+        let mut runs = 0;
+        let mut walls: Vec<f64> = (0..case.repeats)
+            .map(|_| {
+                let (n, wall) = runtime.block_on(sweep_over_http(&json));
+                runs = n;
+                wall
+            })
+            .collect();
+        walls.sort_by(f64::total_cmp);
+        let median = walls[walls.len() / 2];
         println!(
-            "| {} | {runs} | {wall:.2} | {:.1} | <= {} B | {} |",
+            "| {} | {runs} | {median:.3} | {:.3} | {:.3} | {:.1} | <= {} B | {} |",
             case.name,
-            wall / b,
+            walls[0],
+            walls[walls.len() - 1],
+            median / b,
             case.target_b,
             peak_rss_mib().map_or("-".into(), |m| format!("{m:.0}")),
         );
