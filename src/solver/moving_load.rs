@@ -282,8 +282,9 @@ pub struct ProbeResponse {
     pub samples: usize,
     /// `displacement[p * samples + n]`, m.
     pub displacement: Vec<f64>,
-    /// `q_i` of every span's modes: `[(s * modes + i) * samples + n]`
-    /// (first the generalised forces).
+    /// `q_i` of every span's modes, sample after sample:
+    /// `[n * stride + s * padded + i]` ([`modal_layout`]), so that a pass of
+    /// [`advance_modes`] stores its lanes of one sample at once.
     modal_displacement: Vec<f64>,
     /// `q_i''`, the same layout.
     modal_acceleration: Vec<f64>,
@@ -585,8 +586,9 @@ fn respond_inline(
         &mut response.modal_displacement,
         &mut response.modal_acceleration,
     );
-    q.resize(spans * m * block, 0.0);
-    a.resize(spans * m * block, 0.0);
+    let (padded, stride) = modal_layout(tables);
+    q.resize(stride * block, 0.0);
+    a.resize(stride * block, 0.0);
     let [block_displacement, block_acceleration] = &mut response.block;
     // A whole history goes straight to `displacement`; blocks to scratch.
     let displacement = if block == samples {
@@ -605,13 +607,13 @@ fn respond_inline(
     let mut states = vec![LaneState::default(); spans * groups];
     for start in (0..samples).step_by(block) {
         let len = block.min(samples - start);
-        let (q, a) = (&mut q[..spans * m * len], &mut a[..spans * m * len]);
+        let (q, a) = (&mut q[..stride * len], &mut a[..stride * len]);
         if run.quasi_static {
-            let rows = loads.force.chunks_exact(loads.samples);
-            for (k, (q, f)) in q.chunks_exact_mut(len).zip(rows).enumerate() {
-                let stiffness = omegas[k % m] * omegas[k % m];
-                for (n, q) in (start..).zip(q) {
-                    *q = if n < held { f[n] / stiffness } else { 0.0 };
+            for (row, f) in loads.force.chunks_exact(loads.samples).enumerate() {
+                let (s, i) = (row / m, row % m);
+                let stiffness = omegas[i] * omegas[i];
+                for (k, n) in (start..start + len).enumerate() {
+                    q[k * stride + s * padded + i] = if n < held { f[n] / stiffness } else { 0.0 };
                 }
             }
             a.fill(0.0);
@@ -624,7 +626,7 @@ fn respond_inline(
                         (&loads.force[..], loads.samples),
                         &mut states[s * groups + g],
                         (q, a),
-                        rows,
+                        (rows, s * padded + first, stride),
                         start..start + len,
                     );
                 }
@@ -663,14 +665,22 @@ fn respond_inline(
     Ok(())
 }
 
+/// `(padded, stride)` of the modal buffers of `tables`: a span's modes
+/// padded to whole passes of [`LANES`], and the spans' together.
+fn modal_layout(tables: &RailTables) -> (usize, usize) {
+    let padded = tables.modes.div_ceil(LANES) * LANES;
+    (padded, tables.spans * padded)
+}
+
 /// Modes a pass of [`advance_modes`] takes together.
 const LANES: usize = 4;
 
-/// Up to [`LANES`] modes, rows `rows` of the block buffers `q` and `a`
-/// (`range.len()` samples each, for samples `range`), from `state` (from
-/// rest at sample 0) and their `steps`: the force history of row `r` is
-/// `force[r * held..][..held]`, zero after; its displacement goes to `q`
-/// and its acceleration `F - c q' - ω² q` to `a`. The recursions are
+/// Up to [`LANES`] modes over samples `range`, from `state` (from rest at
+/// sample 0) and their `steps`: the force history of mode `l` is row
+/// `rows.start + l` of `force`, `force[r * held..][..held]`, zero after;
+/// its displacement goes to `q[k * stride + column + l]` and its
+/// acceleration `F - c q' - ω² q` to `a` (`k` the sample in the block; all
+/// [`LANES`] lanes are written, zero past the modes). The recursions are
 /// independent and advance side by side, so that they vectorise.
 #[inline(always)]
 fn advance_modes(
@@ -678,11 +688,10 @@ fn advance_modes(
     (force, held): (&[f64], usize),
     state: &mut LaneState,
     (q, a): (&mut [f64], &mut [f64]),
-    rows: std::ops::Range<usize>,
+    (rows, column, stride): (std::ops::Range<usize>, usize, usize),
     range: std::ops::Range<usize>,
 ) {
     let k = rows.len();
-    let len = range.len();
     let lane = |f: &dyn Fn(&ExactStep) -> f64| -> [f64; LANES] {
         std::array::from_fn(|l| steps.get(l).filter(|_| l < k).map_or(0.0, f))
     };
@@ -691,10 +700,6 @@ fn advance_modes(
     let (g00, g01) = (lane(&|e| e.g0[0]), lane(&|e| e.g0[1]));
     let (g10, g11) = (lane(&|e| e.g1[0]), lane(&|e| e.g1[1]));
     let (c, w2) = (lane(&|e| e.damping), lane(&|e| e.stiffness));
-    let (q, a) = (
-        &mut q[rows.start * len..rows.end * len],
-        &mut a[rows.start * len..rows.end * len],
-    );
     let f = |l: usize, n: usize| {
         if n < held {
             force[(rows.start + l) * held + n]
@@ -710,12 +715,12 @@ fn advance_modes(
     let mut first = range.start;
     if first == 0 {
         (u, v, f0) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
-        for l in 0..k {
-            f0[l] = f(l, 0);
-            q[l * len] = 0.0;
-            // At rest at t = 0: the force there (if any) accelerates the mode.
-            a[l * len] = f0[l];
+        for (l, f0) in f0.iter_mut().enumerate().take(k) {
+            *f0 = f(l, 0);
         }
+        // At rest at t = 0: the force there (if any) accelerates the mode.
+        q[column..][..LANES].fill(0.0);
+        a[column..][..LANES].copy_from_slice(&f0);
         first = 1;
     }
     for n in first..range.end {
@@ -730,11 +735,9 @@ fn advance_modes(
             (u[l], v[l]) = (un, vn);
             acceleration[l] = f1[l] - c[l] * vn - w2[l] * un;
         }
-        let at = n - range.start;
-        for l in 0..k {
-            q[l * len + at] = u[l];
-            a[l * len + at] = acceleration[l];
-        }
+        let at = (n - range.start) * stride + column;
+        q[at..][..LANES].copy_from_slice(&u);
+        a[at..][..LANES].copy_from_slice(&acceleration);
         f0 = f1;
     }
     *state = LaneState { u, v, f0 };
@@ -752,6 +755,8 @@ fn project(
     accum: Accum,
 ) {
     let (m, np) = (tables.modes, tables.probes.len());
+    let (padded, stride) = modal_layout(tables);
+    let x = MatRef::from_row_major_slice(&x[..samples * stride], samples, stride);
     let phi = MatRef::from_column_major_slice(&tables.probe_phi, m, np);
     let mut start = 0;
     while start < np {
@@ -760,7 +765,6 @@ fn project(
             .iter()
             .take_while(|p| p.span == s)
             .count();
-        let x = MatRef::from_column_major_slice(&x[s * m * samples..][..m * samples], samples, m);
         let out = MatMut::from_column_major_slice_mut(
             &mut out[start * samples..][..len * samples],
             samples,
@@ -769,7 +773,7 @@ fn project(
         matmul(
             out,
             accum,
-            x.subcols(0, modes),
+            x.subcols(s * padded, modes),
             phi.subcols(start, len).subrows(0, modes),
             1.0,
             Par::Seq,
@@ -912,21 +916,20 @@ mod tests {
         // In blocks of uneven length, each resuming from the last's state.
         let (mut q, mut a) = (vec![0.0; 2 * samples], vec![0.0; 2 * samples]);
         let mut state = super::LaneState::default();
+        let stride = super::LANES;
         for range in [0..7, 7..64, 64..samples] {
             let len = range.len();
-            let (mut qb, mut ab) = (vec![0.0; 2 * len], vec![0.0; 2 * len]);
+            let (mut qb, mut ab) = (vec![0.0; stride * len], vec![0.0; stride * len]);
             let block = (&mut qb[..], &mut ab[..]);
-            super::advance_modes(
-                &steps,
-                (&force, samples),
-                &mut state,
-                block,
-                0..2,
-                range.clone(),
-            );
-            for row in 0..2 {
-                q[row * samples + range.start..][..len].copy_from_slice(&qb[row * len..][..len]);
-                a[row * samples + range.start..][..len].copy_from_slice(&ab[row * len..][..len]);
+            let layout = (0..2, 0, stride);
+            let history = (&force[..], samples);
+            super::advance_modes(&steps, history, &mut state, block, layout, range.clone());
+            for (k, n) in range.enumerate() {
+                for row in 0..2 {
+                    q[row * samples + n] = qb[k * stride + row];
+                    a[row * samples + n] = ab[k * stride + row];
+                }
+                assert_eq!(qb[k * stride + 2..][..2], [0.0; 2], "lanes past the modes");
             }
         }
         let scale = 1.0 / (omega * omega);
