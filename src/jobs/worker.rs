@@ -29,7 +29,8 @@ use super::{JobFailure, Jobs, RunControl, RunKey};
 use crate::solver::{self, BridgeCache, Control, SimulationOutput, SolveError};
 use crate::spec::Spec;
 use crate::store::{
-    ClaimedJob, ClaimedTask, LeaseTerms, StoreError, StoredColumn, StoredResults, StoredSeries,
+    ClaimedJob, ClaimedTask, LeaseTerms, Store, StoreError, StoredColumn, StoredResults,
+    StoredSeries,
 };
 use crate::sweep;
 
@@ -155,10 +156,12 @@ enum Ending {
 
 /// How supervising the blocking work of a claim ended.
 enum Supervised<T> {
-    /// The work returned; `interrupted` if the server asked it to stop.
+    /// The work returned; `interrupted` if the server asked it to stop;
+    /// `unstored`: a sweep task's runs finished since its last store.
     Returned {
         value: T,
         interrupted: bool,
+        unstored: Vec<StoredRun>,
     },
     Panicked(String),
     /// The server is stopping and the work did not stop in time.
@@ -174,6 +177,10 @@ type StoredRun = (u32, String);
 impl Worker {
     async fn run(mut self) {
         tracing::debug!("worker started");
+        // The end of the last sweep task, if any: it runs once the next
+        // claim is in, alongside that claim's work, so that the core does
+        // not wait on the store between two tasks.
+        let mut ending: Option<TaskEnd> = None;
         loop {
             let jobs = self.jobs.clone();
             let wake = jobs.inner.wake.notified();
@@ -182,9 +189,22 @@ impl Worker {
             if self.stopping() {
                 break;
             }
-            if let Some(claim) = self.claim().await {
-                self.run_claim(claim).await;
-                continue;
+            let claimed = self.claim().await;
+            match (claimed, ending.take()) {
+                (Some(claim), Some(end)) => {
+                    ending = tokio::join!(end, self.run_claim(claim)).1;
+                    continue;
+                }
+                (Some(claim), None) => {
+                    ending = self.run_claim(claim).await;
+                    continue;
+                }
+                // Its end may make its sweep's job claimable: look again.
+                (None, Some(end)) => {
+                    end.await;
+                    continue;
+                }
+                (None, None) => {}
             }
             tokio::select! {
                 _ = &mut wake => {}
@@ -196,6 +216,9 @@ impl Worker {
                     }
                 }
             }
+        }
+        if let Some(end) = ending {
+            end.await;
         }
         tracing::debug!("worker stopped");
     }
@@ -222,28 +245,32 @@ impl Worker {
         }
     }
 
-    async fn run_claim(&mut self, claim: Claim) {
+    /// Runs a claim; for a sweep task whose runs all finished, what is left
+    /// of its end ([`end_task`]).
+    async fn run_claim(&mut self, claim: Claim) -> Option<TaskEnd> {
         let span = match &claim {
             Claim::Job(j) => tracing::info_span!("job", job_id = %j.id, attempt = j.attempt),
             Claim::Task(t) => tracing::info_span!(
                 "task", job_id = %t.job_id, task = t.task, attempt = t.attempt
             ),
         };
-        async {
+        let end = async {
             match &claim {
                 Claim::Job(job) => {
                     tracing::info!("job started");
                     let ending = self.execute(&claim, job).await;
                     self.record(job, ending).await;
+                    None
                 }
                 Claim::Task(task) => {
                     tracing::info!(runs = ?task.runs, "sweep task started");
-                    self.execute_task(&claim, task).await;
+                    self.execute_task(&claim, task).await
                 }
             }
         }
-        .instrument(span)
-        .await
+        .instrument(span.clone())
+        .await;
+        end.map(|end| Box::pin(end.instrument(span)) as TaskEnd)
     }
 
     /// Runs a job: one simulation, or the end of a sweep (its report and
@@ -292,6 +319,7 @@ impl Worker {
             Supervised::Returned {
                 value: Err(SolveError::Cancelled { .. }),
                 interrupted: true,
+                ..
             }
             | Supervised::Abandoned => Ending::Interrupted,
             Supervised::Returned {
@@ -307,16 +335,17 @@ impl Worker {
         }
     }
 
-    /// Runs the runs of a sweep task not yet stored, storing each as it
-    /// finishes, and records how the task ended.
-    async fn execute_task(&mut self, claim: &Claim, task: &ClaimedTask) {
+    /// Runs the runs of a sweep task not yet stored, storing them as they
+    /// finish, and records how the task ended; for a task whose runs all
+    /// finished, returns the rest of its end instead ([`end_task`]).
+    async fn execute_task(&mut self, claim: &Claim, task: &ClaimedTask) -> Option<TaskEnd> {
         let store = self.jobs.store().clone();
         let spec: Spec = match serde_json::from_str(&task.spec) {
             Ok(spec) => spec,
             Err(e) => {
                 let failure = unreadable_spec(&e);
                 retrying(|| store.fail_sweep(task, &failure, Utc::now())).await;
-                return;
+                return None;
             }
         };
         let stored = match store.runs_stored(task).await {
@@ -324,7 +353,7 @@ impl Worker {
             Err(e) => {
                 tracing::warn!(error = %e, "could not read the task's stored runs; giving it back");
                 retrying(|| store.requeue_task(task)).await;
-                return;
+                return None;
             }
         };
         let todo: Vec<u32> = task.runs.clone().filter(|r| !stored.contains(r)).collect();
@@ -349,16 +378,39 @@ impl Worker {
             }
             Ok(())
         };
-        let ended = self.supervise(claim, control, work, Some(receiver)).await;
+        let ended = match self.supervise(claim, control, work, Some(receiver)).await {
+            // Done: its last runs are stored and the task ended after the
+            // next claim (see `run`), while that claim's work runs.
+            Supervised::Returned {
+                value: Ok(()),
+                unstored,
+                ..
+            } => return Some(Box::pin(end_task(store, task.clone(), unstored))),
+            Supervised::Returned {
+                value,
+                interrupted,
+                unstored,
+            } => {
+                if !unstored.is_empty() && !self.store_runs(claim, unstored).await {
+                    Supervised::LeaseLost
+                } else {
+                    Supervised::Returned {
+                        value,
+                        interrupted,
+                        unstored: Vec::new(),
+                    }
+                }
+            }
+            other => other,
+        };
         let written = match ended {
             Supervised::Returned { value: Ok(()), .. } => {
-                let done = retrying(|| store.finish_task(task)).await;
-                tracing::info!("sweep task done");
-                done
+                unreachable!("a finished task returned above")
             }
             Supervised::Returned {
                 value: Err((_, SolveError::Cancelled { .. })),
                 interrupted: true,
+                ..
             }
             | Supervised::Abandoned => {
                 tracing::info!("sweep task given back to the queue");
@@ -391,6 +443,7 @@ impl Worker {
         if written == Some(false) {
             tracing::warn!("the task changed hands meanwhile; its ending is not recorded");
         }
+        None
     }
 
     /// Runs `work` on the blocking pool and watches it: heartbeats (with
@@ -427,16 +480,19 @@ impl Worker {
         loop {
             tokio::select! {
                 outcome = &mut solve => {
-                    // Runs sent just before the work returned.
-                    if let Some(receiver) = runs.as_mut() {
-                        let finished = waiting(receiver, std::mem::take(&mut pending));
-                        if !finished.is_empty() && !self.store_runs(claim, finished).await {
-                            return Supervised::LeaseLost;
-                        }
-                    }
+                    // With the runs sent just before the work returned.
+                    let unstored = match runs.as_mut() {
+                        Some(receiver) => waiting(receiver, std::mem::take(&mut pending)),
+                        None => Vec::new(),
+                    };
                     return match outcome {
-                        Ok(value) => Supervised::Returned { value, interrupted },
-                        Err(panic) => Supervised::Panicked(panic),
+                        Ok(value) => Supervised::Returned { value, interrupted, unstored },
+                        Err(panic) => {
+                            if !unstored.is_empty() && !self.store_runs(claim, unstored).await {
+                                return Supervised::LeaseLost;
+                            }
+                            Supervised::Panicked(panic)
+                        }
                     };
                 }
                 Some(run) = next_run(&mut runs) => {
@@ -500,14 +556,7 @@ impl Worker {
         let Claim::Task(task) = claim else {
             return false;
         };
-        let store = self.jobs.store();
-        let stored = retrying(|| store.store_runs(task, &runs)).await == Some(true);
-        if stored {
-            for (run, _) in &runs {
-                tracing::debug!(run, "sweep run stored");
-            }
-        }
-        stored
+        store_runs(self.jobs.store(), task, &runs).await
     }
 
     /// Extends the lease (and writes a job's progress).
@@ -609,6 +658,34 @@ async fn next_run(
         None => std::future::pending().await,
     }
 }
+
+/// Stores finished sweep runs (see [`Worker::store_runs`]).
+async fn store_runs(store: &Store, task: &ClaimedTask, runs: &[StoredRun]) -> bool {
+    let stored = retrying(|| store.store_runs(task, runs)).await == Some(true);
+    if stored {
+        for (run, _) in runs {
+            tracing::debug!(run, "sweep run stored");
+        }
+    }
+    stored
+}
+
+/// The end of a task whose runs all finished: its last runs stored, then
+/// the task marked done (nothing, if the attempt lost the task).
+async fn end_task(store: Store, task: ClaimedTask, runs: Vec<StoredRun>) {
+    if !store_runs(&store, &task, &runs).await {
+        return;
+    }
+    let done = retrying(|| store.finish_task(&task)).await;
+    tracing::info!("sweep task done");
+    if done == Some(false) {
+        tracing::warn!("the task changed hands meanwhile; its ending is not recorded");
+    }
+}
+
+/// What is left of a finished sweep task once its runs are done:
+/// [`end_task`].
+type TaskEnd = std::pin::Pin<Box<dyn std::future::Future<Output = ()> + Send>>;
 
 /// `runs` and every run already waiting in `receiver`.
 fn waiting(
