@@ -41,6 +41,8 @@ struct Inner {
     wake: Notify,
     /// The runs this process is running.
     running: Mutex<HashMap<RunKey, Arc<RunControl>>>,
+    /// When a worker of this process last ended the expired leases.
+    last_expiry: Mutex<Option<std::time::Instant>>,
 }
 
 /// A job, or one task of a sweep job.
@@ -95,8 +97,25 @@ impl Jobs {
                 store,
                 wake: Notify::new(),
                 running: Mutex::new(HashMap::new()),
+                last_expiry: Mutex::new(None),
             }),
         }
+    }
+
+    /// Whether the expired leases are due to be ended ([`Store::expire_leases`]):
+    /// not in the last `every` by any worker of this process (a claim does
+    /// not need it, and it costs writes). True marks them as ended now.
+    fn expiry_due(&self, every: std::time::Duration) -> bool {
+        let mut last = self
+            .inner
+            .last_expiry
+            .lock()
+            .unwrap_or_else(|e| e.into_inner());
+        let due = last.is_none_or(|at| at.elapsed() >= every);
+        if due {
+            *last = Some(std::time::Instant::now());
+        }
+        due
     }
 
     fn store(&self) -> &Store {

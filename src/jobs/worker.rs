@@ -231,12 +231,19 @@ impl Worker {
     /// task of a sweep.
     async fn claim(&self) -> Option<Claim> {
         let store = self.jobs.store();
+        if self.jobs.expiry_due(self.terms.lease / 4)
+            && let Err(e) = store
+                .expire_leases(self.terms.max_attempts, Utc::now())
+                .await
+        {
+            tracing::error!(error = %e, "could not end the expired leases");
+        }
         match store.claim_next(self.terms, Utc::now()).await {
             Ok(Some(job)) => return Some(Claim::Job(job)),
             Ok(None) => {}
             Err(e) => tracing::error!(error = %e, "could not claim a job"),
         }
-        match store.claim_task(self.terms, Utc::now()).await {
+        match store.claim_task(self.terms).await {
             Ok(task) => task.map(Claim::Task),
             Err(e) => {
                 tracing::error!(error = %e, "could not claim a sweep task");

@@ -370,20 +370,31 @@ impl Store {
         dispatch!(self, s => s.list_jobs(status, before, limit).await)
     }
 
+    /// Ends the claims whose lease expired with no attempts left: such a
+    /// job fails (or is cancelled, if a cancel was asked), and so does a
+    /// sweep with such a task. Workers call it before they claim, at most
+    /// every lease/4: until then such a claim is only not claimable.
+    pub async fn expire_leases(
+        &self,
+        max_attempts: u32,
+        now: DateTime<Utc>,
+    ) -> Result<(), StoreError> {
+        dispatch!(self, s => {
+            s.expire_exhausted(max_attempts, now).await?;
+            s.expire_exhausted_tasks(max_attempts, now).await
+        })
+    }
+
     /// Claims the oldest claimable job: queued, or running under an expired
     /// lease with attempts left (one statement); a sweep only once all its
     /// tasks are done. It becomes `running` under
-    /// a new lease and its attempt count goes up. Expired jobs with no
-    /// attempts left are failed first (cancelled, if a cancel was asked).
+    /// a new lease and its attempt count goes up.
     pub async fn claim_next(
         &self,
         terms: LeaseTerms,
         now: DateTime<Utc>,
     ) -> Result<Option<ClaimedJob>, StoreError> {
-        dispatch!(self, s => {
-            s.expire_exhausted(terms.max_attempts, now).await?;
-            s.claim_next(terms.lease, terms.max_attempts, now).await
-        })
+        dispatch!(self, s => s.claim_next(terms.lease, terms.max_attempts, now).await)
     }
 
     /// Extends the lease of a running attempt and records its progress.
@@ -419,16 +430,9 @@ impl Store {
 
     /// Claims the first claimable task of the oldest sweep: queued, or
     /// running under an expired lease with attempts left. Its job becomes
-    /// `running`. A sweep whose expired task has no attempts left fails first.
-    pub async fn claim_task(
-        &self,
-        terms: LeaseTerms,
-        now: DateTime<Utc>,
-    ) -> Result<Option<ClaimedTask>, StoreError> {
-        dispatch!(self, s => {
-            s.expire_exhausted_tasks(terms.max_attempts, now).await?;
-            s.claim_task(terms.lease, terms.max_attempts).await
-        })
+    /// `running`.
+    pub async fn claim_task(&self, terms: LeaseTerms) -> Result<Option<ClaimedTask>, StoreError> {
+        dispatch!(self, s => s.claim_task(terms.lease, terms.max_attempts).await)
     }
 
     /// Extends a task's lease. Whether its job no longer wants it

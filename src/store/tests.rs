@@ -137,8 +137,22 @@ async fn queued_sweep(store: &Store, runs: u32, per_task: u32) -> Uuid {
     id
 }
 
+/// A worker's claim: expired leases ended first, then the oldest job.
 async fn claim(store: &Store, terms: LeaseTerms) -> Option<ClaimedJob> {
+    store
+        .expire_leases(terms.max_attempts, Utc::now())
+        .await
+        .unwrap();
     store.claim_next(terms, Utc::now()).await.unwrap()
+}
+
+/// A worker's claim of a sweep task: expired leases ended first.
+async fn claim_task(store: &Store, terms: LeaseTerms) -> Option<ClaimedTask> {
+    store
+        .expire_leases(terms.max_attempts, Utc::now())
+        .await
+        .unwrap();
+    store.claim_task(terms).await.unwrap()
 }
 
 async fn claims_are_oldest_first_and_never_shared(db: Db) {
@@ -444,7 +458,7 @@ async fn a_sweep_is_shared_by_task_and_claimed_as_a_job_once_every_task_is_done(
     let racers: Vec<_> = (0..4)
         .map(|_| {
             let s = store.clone();
-            tokio::spawn(async move { s.claim_task(LONG, Utc::now()).await.unwrap() })
+            tokio::spawn(async move { s.claim_task(LONG).await.unwrap() })
         })
         .collect();
     let mut tasks = Vec::new();
@@ -486,7 +500,7 @@ async fn a_sweep_is_shared_by_task_and_claimed_as_a_job_once_every_task_is_done(
         assert!(store.finish_task(t).await.unwrap());
         assert!(!store.finish_task(t).await.unwrap(), "done once");
     }
-    assert!(store.claim_task(LONG, Utc::now()).await.unwrap().is_none());
+    assert!(claim_task(&store, LONG).await.is_none());
     let finale = claim(&store, LONG).await.expect("the sweep itself");
     assert_eq!(finale.id, id);
     let job = store.get_job(id).await.unwrap().unwrap();
@@ -518,31 +532,16 @@ async fn a_sweep_is_shared_by_task_and_claimed_as_a_job_once_every_task_is_done(
 async fn an_expired_task_is_claimed_again_and_keeps_its_stored_runs(db: Db) {
     let store = db.store;
     let id = queued_sweep(&store, 4, 4).await;
-    let first = store
-        .claim_task(short(3), Utc::now())
-        .await
-        .unwrap()
-        .unwrap();
+    let first = claim_task(&store, short(3)).await.unwrap();
     assert!(
         store
             .store_runs(&first, &[(1, "{}".to_owned())])
             .await
             .unwrap()
     );
-    assert!(
-        store
-            .claim_task(short(3), Utc::now())
-            .await
-            .unwrap()
-            .is_none(),
-        "leased"
-    );
+    assert!(claim_task(&store, short(3)).await.is_none(), "leased");
     tokio::time::sleep(Duration::from_millis(400)).await;
-    let second = store
-        .claim_task(short(3), Utc::now())
-        .await
-        .unwrap()
-        .unwrap();
+    let second = claim_task(&store, short(3)).await.unwrap();
     assert_eq!((second.job_id, second.task, second.attempt), (id, 0, 2));
     assert_eq!(store.runs_stored(&second).await.unwrap(), [1]);
     // The first attempt lost the task: it can neither store nor finish.
@@ -559,31 +558,17 @@ async fn an_expired_task_is_claimed_again_and_keeps_its_stored_runs(db: Db) {
     assert!(!store.finish_task(&first).await.unwrap());
     // Giving it back does not count the attempt.
     assert!(store.requeue_task(&second).await.unwrap());
-    let third = store
-        .claim_task(short(3), Utc::now())
-        .await
-        .unwrap()
-        .unwrap();
+    let third = claim_task(&store, short(3)).await.unwrap();
     assert_eq!(third.attempt, 2);
 }
 
 async fn a_task_that_keeps_losing_its_lease_fails_the_sweep(db: Db) {
     let store = db.store;
     let id = queued_sweep(&store, 2, 1).await;
-    let task = store
-        .claim_task(short(1), Utc::now())
-        .await
-        .unwrap()
-        .unwrap();
+    let task = claim_task(&store, short(1)).await.unwrap();
     tokio::time::sleep(Duration::from_millis(400)).await;
     // The other task is claimable, but the sweep fails first.
-    assert!(
-        store
-            .claim_task(short(1), Utc::now())
-            .await
-            .unwrap()
-            .is_none()
-    );
+    assert!(claim_task(&store, short(1)).await.is_none());
     let job = store.get_job(id).await.unwrap().unwrap();
     assert_eq!(job.status, JobStatus::Failed);
     assert!(job.error.unwrap().detail.contains("1 times"));
@@ -598,7 +583,7 @@ async fn a_task_that_keeps_losing_its_lease_fails_the_sweep(db: Db) {
 async fn cancelling_a_sweep_between_runs_is_immediate(db: Db) {
     let store = db.store;
     let id = queued_sweep(&store, 4, 2).await;
-    let task = store.claim_task(LONG, Utc::now()).await.unwrap().unwrap();
+    let task = claim_task(&store, LONG).await.unwrap();
     match store.request_cancel(id, Utc::now()).await.unwrap() {
         CancelOutcome::Cancelled(job) => assert_eq!(job.status, JobStatus::Cancelled),
         other => panic!("{other:?}"),
@@ -614,6 +599,6 @@ async fn cancelling_a_sweep_between_runs_is_immediate(db: Db) {
             .await
             .unwrap()
     );
-    assert!(store.claim_task(LONG, Utc::now()).await.unwrap().is_none());
+    assert!(claim_task(&store, LONG).await.is_none());
     assert!(claim(&store, LONG).await.is_none());
 }
