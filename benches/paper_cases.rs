@@ -12,8 +12,8 @@
 //! 5 km/h steps (560 runs, plus one static crawl per train) on the modal
 //! solver, from submit to succeeded over HTTP on a server with 2 workers and
 //! a fresh SQLite file, as a ratio to the direct beam paper case `B`
-//! (measured first, in the same run); the median of several sweeps, each on
-//! a fresh server:
+//! (measured between the sweeps, in the same run); the median of several
+//! sweeps, each on a fresh server:
 //!
 //!     cargo bench --bench paper_cases -- sweep          # both sweeps
 //!     cargo bench --bench paper_cases -- "sweep beam"
@@ -126,20 +126,26 @@ fn sweep_cases() -> Vec<(SweepCase, String)> {
     .collect()
 }
 
-/// Median wall time of the direct beam paper case, s.
-fn paper_beam_b() -> f64 {
+/// Wall times of `runs` runs of the direct beam paper case, s.
+fn paper_beam_times(runs: usize) -> Vec<f64> {
     let spec = Spec::parse(br#"{"bridge":{"model":"beam"}}"#).expect("valid");
-    let mut times: Vec<f64> = (0..11)
+    (0..runs)
         .map(|_| {
             let started = Instant::now();
             simulate(&spec, &mut |_| Control::Continue).expect("runs");
             started.elapsed().as_secs_f64()
         })
-        .collect();
-    times.sort_by(f64::total_cmp);
-    times[5]
+        .collect()
 }
 
+fn median_of(mut times: Vec<f64>) -> f64 {
+    times.sort_by(f64::total_cmp);
+    times[times.len() / 2]
+}
+
+/// Each repeat of a sweep follows three runs of `B`, so that `B` and the
+/// sweep see the machine alike (shared machines drift by tens of per cent
+/// within minutes); the ratio is median to median.
 fn run_sweeps(filter: &[String]) {
     let selected: Vec<(SweepCase, String)> = sweep_cases()
         .into_iter()
@@ -148,30 +154,31 @@ fn run_sweeps(filter: &[String]) {
     if selected.is_empty() {
         return;
     }
-    let b = paper_beam_b();
+    paper_beam_times(3);
     println!();
-    println!("B (direct beam paper case) = {b:.3} s");
     println!(
-        "| sweep | runs | median wall (s) | min | max | median / B | target | peak RSS (MiB) |"
+        "| sweep | runs | median wall (s) | min | max | B (s) | median / B | target | peak RSS (MiB) |"
     );
-    println!("|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|");
     let runtime = tokio::runtime::Runtime::new().expect("a runtime");
     for (case, json) in selected {
         let mut runs = 0;
-        let mut walls: Vec<f64> = (0..case.repeats)
+        let mut b = Vec::new();
+        let walls: Vec<f64> = (0..case.repeats)
             .map(|_| {
+                b.extend(paper_beam_times(3));
                 let (n, wall) = runtime.block_on(sweep_over_http(&json));
                 runs = n;
                 wall
             })
             .collect();
-        walls.sort_by(f64::total_cmp);
-        let median = walls[walls.len() / 2];
+        let (min, max) = walls.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &w| {
+            (lo.min(w), hi.max(w))
+        });
+        let (median, b) = (median_of(walls), median_of(b));
         println!(
-            "| {} | {runs} | {median:.3} | {:.3} | {:.3} | {:.1} | <= {} B | {} |",
+            "| {} | {runs} | {median:.3} | {min:.3} | {max:.3} | {b:.3} | {:.1} | <= {} B | {} |",
             case.name,
-            walls[0],
-            walls[walls.len() - 1],
             median / b,
             case.target_b,
             peak_rss_mib().map_or("-".into(), |m| format!("{m:.0}")),
