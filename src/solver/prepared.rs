@@ -7,6 +7,8 @@
 use std::sync::{Arc, Mutex, PoisonError};
 use std::time::Instant;
 
+use serde::Serialize;
+
 use super::SolveError;
 use super::damping::rayleigh_coefficients;
 use super::direct::DirectOperators;
@@ -18,7 +20,9 @@ use super::output::Probe;
 use super::output::{BridgeOrigin, RayleighCoefficients};
 use super::simulation::span_model;
 use crate::model::bridge::SpanModel;
-use crate::spec::{DEFAULT_MAX_FREQUENCY_HZ, SolverKind, Spec};
+use crate::spec::{
+    BeamSpec, BridgeModelKind, DEFAULT_MAX_FREQUENCY_HZ, PlateSpec, SolverKind, Spec,
+};
 
 /// Probe sets whose moving-force tables a prepared bridge keeps (a sweep
 /// uses one).
@@ -69,33 +73,31 @@ impl PreparedBridge {
     /// ratio; for `modal` the mode selection.
     pub fn key(spec: &Spec) -> String {
         let b = &spec.bridge;
-        let deck = serde_json::json!({
-            "model": b.model,
-            "span_length": b.span_length,
-            "width": b.width,
-            "thickness": b.deck_thickness(),
-            "youngs_modulus": b.youngs_modulus,
-            "poisson_ratio": b.poisson_ratio,
-            "density": b.density,
-            "plate": b.plate,
-            "beam": b.beam,
-            "rail_y": spec.track.rail_y,
-        });
         let a = &spec.analysis;
-        let solver = match a.solver {
-            SolverKind::Direct => serde_json::json!({
-                "direct": {
-                    "dt": spec.dt(),
-                    "newmark_beta": a.newmark_beta,
-                    "newmark_gamma": a.newmark_gamma,
-                    "damping_ratio": b.damping_ratio,
-                }
-            }),
-            SolverKind::Modal => serde_json::json!({
-                "modal": format!("{:?}", mode_selection(spec)),
-            }),
+        let key = Key {
+            deck: Deck {
+                model: b.model,
+                span_length: b.span_length,
+                width: b.width,
+                thickness: b.deck_thickness(),
+                youngs_modulus: b.youngs_modulus,
+                poisson_ratio: b.poisson_ratio,
+                density: b.density,
+                plate: &b.plate,
+                beam: &b.beam,
+                rail_y: spec.track.rail_y,
+            },
+            solver: match a.solver {
+                SolverKind::Direct => SolverKey::Direct {
+                    dt: spec.dt(),
+                    newmark_beta: a.newmark_beta,
+                    newmark_gamma: a.newmark_gamma,
+                    damping_ratio: b.damping_ratio,
+                },
+                SolverKind::Modal => SolverKey::Modal(format!("{:?}", mode_selection(spec))),
+            },
         };
-        serde_json::json!({"deck": deck, "solver": solver}).to_string()
+        serde_json::to_string(&key).expect("a key of numbers and names serialises")
     }
 
     /// Assembles the span, finds its frequencies and builds the operators
@@ -240,6 +242,40 @@ impl quick_cache::Weighter<String, Arc<PreparedBridge>> for ByBytes {
     fn weight(&self, _key: &String, bridge: &Arc<PreparedBridge>) -> u64 {
         bridge.bytes() as u64
     }
+}
+
+/// What [`PreparedBridge::key`] writes: plain structs, not a
+/// `serde_json::Value` (a sweep computes a key for every run).
+#[derive(Serialize)]
+struct Key<'a> {
+    deck: Deck<'a>,
+    solver: SolverKey,
+}
+
+#[derive(Serialize)]
+struct Deck<'a> {
+    model: BridgeModelKind,
+    span_length: f64,
+    width: f64,
+    thickness: f64,
+    youngs_modulus: f64,
+    poisson_ratio: f64,
+    density: f64,
+    plate: &'a PlateSpec,
+    beam: &'a BeamSpec,
+    rail_y: [f64; 2],
+}
+
+#[derive(Serialize)]
+#[serde(rename_all = "snake_case")]
+enum SolverKey {
+    Direct {
+        dt: f64,
+        newmark_beta: f64,
+        newmark_gamma: f64,
+        damping_ratio: f64,
+    },
+    Modal(String),
 }
 
 /// Prepared bridges by [`PreparedBridge::key`], least recently used evicted
