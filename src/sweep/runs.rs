@@ -20,7 +20,7 @@ use crate::spec::{SolverKind, Spec, SweepRun, TrainSpec};
 pub const RUNS_PER_TASK: usize = 8;
 
 /// Runs a task holds when every run takes the modal recursion (moving
-/// forces on a modal deck): 0.5 to 5 ms a run, against about 2 ms of
+/// forces on a modal deck): 0.2 to 2 ms a run, against about 1 ms of
 /// store round trips to claim, check and end a task.
 pub const RECURSION_RUNS_PER_TASK: usize = 32;
 
