@@ -757,6 +757,8 @@ pub fn reverse_cuthill_mckee(a: &SparseColMat<usize, f64>) -> Vec<usize> {
 mod tests {
     use super::*;
 
+    use faer::linalg::solvers::Solve;
+
     #[test]
     fn all_finite_finds_one_infinite_or_nan_value_anywhere() {
         let mut x: Vec<f64> = (0..37).map(|i| (i as f64 - 18.0) * 1e300).collect();
@@ -771,7 +773,6 @@ mod tests {
             }
         }
     }
-    use faer::linalg::solvers::Solve;
 
     fn tridiagonal(n: usize) -> SparseColMat<usize, f64> {
         let mut t = Vec::new();

@@ -466,20 +466,8 @@ impl ProbeResponse {
         let (n, np) = (self.samples, tables.probes.len());
         // Every value is written: no zeros first.
         out.resize(np * n, 0.0);
-        // The modes are in ascending order: the band's are the first.
-        let band = tables
-            .omegas
-            .iter()
-            .take_while(|&&w| w / TAU <= band_hz)
-            .count();
-        project(
-            tables,
-            &self.modal_acceleration,
-            band,
-            n,
-            out,
-            Accum::Replace,
-        );
+        let band = band_modes(tables, band_hz);
+        project(tables, &self.modal_acceleration, band, n, out);
     }
 }
 
@@ -573,10 +561,7 @@ fn respond_inline(
     if !response.loads.key.as_ref().is_some_and(|k| k.matches(&key)) {
         response.loads.fill(tables, run, key);
     }
-    // The modes are in ascending order: the band's are the first.
-    let band = band_hz.map_or(0, |hz| {
-        tables.omegas.iter().take_while(|&&w| w / TAU <= hz).count()
-    });
+    let band = band_hz.map_or(0, |hz| band_modes(tables, hz));
 
     // Every value of the buffers is written below: no zeros first.
     response.samples = samples;
@@ -635,7 +620,7 @@ fn respond_inline(
 
         // w_p = Σ_i (N_p φ_i) q_i, plus the residual while the loads are on.
         let displacement = &mut displacement[..np * len];
-        project(tables, q, m, len, displacement, Accum::Replace);
+        project(tables, q, m, len, displacement);
         if !loads.residual.is_empty() && start < held {
             let rows = loads.residual.chunks_exact(loads.samples);
             for (w, r) in displacement.chunks_exact_mut(len).zip(rows) {
@@ -652,7 +637,7 @@ fn respond_inline(
         }
         let acceleration = &mut block_acceleration[..if band > 0 { np * len } else { 0 }];
         if band > 0 {
-            project(tables, a, band, len, acceleration, Accum::Replace);
+            project(tables, a, band, len, acceleration);
         }
         visit(Block {
             start,
@@ -663,6 +648,16 @@ fn respond_inline(
         });
     }
     Ok(())
+}
+
+/// How many modes of `tables` are at most `band_hz`: the modes are in
+/// ascending order, so the band's are the first.
+fn band_modes(tables: &RailTables, band_hz: f64) -> usize {
+    tables
+        .omegas
+        .iter()
+        .take_while(|&&w| w / TAU <= band_hz)
+        .count()
 }
 
 /// `(padded, stride)` of the modal buffers of `tables`: a span's modes
@@ -743,17 +738,10 @@ fn advance_modes(
     *state = LaneState { u, v, f0 };
 }
 
-/// `out_p (+)= Σ_{i < modes} (N_p φ_i) x_i` for every probe `p` of `tables`,
+/// `out_p = Σ_{i < modes} (N_p φ_i) x_i` for every probe `p` of `tables`,
 /// `x` laid out as `ProbeResponse::modal_displacement`, `out` as its
 /// `displacement`: one product per run of probes on one span.
-fn project(
-    tables: &RailTables,
-    x: &[f64],
-    modes: usize,
-    samples: usize,
-    out: &mut [f64],
-    accum: Accum,
-) {
+fn project(tables: &RailTables, x: &[f64], modes: usize, samples: usize, out: &mut [f64]) {
     let (m, np) = (tables.modes, tables.probes.len());
     let (padded, stride) = modal_layout(tables);
     let x = MatRef::from_row_major_slice(&x[..samples * stride], samples, stride);
@@ -772,7 +760,7 @@ fn project(
         );
         matmul(
             out,
-            accum,
+            Accum::Replace,
             x.subcols(s * padded, modes),
             phi.subcols(start, len).subrows(0, modes),
             1.0,
@@ -894,9 +882,10 @@ mod tests {
     }
 
     /// The exact step against closed forms over 200 steps, two modes in one
-    /// pass, in three blocks: a damped oscillator under a suddenly applied constant force, and
-    /// an undamped one under a ramp `F = α t`, `q = α / ω² (t - sin(ω t) /
-    /// ω)`, `q'' = α sin(ω t) / ω`; to 1e-10 of the static deflection.
+    /// pass, in three blocks: a damped oscillator under a suddenly applied
+    /// constant force, and an undamped one under a ramp `F = α t`, `q = α /
+    /// ω² (t - sin(ω t) / ω)`, `q'' = α sin(ω t) / ω`; to 1e-10 of the
+    /// static deflection.
     #[test]
     fn the_exact_step_reproduces_step_and_ramp_responses() {
         let (omega, dt) = (2.0 * std::f64::consts::PI * 4.0, 0.003);
