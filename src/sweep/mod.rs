@@ -219,13 +219,16 @@ pub fn run_row(
         carbody: None,
         min_contact_force: None,
     };
+    // The twist lengths' probes, found on the first block (every block
+    // has the same probes).
+    let mut twist_lengths = None;
     let modal = RESPONSE.with_borrow_mut(|response| {
         moving_force_blocks(&spec, &bridge, band, response, &mut |b| {
             peaks.displacement = peaks.displacement.max(max_abs(b.displacement));
             peaks.acceleration = peaks.acceleration.max(max_abs(b.acceleration));
             if let Some(twist) = &mut peaks.twist {
-                let twist_here =
-                    max_twist(&spec, b.probes, b.len, |k, p| b.displacement[p * b.len + k]);
+                let columns = twist_lengths.get_or_insert_with(|| twist_columns(&spec, b.probes));
+                let twist_here = max_twist_at(columns, b.len, |k, p| b.displacement[p * b.len + k]);
                 *twist = twist.max(twist_here);
             }
         })
@@ -389,33 +392,47 @@ fn max_twist(
     samples: usize,
     value: impl Fn(usize, usize) -> f64,
 ) -> f64 {
+    max_twist_at(&twist_columns(spec, probes), samples, value)
+}
+
+/// The probes of each 3 m twist length: `[a, b, c, d]` the left and right
+/// rail at its start, then at its end, by their index in `probes`.
+fn twist_columns(spec: &Spec, probes: &[Probe]) -> Vec<[usize; 4]> {
     let [left, right] = spec.track.rail_y;
     let column = |span: usize, x: f64, y: f64| {
         probes
             .iter()
             .position(|p| p.span == span && (p.x - x).abs() < 1e-9 && (p.y - y).abs() < 1e-9)
     };
-    let mut worst: f64 = 0.0;
-    for span in 0..spec.bridge.spans {
-        let n = (spec.bridge.span_length / TWIST_PROBE_SPACING).floor() as usize;
-        for i in 0..n.saturating_sub(1) {
+    let n = (spec.bridge.span_length / TWIST_PROBE_SPACING).floor() as usize;
+    (0..spec.bridge.spans)
+        .flat_map(|span| (0..n.saturating_sub(1)).map(move |i| (span, i)))
+        .filter_map(|(span, i)| {
             let (x0, x1) = (
                 i as f64 * TWIST_PROBE_SPACING,
                 (i + 2) as f64 * TWIST_PROBE_SPACING,
             );
-            let cols = [
-                column(span, x0, left),
-                column(span, x0, right),
-                column(span, x1, left),
-                column(span, x1, right),
-            ];
-            let [Some(a), Some(b), Some(c), Some(d)] = cols else {
-                continue;
-            };
-            for k in 0..samples {
-                let twist = (value(k, c) - value(k, d)) - (value(k, a) - value(k, b));
-                worst = worst.max(twist.abs());
-            }
+            Some([
+                column(span, x0, left)?,
+                column(span, x0, right)?,
+                column(span, x1, left)?,
+                column(span, x1, right)?,
+            ])
+        })
+        .collect()
+}
+
+/// [`max_twist`] over the lengths of [`twist_columns`].
+fn max_twist_at(
+    columns: &[[usize; 4]],
+    samples: usize,
+    value: impl Fn(usize, usize) -> f64,
+) -> f64 {
+    let mut worst: f64 = 0.0;
+    for &[a, b, c, d] in columns {
+        for k in 0..samples {
+            let twist = (value(k, c) - value(k, d)) - (value(k, a) - value(k, b));
+            worst = worst.max(twist.abs());
         }
     }
     worst
