@@ -385,31 +385,21 @@ impl Worker {
             }
             Ok(())
         };
-        let ended = match self.supervise(claim, control, work, Some(receiver)).await {
+        let mut ended = self.supervise(claim, control, work, Some(receiver)).await;
+        if let Supervised::Returned {
+            value, unstored, ..
+        } = &mut ended
+        {
+            let unstored = std::mem::take(unstored);
             // Done: its last runs are stored and the task ended after the
             // next claim (see `run`), while that claim's work runs.
-            Supervised::Returned {
-                value: Ok(()),
-                unstored,
-                ..
-            } => return Some(Box::pin(end_task(store, task.clone(), unstored))),
-            Supervised::Returned {
-                value,
-                interrupted,
-                unstored,
-            } => {
-                if !unstored.is_empty() && !self.store_runs(claim, unstored).await {
-                    Supervised::LeaseLost
-                } else {
-                    Supervised::Returned {
-                        value,
-                        interrupted,
-                        unstored: Vec::new(),
-                    }
-                }
+            if value.is_ok() {
+                return Some(Box::pin(end_task(store, task.clone(), unstored)));
             }
-            other => other,
-        };
+            if !self.store_runs(claim, unstored).await {
+                ended = Supervised::LeaseLost;
+            }
+        }
         let written = match ended {
             Supervised::Returned { value: Ok(()), .. } => {
                 unreachable!("a finished task returned above")
