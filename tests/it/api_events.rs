@@ -7,7 +7,13 @@ use crate::common::{TestApp, expect_problem, fast_spec, long_spec, read_events};
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_stream_shows_rising_progress_and_ends_with_succeeded() {
     let app = TestApp::spawn_with(1).await;
-    let job = app.submit(&long_spec()).await;
+    // Long enough (several seconds here, a second or more on a 3x faster
+    // machine) for the 250 ms progress writes and polls to show it moving.
+    let mut spec = long_spec();
+    spec["bridge"]["beam"]["elements_per_span"] = 64.into();
+    spec["analysis"]["lead_in"] = 1900.into();
+    spec["analysis"]["lead_out"] = 1900.into();
+    let job = app.submit(&spec).await;
     let id = job["id"].as_str().unwrap();
     let resp = app.get(&format!("/v1/jobs/{id}/events")).await;
     let events = read_events(resp, |_| {}).await;
