@@ -52,6 +52,16 @@ pub trait SpanModel: Send + Sync {
     /// (`0 <= x <= length`, `0 <= y <= width`); `row` is cleared first.
     fn deflection_row(&self, x: f64, y: f64, row: &mut InterpolationRow)
     -> Result<(), BridgeError>;
+    /// The DOFs of [`Self::deflection_row`] at `(x, y)`, in its order,
+    /// without its values (`dofs` is cleared first): where the
+    /// interpolation's support changes is found from these alone.
+    fn deflection_dofs(&self, x: f64, y: f64, dofs: &mut Vec<usize>) -> Result<(), BridgeError> {
+        let mut row = InterpolationRow::new();
+        self.deflection_row(x, y, &mut row)?;
+        dofs.clear();
+        dofs.extend(row.iter().map(|&(d, _)| d));
+        Ok(())
+    }
     /// Every DOF a deflection row on the line `y = const` can touch, sorted:
     /// the solver precomputes the response to unit loads on these DOFs.
     fn line_dofs(&self, y: f64) -> Vec<usize>;

@@ -84,9 +84,13 @@ impl SupportWindow {
 
     /// Node numbers of the window, in grid order.
     pub fn nodes(&self, grid: &NodeGrid) -> Vec<usize> {
-        (self.ix0..=self.ix1)
-            .flat_map(|ix| (self.iy0..=self.iy1).map(move |iy| grid.node(ix, iy)))
-            .collect()
+        self.node_iter(grid).collect()
+    }
+
+    /// [`Self::nodes`], without collecting them.
+    pub fn node_iter<'a>(&self, grid: &'a NodeGrid) -> impl Iterator<Item = usize> + 'a {
+        let (iy0, iy1) = (self.iy0, self.iy1);
+        (self.ix0..=self.ix1).flat_map(move |ix| (iy0..=iy1).map(move |iy| grid.node(ix, iy)))
     }
 }
 

@@ -309,6 +309,21 @@ impl SpanModel for PlateSpan {
         Ok(())
     }
 
+    /// The support window's free `w` DOFs, in the order of `deflection_row`
+    /// (the window's nodes), without the shape functions.
+    fn deflection_dofs(&self, x: f64, y: f64, dofs: &mut Vec<usize>) -> Result<(), BridgeError> {
+        dofs.clear();
+        self.check_inside(x, y)?;
+        let grid = &self.disc.grid;
+        let window = grid.support(x, y, self.disc.support_factor);
+        dofs.extend(
+            window
+                .node_iter(grid)
+                .filter_map(|node| self.dof(node, Field::W)),
+        );
+        Ok(())
+    }
+
     /// The free `w` DOFs of every node within `chi dy` of the line.
     fn line_dofs(&self, y: f64) -> Vec<usize> {
         let grid = &self.disc.grid;

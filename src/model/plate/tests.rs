@@ -208,6 +208,28 @@ fn line_dofs_cover_every_deflection_row_on_the_line() {
     assert!((ys[8] - 13.0).abs() < 1e-12 && ys.windows(2).all(|p| p[0] < p[1]));
 }
 
+#[test]
+fn deflection_dofs_are_those_of_the_deflection_row_in_its_order() {
+    let span = PlateSpan::new(small_plate(17, 9)).unwrap();
+    let (mut row, mut dofs) = (Vec::new(), vec![7]);
+    // Every 0.05 m along lines on the edges, between nodes and on a node
+    // line: supports near the simply supported ends lose their fixed nodes.
+    for y in [0.0, 1.7, 6.5, 13.0] {
+        for i in 0..=640 {
+            let x = i as f64 * 0.05;
+            span.deflection_row(x, y, &mut row).unwrap();
+            span.deflection_dofs(x, y, &mut dofs).unwrap();
+            let expected: Vec<usize> = row.iter().map(|&(d, _)| d).collect();
+            assert_eq!(dofs, expected, "at ({x}, {y})");
+        }
+    }
+    assert!(matches!(
+        span.deflection_dofs(32.5, 1.0, &mut dofs),
+        Err(BridgeError::OutsideSpan { .. })
+    ));
+    assert!(dofs.is_empty());
+}
+
 /// `K` and `M` by the textbook loop, independent of the assembly's cell
 /// classes and written-out kernel: every Gauss point of every cell gets a
 /// fresh moment factorisation, dense `B_b` (3 x 3n), `B_s` (2 x 3n) and `N`

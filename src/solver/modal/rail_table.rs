@@ -127,6 +127,7 @@ impl RailLine {
             y,
             band,
             row: InterpolationRow::new(),
+            dofs: Vec::new(),
             patterns: Vec::new(),
             scale: 0.0,
             last: 0,
@@ -137,7 +138,7 @@ impl RailLine {
             .collect();
         let mut scanned = Vec::with_capacity(xs.len());
         for &x in &xs {
-            scanned.push(builder.pattern_at(x)?);
+            scanned.push(builder.support_at(x)?);
         }
         // Intervals [start, end] of one pattern.
         let mut intervals: Vec<(f64, f64)> = Vec::new();
@@ -154,7 +155,7 @@ impl RailLine {
                     if mid <= lo || mid >= hi {
                         break;
                     }
-                    if builder.pattern_at(mid)? == pattern {
+                    if builder.support_at(mid)? == pattern {
                         lo = mid;
                     } else {
                         hi = mid;
@@ -338,6 +339,7 @@ struct Builder<'a> {
     y: f64,
     band: &'a Band,
     row: InterpolationRow,
+    dofs: Vec<usize>,
     /// The distinct DOF lists seen.
     patterns: Vec<Vec<usize>>,
     /// The largest row entry seen.
@@ -353,26 +355,32 @@ impl Builder<'_> {
         for &(_, v) in &self.row {
             self.scale = self.scale.max(v.abs());
         }
-        let same = |p: &Vec<usize>, row: &InterpolationRow| {
-            p.len() == row.len() && p.iter().zip(row).all(|(d, r)| *d == r.0)
-        };
+        self.dofs.clear();
+        self.dofs.extend(self.row.iter().map(|&(d, _)| d));
+        Ok(self.pattern_index())
+    }
+
+    /// The index of the DOF list at `x`, without the row's values (the scan
+    /// for support changes and their bisection need no more).
+    fn support_at(&mut self, x: f64) -> Result<usize, SolveError> {
+        self.span.deflection_dofs(x, self.y, &mut self.dofs)?;
+        Ok(self.pattern_index())
+    }
+
+    /// The index of `self.dofs` among the distinct DOF lists seen (added if new).
+    fn pattern_index(&mut self) -> usize {
         // The scan and the fits move along the line: the pattern is nearly
         // always the last one matched.
-        if !self
-            .patterns
-            .get(self.last)
-            .is_some_and(|p| same(p, &self.row))
-        {
-            self.last = match self.patterns.iter().rposition(|p| same(p, &self.row)) {
+        if self.patterns.get(self.last) != Some(&self.dofs) {
+            self.last = match self.patterns.iter().rposition(|p| *p == self.dofs) {
                 Some(k) => k,
                 None => {
-                    self.patterns
-                        .push(self.row.iter().map(|&(d, _)| d).collect());
+                    self.patterns.push(self.dofs.clone());
                     self.patterns.len() - 1
                 }
             };
         }
-        Ok(self.last)
+        self.last
     }
 
     /// Fits `[a, b]` (one support at its ends) and pushes the pieces that
