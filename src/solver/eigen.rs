@@ -10,6 +10,7 @@ use faer::sparse::SparseColMat;
 use faer::{Accum, Mat, MatMut, MatRef, Par, Side};
 
 use super::linear::{Ordering, SymmetricFactor, symmetric_spmm};
+use super::vector_state;
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum EigenError {
@@ -353,6 +354,7 @@ fn sparse_modes_factored(
             1.0,
             Par::Seq,
         );
+        vector_state::clear();
         let a = Mat::from_fn(a.nrows(), a.ncols(), |r, c| 0.5 * (a[(r, c)] + a[(c, r)]));
         let scale = a.norm_max();
         diagonal.push(a);
@@ -429,6 +431,7 @@ fn sparse_modes_factored(
         1.0,
         Par::Seq,
     );
+    vector_state::clear();
     drop((q, mq));
     let kphi = symmetric_spmm(k, shapes.as_ref());
     let mphi = symmetric_spmm(m, shapes.as_ref());
@@ -485,6 +488,7 @@ fn project_out(mut w: MatMut<'_, f64>, q: &Mat<f64>, mq: &Mat<f64>) -> Mat<f64> 
         -1.0,
         Par::Seq,
     );
+    vector_state::clear();
     c
 }
 
@@ -528,6 +532,7 @@ fn m_orthonormalise(
             1.0,
             Par::Seq,
         );
+        vector_state::clear();
         let g = nalgebra::DMatrix::<f64>::from_fn(g.nrows(), g.ncols(), |r, c| {
             0.5 * (g[(r, c)] + g[(c, r)])
         });
@@ -568,6 +573,7 @@ fn m_orthonormalise(
         w = &w * &to_basis;
         mw = &mw * &to_basis;
         b = &step * &b;
+        vector_state::clear();
     }
     Ok(Orthonormalised {
         basis: w,

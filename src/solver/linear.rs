@@ -12,6 +12,8 @@ use faer::sparse::linalg::cholesky::{
 use faer::sparse::{SparseColMat, Triplet};
 use faer::{Accum, Conj, Mat, MatMut, MatRef, Par, Side};
 
+use super::vector_state;
+
 /// `y += alpha * A x` for a *symmetric* CSC matrix in full storage: column `j`
 /// is row `j`, so each entry of `y` is a gathered dot product (sequential
 /// writes, no scatter), summed in four interleaved parts so that the
@@ -283,6 +285,7 @@ impl SymmetricFactor {
             )
             .map_err(|e| format!("{e:?}"))?;
         let scratch = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(1, par));
+        vector_state::clear();
         Ok(Self {
             symbolic,
             values,
@@ -306,6 +309,7 @@ impl SymmetricFactor {
             Par::Seq,
             MemStack::new(&mut scratch),
         );
+        vector_state::clear();
     }
 
     /// Overwrites every column of `b` with `A^-1` of it.
@@ -320,6 +324,7 @@ impl SymmetricFactor {
             Par::Seq,
             MemStack::new(&mut buffer),
         );
+        vector_state::clear();
     }
 
     /// `(A^-1)[dofs, dofs]`, the block of the inverse on a set of DOFs
@@ -424,6 +429,7 @@ impl SymmetricFactor {
                 }
             }
         }
+        vector_state::clear();
         out
     }
 }

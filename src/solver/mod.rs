@@ -15,6 +15,7 @@ pub mod output;
 pub mod prepared;
 pub mod record;
 pub mod simulation;
+pub mod vector_state;
 
 use crate::model::bridge::BridgeError;
 use crate::model::irregularity::IrregularityError;

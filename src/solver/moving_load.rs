@@ -42,6 +42,7 @@ use super::SolveError;
 use super::linear::all_finite;
 use super::modal::{ModalBasis, ModalDamping};
 use super::output::Probe;
+use super::vector_state;
 use crate::model::bridge::{InterpolationRow, SpanModel};
 use crate::model::train::ContactPoint;
 
@@ -768,6 +769,7 @@ fn project(tables: &RailTables, x: &[f64], modes: usize, samples: usize, out: &m
         );
         start += len;
     }
+    vector_state::clear();
 }
 
 #[cfg(test)]
