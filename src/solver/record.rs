@@ -251,6 +251,41 @@ impl Recorder {
         }
     }
 
+    /// Records contact forces that are constant over the run (a moving-force
+    /// run's static loads), after every step was pushed without any:
+    /// `forces[c]` at every sample, `ever_on_bridge[c]` whether point `c`
+    /// was on a span at some sample, `on_bridge_first[c]` whether at the
+    /// first. The same series, envelopes and summary as pushing `forces`
+    /// with every sample, without a push per point and sample.
+    pub fn constant_contacts(
+        &mut self,
+        forces: &[f64],
+        ever_on_bridge: &[bool],
+        on_bridge_first: &[bool],
+    ) {
+        let recorded = self.t.len();
+        let first_t = self.t.first().copied().unwrap_or(0.0);
+        for (c, &q) in forces.iter().enumerate() {
+            if self.samples == 0 {
+                break;
+            }
+            self.whole_run.push(c, q);
+            if ever_on_bridge[c] {
+                self.on_bridge.push(c, q);
+            }
+            if q <= 0.0 {
+                self.loss.lost[c] = true;
+                self.loss
+                    .first
+                    .get_or_insert((first_t, c, on_bridge_first[c]));
+                self.loss.steps = self.samples;
+            }
+        }
+        for (column, &q) in self.columns[3].iter_mut().zip(forces) {
+            *column = vec![q; recorded];
+        }
+    }
+
     /// Makes room for `steps` steps after the initial state, so that the
     /// series never move while they grow.
     pub fn reserve(&mut self, steps: usize) {
@@ -363,6 +398,53 @@ impl Recorder {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Constant forces recorded once give what pushing them with every
+    /// sample gives: the columns at the kept samples, the trackers on and
+    /// off the bridge, and a lift-off (a force `<= 0`) from the first sample.
+    #[test]
+    fn constant_contacts_record_what_pushing_them_every_sample_records() {
+        let probes = vec![Probe {
+            span: 0,
+            x: 16.0,
+            y: 0.0,
+        }];
+        let labels = vec![
+            "axle0 left".to_string(),
+            "axle1 left".into(),
+            "axle2 left".into(),
+        ];
+        for forces in [vec![1.0e5, 2.0e5, 3.0e5], vec![1.0e5, -5.0, 0.0]] {
+            let new = || Recorder::new(3, probes.clone(), 0, labels.clone(), forces.clone());
+            let (mut pushed, mut once) = (new(), new());
+            let (mut ever, mut first) = (vec![false; 3], vec![false; 3]);
+            for step in 0..10 {
+                let t = 0.01 * step as f64;
+                // Point 0 is on the bridge from step 4, point 1 throughout,
+                // point 2 never.
+                let on = [step >= 4, true, false];
+                for c in 0..3 {
+                    ever[c] |= on[c];
+                    first[c] = if step == 0 { on[c] } else { first[c] };
+                }
+                let (u, a) = ([1e-3 * step as f64], [0.1 * (step % 3) as f64]);
+                let sample = |contact_force, contact_on_bridge| Sample {
+                    t,
+                    probe_displacement: &u,
+                    probe_acceleration: &a,
+                    carbody_acceleration: &[],
+                    contact_force,
+                    contact_on_bridge,
+                };
+                pushed.push(step, &sample(&forces, &on));
+                once.push(step, &sample(&[], &[]));
+            }
+            once.constant_contacts(&forces, &ever, &first);
+            let (pushed, once) = (pushed.finish(), once.finish());
+            assert_eq!(once, pushed, "{forces:?}");
+            assert_eq!(once.0[3].columns[1].values, vec![forces[1]; 4]);
+        }
+    }
 
     #[test]
     fn probe_labels_are_rounded_to_the_millimetre() {

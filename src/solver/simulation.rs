@@ -291,7 +291,8 @@ pub fn moving_force_output(
     let grid = spec.time_grid();
     let bridge_length = spec.bridge_length();
     let (mut u, mut a) = (vec![0.0; probes.len()], vec![0.0; probes.len()]);
-    let mut on_bridge = vec![false; contacts.len()];
+    let mut ever_on_bridge = vec![false; contacts.len()];
+    let mut on_bridge_first = vec![false; contacts.len()];
     for step in 0..n {
         let t = step as f64 * grid.dt;
         for p in 0..probes.len() {
@@ -300,9 +301,17 @@ pub fn moving_force_output(
                 acceleration[p * n + step],
             );
         }
-        for (on, c) in on_bridge.iter_mut().zip(&contacts) {
+        for ((ever, first), c) in ever_on_bridge
+            .iter_mut()
+            .zip(&mut on_bridge_first)
+            .zip(&contacts)
+        {
             let x = grid.start_position + grid.speed * t - c.offset;
-            *on = (0.0..bridge_length).contains(&x);
+            let on = (0.0..bridge_length).contains(&x);
+            *ever |= on;
+            if step == 0 {
+                *first = on;
+            }
         }
         recorder.push(
             step,
@@ -311,11 +320,13 @@ pub fn moving_force_output(
                 probe_displacement: &u,
                 probe_acceleration: &a,
                 carbody_acceleration: &[],
-                contact_force: &forces,
-                contact_on_bridge: &on_bridge,
+                contact_force: &[],
+                contact_on_bridge: &[],
             },
         );
     }
+    // The forces are the axle loads throughout: recorded once.
+    recorder.constant_contacts(&forces, &ever_on_bridge, &on_bridge_first);
     let frequencies_hz: Vec<f64> = tables.omegas().iter().map(|w| w / TAU).collect();
     let modal = ModalResults {
         modes: frequencies_hz.len(),
