@@ -400,4 +400,34 @@ fn ratios() {
         "peak RSS after the modal plate rows: {} MiB (target <= 150)",
         modal_rss.map_or("-".into(), |m| format!("{m:.0}"))
     );
+    vector_state_cost(&plate_direct);
+}
+
+/// One RPIM deflection row of the paper plate after a 64 x 64 faer
+/// product, without and with `vector_state::clear` (see its module).
+fn vector_state_cost(plate: &Spec) {
+    let span = tbis::solver::simulation::span_model(plate).expect("the paper plate");
+    let y = plate.track.rail_y[0];
+    let a = faer::Mat::<f64>::from_fn(64, 64, |i, j| (i + j) as f64);
+    let mut row = Vec::new();
+    let mut per_row = |clear: bool| {
+        median(5, || {
+            std::hint::black_box(&a * &a);
+            if clear {
+                tbis::solver::vector_state::clear();
+            }
+            for k in 0..2000 {
+                let x = span.length() * (k as f64 + 0.5) / 2000.0;
+                span.deflection_row(x, y, &mut row).expect("on the deck");
+            }
+        }) / 2000.0
+    };
+    let (dirty, clean) = (per_row(false), per_row(true));
+    println!(
+        "one plate deflection row after a faer product: {:.2} us, {:.2} us after \
+         vector_state::clear ({:.1}x)",
+        dirty * 1e6,
+        clean * 1e6,
+        dirty / clean
+    );
 }
