@@ -4,6 +4,7 @@
 use std::time::Duration;
 
 use chrono::{DateTime, Utc};
+use sqlx::{QueryBuilder, Sqlite};
 use uuid::Uuid;
 
 use super::{SqliteStore, db_now, lease_modifier, timestamp, unsigned};
@@ -127,28 +128,28 @@ impl SqliteStore {
         runs: &[(u32, String)],
     ) -> Result<bool, StoreError> {
         let id = task.job_id.to_string();
-        // One statement for the batch (?4, ?5 the first run and its row, then
-        // the next pair); a run stored before leaves it short.
-        let values: Vec<String> = (0..runs.len())
-            .map(|i| format!("(?{}, ?{})", 4 + 2 * i, 5 + 2 * i))
-            .collect();
-        let sql = format!(
-            "INSERT INTO sweep_rows (job_id, run, row) \
-             SELECT ?1, column1, column2 FROM (VALUES {}) \
-             WHERE EXISTS ( \
+        // One statement for the batch; a run stored before leaves it short.
+        let mut insert =
+            QueryBuilder::<Sqlite>::new("INSERT INTO sweep_rows (job_id, run, row) SELECT ");
+        insert
+            .push_bind(id.clone())
+            .push(", column1, column2 FROM (");
+        insert.push_values(runs, |mut values, (run, row)| {
+            values.push_bind(i64::from(*run)).push_bind(row.as_str());
+        });
+        insert
+            .push(
+                ") WHERE EXISTS ( \
                  SELECT 1 FROM sweep_tasks t JOIN jobs j ON j.id = t.job_id \
-                 WHERE t.job_id = ?1 AND t.task = ?2 AND t.attempts = ?3 \
-                   AND t.status = 'running' AND j.status = 'running') \
-             ON CONFLICT DO NOTHING",
-            values.join(", ")
-        );
-        let mut insert = sqlx::query(sqlx::AssertSqlSafe(sql))
-            .bind(id.clone())
-            .bind(i64::from(task.task))
-            .bind(i64::from(task.attempt));
-        for (run, row) in runs {
-            insert = insert.bind(i64::from(*run)).bind(row.as_str());
-        }
+                 WHERE t.job_id = ",
+            )
+            .push_bind(id.clone())
+            .push(" AND t.task = ")
+            .push_bind(i64::from(task.task))
+            .push(" AND t.attempts = ")
+            .push_bind(i64::from(task.attempt))
+            .push(" AND t.status = 'running' AND j.status = 'running') ON CONFLICT DO NOTHING");
+        let insert = insert.build();
         let mut tx = self.writer.begin().await?;
         let stored = insert.execute(&mut *tx).await?;
         if stored.rows_affected() != runs.len() as u64 {
