@@ -425,7 +425,9 @@ mod tests {
                 let on = [step >= 4, true, false];
                 for c in 0..3 {
                     ever[c] |= on[c];
-                    first[c] = if step == 0 { on[c] } else { first[c] };
+                    if step == 0 {
+                        first[c] = on[c];
+                    }
                 }
                 let (u, a) = ([1e-3 * step as f64], [0.1 * (step % 3) as f64]);
                 let sample = |contact_force, contact_on_bridge| Sample {
