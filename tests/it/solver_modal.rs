@@ -702,3 +702,108 @@ fn the_cache_bound_evicts() {
     assert!(cache.len() <= 2, "{} bridges", cache.len());
     assert!(cache.bytes() <= 2 * one + one / 2);
 }
+
+/// The residual's contact-space products on a plate (its rows from the rail
+/// tables) against the same products from exact RPIM rows and `K^-1` by a
+/// sparse solve: `N_i R N_j^T` and `N_i R c_j^T`, `c_j = v² (N(x + h) - 2
+/// N(x) + N(x - h)) / h²` the curvature the contact's load carries along at
+/// speed `v` (`h` its travel in a step), `R = K^-1 - Φ Ω^-2 Φ^T`.
+#[test]
+fn the_residual_between_contacts_is_that_of_exact_rows() {
+    use tbis::model::bridge::InterpolationRow;
+    use tbis::solver::deck::{BoundContact, DeckResponse};
+    use tbis::solver::linear::{Ordering, SymmetricFactor};
+
+    let spec =
+        Spec::parse(br#"{"bridge":{"model":"plate","plate":{"nodes_y":9,"nodes_x":17}}}"#).unwrap();
+    let span = tbis::solver::simulation::span_model(&spec).unwrap();
+    let [y0, y1] = spec.track.rail_y;
+    let basis = ModalBasis::new(span.as_ref(), [y0, y1], ModeSelection::Count(8), true).unwrap();
+    let (speed, dt) = (20.0, 5e-4);
+    let mut deck = ModalDeck::new(
+        &basis,
+        span.as_ref(),
+        1,
+        Newmark::new(0.25, 0.5, dt),
+        ModalDamping::Uniform(0.01),
+    );
+    // Two contacts on each rail, inside one support window each (the
+    // windows change 0.8 m either side of the 2 m node lines).
+    let at = [[10.0, y0], [12.5, y0], [16.0, y1], [20.3, y1]];
+    let empty = InterpolationRow::new();
+    let contacts: Vec<BoundContact<'_>> = at
+        .iter()
+        .map(|&position| BoundContact {
+            span: 0,
+            position,
+            row: &empty,
+        })
+        .collect();
+    deck.bind(&contacts, speed).unwrap();
+    let n = at.len();
+    let (mut h, mut r, mut s) = (vec![0.0; n * n], vec![0.0; n * n], vec![0.0; n * n]);
+    deck.contact_matrices(&vec![0; n], &mut h, &mut r, &mut s);
+
+    let row = |x: f64, y: f64| {
+        let mut row = InterpolationRow::new();
+        span.deflection_row(x, y, &mut row).unwrap();
+        row
+    };
+    let step = speed * dt;
+    let rows: Vec<InterpolationRow> = at.iter().map(|&[x, y]| row(x, y)).collect();
+    let curvatures: Vec<Vec<(usize, f64)>> = at
+        .iter()
+        .map(|&[x, y]| {
+            let mut c: Vec<(usize, f64)> = Vec::new();
+            for (k, w) in [(-1.0, 1.0), (0.0, -2.0), (1.0, 1.0)] {
+                c.extend(
+                    row(x + k * step, y)
+                        .iter()
+                        .map(|&(d, v)| (d, w * v * speed * speed / (step * step))),
+                );
+            }
+            c
+        })
+        .collect();
+    let factor = SymmetricFactor::new(span.stiffness(), Ordering::Amd).unwrap();
+    let w = basis.omegas();
+    // N_a R b^T for rows a, b over the span's DOFs.
+    let residual = |a: &InterpolationRow, b: &[(usize, f64)]| {
+        let mut x = vec![0.0; span.dofs()];
+        for &(d, v) in b {
+            x[d] += v;
+        }
+        factor.solve_in_place(&mut x);
+        let full: f64 = a.iter().map(|&(d, v)| v * x[d]).sum();
+        let (pa, pb) = (basis.project(a), basis.project(&b.to_vec()));
+        let modal: f64 = (0..w.len()).map(|m| pa[m] * pb[m] / (w[m] * w[m])).sum();
+        full - modal
+    };
+    let mut worst = [0.0f64; 2];
+    let mut scale = [0.0f64; 2];
+    for i in 0..n {
+        for j in 0..n {
+            let expected = [
+                residual(&rows[i], &rows[j]),
+                residual(&rows[i], &curvatures[j]),
+            ];
+            for (k, (got, want)) in [r[i * n + j], s[i * n + j]]
+                .into_iter()
+                .zip(expected)
+                .enumerate()
+            {
+                worst[k] = worst[k].max((got - want).abs());
+                scale[k] = scale[k].max(want.abs());
+            }
+        }
+    }
+    assert!(scale[0] > 0.0 && scale[1] > 0.0, "{scale:?}");
+    assert!(
+        worst[0] <= 1e-8 * scale[0],
+        "N R N^T: {worst:?} of {scale:?}"
+    );
+    assert!(
+        worst[1] <= 1e-5 * scale[1],
+        "N R c^T: {worst:?} of {scale:?}"
+    );
+}
