@@ -321,16 +321,21 @@ fn run(spec: &Spec) {
 }
 
 /// Issue 9's rows, each as a ratio to `B`, the direct paper beam case, in
-/// one process. The modal plate rows run first so that the peak resident
-/// memory printed after them is theirs.
+/// one process, `B` measured between the rows. The modal plate rows run
+/// first so that the peak resident memory printed after them is theirs
+/// (`B`'s runs before them hold far less).
 fn ratios() {
     let parse = |s: &str| Spec::parse(s.as_bytes()).expect("benchmark specs are valid");
     let plate_modal = parse(r#"{"bridge":{"model":"plate"},"analysis":{"solver":"modal"}}"#);
     let plate_direct = parse(r#"{"bridge":{"model":"plate"}}"#);
     let beam_modal = parse(r#"{"bridge":{"model":"beam"},"analysis":{"solver":"modal"}}"#);
-    let beam_direct = parse(r#"{"bridge":{"model":"beam"}}"#);
 
+    // B runs three times before every row, and the ratios are to the median
+    // of all of them: the machine's speed drifts by tens of per cent within
+    // minutes.
+    let mut b_times = paper_beam_times(3);
     let built = median(3, || run(&plate_modal));
+    b_times.extend(paper_beam_times(3));
     let prepared = PreparedBridge::prepare(&plate_modal).expect("prepares");
     let reused = median(3, || {
         simulate_on(&prepared, BridgeOrigin::Reused, &plate_modal, &mut |_| {
@@ -339,8 +344,9 @@ fn ratios() {
         .expect("runs");
     });
     let modal_rss = peak_rss_mib();
-    let b = median(11, || run(&beam_direct));
+    b_times.extend(paper_beam_times(3));
     let beam = median(11, || run(&beam_modal));
+    b_times.extend(paper_beam_times(3));
     // One run of a design-check sweep on the paper's beam: HSLM-A1 at
     // 300 km/h, modal, on the prepared bridge (and tables) the sweep reuses.
     let sweep = parse(
@@ -354,6 +360,7 @@ fn ratios() {
     };
     sweep_run();
     let per_sweep_run = median(21, sweep_run);
+    b_times.extend(paper_beam_times(3));
     let mut integration = 0.0;
     let direct = median(1, || {
         let out = simulate(&plate_direct, &mut |_| Control::Continue).expect("runs");
@@ -374,7 +381,18 @@ fn ratios() {
     let moving_steps =
         grid.steps - (plate_direct.analysis.lead_in / (grid.speed * grid.dt)).floor() as usize;
 
-    println!("B = direct beam paper case = {b:.3} s\n");
+    b_times.extend(paper_beam_times(3));
+    let (b_min, b_max) = b_times
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(lo, hi), &t| {
+            (lo.min(t), hi.max(t))
+        });
+    let runs = b_times.len();
+    let b = median_of(b_times);
+    println!(
+        "B = direct beam paper case = {b:.3} s (median of {runs} runs between the rows, \
+         {b_min:.3} to {b_max:.3})\n"
+    );
     println!("| row | wall (s) | ratio to B | target |");
     println!("|---|---|---|---|");
     for (row, t, target) in [
