@@ -132,6 +132,7 @@ fn dense_modes_wanted(k: &Mat<f64>, m: &Mat<f64>, wanted: Wanted) -> Result<Mode
     let eig = a
         .self_adjoint_eigen(Side::Lower)
         .map_err(|e| EigenError::NoConvergence(format!("{e:?}")))?;
+    vector_state::clear();
     let s = eig.S();
     let mut order: Vec<usize> = (0..n).collect();
     order.sort_by(|&p, &q| s[q].total_cmp(&s[p]));
@@ -155,6 +156,7 @@ fn dense_modes_wanted(k: &Mat<f64>, m: &Mat<f64>, wanted: Wanted) -> Result<Mode
         shapes.as_mut(),
         faer::Par::Seq,
     );
+    vector_state::clear();
     for (c, &i) in order.iter().enumerate() {
         let scale = 1.0 / s[i].sqrt();
         for r in 0..n {

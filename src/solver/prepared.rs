@@ -19,7 +19,6 @@ use super::newmark::Newmark;
 use super::output::Probe;
 use super::output::{BridgeOrigin, RayleighCoefficients};
 use super::simulation::span_model;
-use super::vector_state;
 use crate::model::bridge::SpanModel;
 use crate::spec::{
     BeamSpec, BridgeModelKind, DEFAULT_MAX_FREQUENCY_HZ, PlateSpec, SolverKind, Spec,
@@ -133,7 +132,6 @@ impl PreparedBridge {
                 (all.omegas[..count].to_vec(), Some((all, factor)))
             }
         };
-        vector_state::clear();
         let rayleigh = rayleigh_coefficients(spec.bridge.damping_ratio, omegas[0], omegas[1]);
         let eigen_s = started.elapsed().as_secs_f64();
 
@@ -152,7 +150,6 @@ impl PreparedBridge {
                 factor,
             )?),
         };
-        vector_state::clear();
         let operators_s = started.elapsed().as_secs_f64();
         let matrices = 16 * (span.stiffness().compute_nnz() + span.mass().compute_nnz());
         let bytes = matrices
