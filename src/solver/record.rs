@@ -265,20 +265,20 @@ impl Recorder {
     ) {
         let recorded = self.t.len();
         let first_t = self.t.first().copied().unwrap_or(0.0);
-        for (c, &q) in forces.iter().enumerate() {
-            if self.samples == 0 {
-                break;
-            }
-            self.whole_run.push(c, q);
-            if ever_on_bridge[c] {
-                self.on_bridge.push(c, q);
-            }
-            if q <= 0.0 {
-                self.loss.lost[c] = true;
-                self.loss
-                    .first
-                    .get_or_insert((first_t, c, on_bridge_first[c]));
-                self.loss.steps = self.samples;
+        // No sample, nothing to track (the columns are empty too).
+        if self.samples > 0 {
+            for (c, &q) in forces.iter().enumerate() {
+                self.whole_run.push(c, q);
+                if ever_on_bridge[c] {
+                    self.on_bridge.push(c, q);
+                }
+                if q <= 0.0 {
+                    self.loss.lost[c] = true;
+                    self.loss
+                        .first
+                        .get_or_insert((first_t, c, on_bridge_first[c]));
+                    self.loss.steps = self.samples;
+                }
             }
         }
         for (column, &q) in self.columns[3].iter_mut().zip(forces) {
