@@ -148,7 +148,10 @@ paths:
         - `progress`: sent whenever the status or progress changed, at most
           four times a second; the first one is the state at connection.
         - `status`: sent once the job has succeeded, failed or been
-          cancelled; then the stream ends.
+          cancelled; then the stream ends. An end recorded by the process
+          serving the stream (its own workers, or a cancel through it) is
+          sent at once; one recorded by another process within a quarter
+          of a second.
         - Comment lines (`:`) keep an idle connection open (every 15 s).
         - Event ids rise with every change of the job. A client that
           reconnects with `Last-Event-ID` gets only what changed since; if it

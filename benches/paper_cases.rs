@@ -10,10 +10,10 @@
 //!
 //! Then the design-check sweeps (issue 10): HSLM-A1..A10 at 145..420 km/h in
 //! 5 km/h steps (560 runs, plus one static crawl per train) on the modal
-//! solver, from submit to succeeded over HTTP on a server with 2 workers and
-//! a fresh SQLite file, as a ratio to the direct beam paper case `B`
-//! (measured between the sweeps, in the same run); the median of several
-//! sweeps, each on a fresh server:
+//! solver, from submit to the `succeeded` event of the job's event stream,
+//! over HTTP on a server with 2 workers and a fresh SQLite file, as a ratio
+//! to the direct beam paper case `B` (measured between the sweeps, in the
+//! same run); the median of several sweeps, each on a fresh server:
 //!
 //!     cargo bench --bench paper_cases -- sweep          # both sweeps
 //!     cargo bench --bench paper_cases -- "sweep beam"
@@ -186,12 +186,8 @@ fn run_sweeps(filter: &[String]) {
     }
 }
 
-/// How often the client reads the job: the wall time is late by half of it
-/// on average.
-const POLL: std::time::Duration = std::time::Duration::from_millis(5);
-
-/// Submits a sweep to a fresh server (2 workers, SQLite) and waits until it
-/// has succeeded: its run count and the wall time, s.
+/// Submits a sweep to a fresh server (2 workers, SQLite) and follows its
+/// event stream until it has succeeded: its run count and the wall time, s.
 async fn sweep_over_http(json: &str) -> (u64, f64) {
     let dir = tempfile::tempdir().expect("a temp dir");
     let url = format!("sqlite://{}", dir.path().join("bench.db").display());
@@ -213,19 +209,24 @@ async fn sweep_over_http(json: &str) -> (u64, f64) {
         .expect("a job");
     let id = job["id"].as_str().expect("an id").to_owned();
     let runs = job["sweep"]["runs"].as_u64().expect("a sweep");
-    loop {
-        let job: serde_json::Value = client
-            .get(format!("{base}/v1/jobs/{id}"))
-            .send()
-            .await
-            .expect("read")
-            .json()
-            .await
-            .expect("a job");
-        match job["status"].as_str() {
-            Some("succeeded") => break,
-            Some("queued" | "running") => tokio::time::sleep(POLL).await,
-            _ => panic!("the sweep ended {job}"),
+    // The stream's `status` event comes as the job ends (in this process),
+    // without a client reading the job over and over on the same 2 cores.
+    let mut events = client
+        .get(format!("{base}/v1/jobs/{id}/events"))
+        .send()
+        .await
+        .expect("the event stream");
+    let mut text = String::new();
+    while let Some(chunk) = events.chunk().await.expect("the stream reads") {
+        text.push_str(std::str::from_utf8(&chunk).expect("UTF-8 events"));
+        if let Some(at) = text.find("event: status")
+            && text[at..].contains("\n\n")
+        {
+            assert!(
+                text[at..].contains(r#""status":"succeeded""#),
+                "the sweep ended {text}"
+            );
+            break;
         }
     }
     let wall = started.elapsed().as_secs_f64();

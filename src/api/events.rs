@@ -1,10 +1,11 @@
 //! `GET /v1/jobs/{id}/events`: a job's status and progress, live, as
 //! server-sent events.
 //!
-//! The stream polls the store (so it works whichever process runs the job,
-//! on either store) and sends a `progress` event whenever the job's
-//! revision has moved, at most once per [`POLL`]; at a terminal state it
-//! sends a `status` event and ends. Event ids are the job's revision, which
+//! The stream reads the store (so it works whichever process runs the job,
+//! on either store) every [`POLL`], and at once when a job's status
+//! changes in this process (a job claimed, ended or cancelled here), and
+//! sends a `progress` event whenever the job's revision has moved; at a
+//! terminal state it sends a `status` event and ends. Event ids are the job's revision, which
 //! only rises: a client reconnecting with `Last-Event-ID` gets only what
 //! changed since.
 
@@ -22,7 +23,7 @@ use super::extract::ApiPath;
 use super::{ApiError, AppState, Route, route};
 use crate::jobs::{JobError, JobRecord, Jobs};
 
-/// How often the store is read for a change.
+/// How often the store is read for a change made by any process.
 const POLL: Duration = Duration::from_millis(250);
 
 /// How often a comment keeps an idle connection open.
@@ -44,6 +45,7 @@ async fn events(
         .and_then(|v| v.to_str().ok())
         .and_then(|v| v.trim().parse::<i64>().ok());
     let watch = Watch {
+        changes: state.jobs.status_changes(),
         jobs: state.jobs.clone(),
         id,
         seen,
@@ -59,6 +61,7 @@ async fn events(
 /// One client's view of one job.
 struct Watch {
     jobs: Jobs,
+    changes: tokio::sync::watch::Receiver<u64>,
     id: Uuid,
     /// The revision the client has seen.
     seen: Option<i64>,
@@ -77,7 +80,15 @@ impl Watch {
             let job = match self.next.take() {
                 Some(job) => job,
                 None => {
-                    tokio::time::sleep(POLL).await;
+                    tokio::select! {
+                        () = tokio::time::sleep(POLL) => {}
+                        changed = self.changes.changed() => {
+                            // The job service is gone: poll only.
+                            if changed.is_err() {
+                                tokio::time::sleep(POLL).await;
+                            }
+                        }
+                    }
                     match self.jobs.get(self.id).await {
                         Ok(job) => job,
                         // Deleted meanwhile: nothing more will happen.

@@ -11,7 +11,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 
 use chrono::Utc;
-use tokio::sync::Notify;
+use tokio::sync::{Notify, watch};
 use uuid::Uuid;
 
 use crate::solver::output::{Column, Envelopes, Series};
@@ -39,6 +39,11 @@ struct Inner {
     store: Store,
     /// Wakes one idle worker when a job is submitted.
     wake: Notify,
+    /// Counts the status changes made in this process (a job claimed, a
+    /// job or sweep ended, a cancel): what the event streams wait on besides
+    /// their poll (a sweep's first task making it `running` is not counted:
+    /// its tasks are claimed every few ms).
+    status_changes: watch::Sender<u64>,
     /// The runs this process is running.
     running: Mutex<HashMap<RunKey, Arc<RunControl>>>,
     /// When a worker of this process last ended the expired leases.
@@ -96,6 +101,7 @@ impl Jobs {
             inner: Arc::new(Inner {
                 store,
                 wake: Notify::new(),
+                status_changes: watch::Sender::new(0),
                 running: Mutex::new(HashMap::new()),
                 last_expiry: Mutex::new(None),
             }),
@@ -120,6 +126,19 @@ impl Jobs {
 
     fn store(&self) -> &Store {
         &self.inner.store
+    }
+
+    /// Tells the event streams that a job's status changed in this process.
+    fn status_changed(&self) {
+        self.inner
+            .status_changes
+            .send_modify(|n| *n = n.wrapping_add(1));
+    }
+
+    /// Changes whenever a job's status changes in this process; a change
+    /// made by another process shows only in the store.
+    pub fn status_changes(&self) -> watch::Receiver<u64> {
+        self.inner.status_changes.subscribe()
     }
 
     /// Queues a validated spec (stored as run: normalised), with the tasks
@@ -176,6 +195,7 @@ impl Jobs {
                 // A sweep between runs is cancelled at once; its runs in
                 // this process stop now, those elsewhere at their heartbeat.
                 self.stop_local_runs(id);
+                self.status_changed();
                 tracing::info!(job_id = %id, "job cancelled");
                 Ok(job)
             }

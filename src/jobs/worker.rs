@@ -239,7 +239,10 @@ impl Worker {
             tracing::error!(error = %e, "could not end the expired leases");
         }
         match store.claim_next(self.terms, Utc::now()).await {
-            Ok(Some(job)) => return Some(Claim::Job(job)),
+            Ok(Some(job)) => {
+                self.jobs.status_changed();
+                return Some(Claim::Job(job));
+            }
             Ok(None) => {}
             Err(e) => tracing::error!(error = %e, "could not claim a job"),
         }
@@ -352,6 +355,7 @@ impl Worker {
             Err(e) => {
                 let failure = unreadable_spec(&e);
                 retrying(|| store.fail_sweep(task, &failure, Utc::now())).await;
+                self.jobs.status_changed();
                 return None;
             }
         };
@@ -437,8 +441,13 @@ impl Worker {
                 retrying(|| store.fail_sweep(task, &failure, Utc::now())).await
             }
         };
-        if written == Some(false) {
-            tracing::warn!("the task changed hands meanwhile; its ending is not recorded");
+        match written {
+            Some(false) => {
+                tracing::warn!("the task changed hands meanwhile; its ending is not recorded")
+            }
+            // A failed run fails its job.
+            Some(true) => self.jobs.status_changed(),
+            None => {}
         }
         None
     }
@@ -604,6 +613,9 @@ impl Worker {
             }
             Ending::LeaseLost => return,
         };
+        if written == Some(true) {
+            self.jobs.status_changed();
+        }
         match written {
             Some(true) => match &ending {
                 Ending::Succeeded(_) => tracing::info!("job succeeded"),

@@ -2,6 +2,8 @@
 //! `Last-Event-ID` (SQLite, in-process server). The same stream across
 //! processes on PostgreSQL is in `scale_out.rs`.
 
+use std::time::{Duration, Instant};
+
 use crate::common::{TestApp, expect_problem, fast_spec, long_spec, read_events};
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -60,6 +62,35 @@ async fn the_stream_shows_rising_progress_and_ends_with_succeeded() {
     let rest = read_events(again, |_| {}).await;
     assert_eq!(rest.len(), 1, "{rest:?}");
     assert_eq!(rest[0].data["status"], "succeeded");
+    app.shutdown().await;
+}
+
+/// A status change made in this process reaches the stream at once, not
+/// at the stream's next read of the store (every 250 ms, the first one
+/// 250 ms after the stream opened: 200 ms after the cancel below).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_cancel_in_this_process_reaches_the_stream_at_once() {
+    let app = TestApp::spawn_with(0).await;
+    let job = app.submit(&fast_spec()).await;
+    let id = job["id"].as_str().unwrap().to_owned();
+    let resp = app.get(&format!("/v1/jobs/{id}/events")).await;
+    let reader = tokio::spawn(async move {
+        let mut received = Vec::new();
+        read_events(resp, |e| received.push((e.clone(), Instant::now()))).await;
+        received
+    });
+    tokio::time::sleep(Duration::from_millis(50)).await;
+    let cancelled = Instant::now();
+    let resp = app
+        .post_json(&format!("/v1/jobs/{id}/cancel"), &serde_json::json!({}))
+        .await;
+    assert_eq!(resp.status(), 202);
+    let received = reader.await.unwrap();
+    let (last, at) = received.last().expect("events");
+    assert_eq!(last.event, "status", "{received:?}");
+    assert_eq!(last.data["status"], "cancelled");
+    let latency = at.duration_since(cancelled);
+    assert!(latency < Duration::from_millis(100), "{latency:?}");
     app.shutdown().await;
 }
 
