@@ -43,9 +43,10 @@ struct JobResource {
     /// and how many are done; absent for a single run.
     #[serde(skip_serializing_if = "Option::is_none")]
     sweep: Option<SweepRuns>,
-    /// The spec as run; left out of list items.
+    /// The spec as run (its stored text, unparsed: a sweep's is tens of
+    /// kB, read on every poll); left out of list items.
     #[serde(skip_serializing_if = "Option::is_none")]
-    spec: Option<serde_json::Value>,
+    spec: Option<Box<serde_json::value::RawValue>>,
     /// [`Spec::warnings`] of the spec as run; left out of list items.
     #[serde(skip_serializing_if = "Option::is_none")]
     warnings: Option<Vec<Warning>>,
@@ -99,8 +100,8 @@ impl JobResource {
     }
 
     fn full(job: JobRecord) -> Result<Self, ApiError> {
-        let spec = serde_json::from_str(&job.spec)?;
         let warnings = stored_spec(&job)?.warnings();
+        let spec = serde_json::value::RawValue::from_string(job.spec.clone())?;
         Ok(JobResource {
             spec: Some(spec),
             warnings: Some(warnings),
