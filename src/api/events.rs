@@ -5,9 +5,9 @@
 //! on either store) every [`POLL`], and at once when a job's status
 //! changes in this process (a job claimed, ended or cancelled here), and
 //! sends a `progress` event whenever the job's revision has moved; at a
-//! terminal state it sends a `status` event and ends. Event ids are the job's revision, which
-//! only rises: a client reconnecting with `Last-Event-ID` gets only what
-//! changed since.
+//! terminal state it sends a `status` event and ends. Event ids are the
+//! job's revision, which only rises: a client reconnecting with
+//! `Last-Event-ID` gets only what changed since.
 
 use std::convert::Infallible;
 use std::time::Duration;

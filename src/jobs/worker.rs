@@ -353,9 +353,7 @@ impl Worker {
         let spec: Spec = match serde_json::from_str(&task.spec) {
             Ok(spec) => spec,
             Err(e) => {
-                let failure = unreadable_spec(&e);
-                retrying(|| store.fail_sweep(task, &failure, Utc::now())).await;
-                self.jobs.status_changed();
+                self.fail_sweep(task, &unreadable_spec(&e)).await;
                 return None;
             }
         };
@@ -434,22 +432,23 @@ impl Worker {
                     failure.detail
                 );
                 tracing::warn!(title = %failure.title, detail = %failure.detail, "a sweep run failed");
-                retrying(|| store.fail_sweep(task, &failure, Utc::now())).await
+                self.fail_sweep(task, &failure).await
             }
-            Supervised::Panicked(panic) => {
-                let failure = crashed(panic);
-                retrying(|| store.fail_sweep(task, &failure, Utc::now())).await
-            }
+            Supervised::Panicked(panic) => self.fail_sweep(task, &crashed(panic)).await,
         };
-        match written {
-            Some(false) => {
-                tracing::warn!("the task changed hands meanwhile; its ending is not recorded")
-            }
-            // A failed run fails its job.
-            Some(true) => self.jobs.status_changed(),
-            None => {}
+        if written == Some(false) {
+            tracing::warn!("the task changed hands meanwhile; its ending is not recorded");
         }
         None
+    }
+
+    /// Fails a task's sweep job ([`crate::store::Store::fail_sweep`]).
+    async fn fail_sweep(&self, task: &ClaimedTask, failure: &JobFailure) -> Option<bool> {
+        let written = retrying(|| self.jobs.store().fail_sweep(task, failure, Utc::now())).await;
+        if written == Some(true) {
+            self.jobs.status_changed();
+        }
+        written
     }
 
     /// Runs `work` on the blocking pool and watches it: heartbeats (with
