@@ -404,6 +404,11 @@ def design_check(page, base, shots):
                                  .map((tr) => [tr.dataset.check, tr.children[0].textContent.trim()])""")
     expected = [[c["check"], "passes" if c["passed"] else "fails"] for c in sweep["checks"]]
     check(verdicts == expected, f"the verdicts are the server's: {verdicts}")
+    facts = page.text_content("#detail .design-facts") or ""
+    required = sweep["design"]["dynamic_analysis"]["required"]
+    check(facts.startswith(f"Dynamic analysis {'required' if required else 'not required'}:")
+          and "1 + φ'dyn + φ''/2" in facts,
+          f"the design rules' facts are the server's: {facts}")
     shown = no_broken_images(wait_plots(page), "design check")
     check(any("sweep.svg" in i["src"] for i in shown), "a sweep plot rendered")
     page.screenshot(path=os.path.join(shots, "7-design-result.png"), full_page=True)

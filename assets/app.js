@@ -1104,6 +1104,33 @@ function checkUnit(check) {
   return '';
 }
 
+const DYNAMIC_ANALYSIS_REASONS = {
+  required_by_speed: 'the line speed is above 200 km/h',
+  required_outside_figure: 'the span is outside the 4–100 m of Fig. 6.10',
+  required_by_frequency: 'n0 is outside the Fig. 6.10 limits',
+  not_required: 'n0 is inside the Fig. 6.10 limits at up to 200 km/h',
+};
+
+/** The rules of a design check that are no verdict on a peak (the report's `design`). */
+function designFacts(design) {
+  const facts = [];
+  const analysis = design.dynamic_analysis;
+  if (analysis) {
+    const limits = Array.isArray(analysis.n0_limits_hz)
+      ? ` (limits ${formatNumber(analysis.n0_limits_hz[0])}–${formatNumber(analysis.n0_limits_hz[1])} Hz)` : '';
+    facts.push(`Dynamic analysis ${analysis.required ? 'required' : 'not required'}: ${DYNAMIC_ANALYSIS_REASONS[analysis.reason] || analysis.reason}; n0 = ${formatNumber(design.n0_hz)} Hz${limits}.`);
+  }
+  if (design.irregularity_allowance) facts.push(`φ'' = ${formatNumber(design.irregularity_allowance.value)}.`);
+  const e = design.dynamic_enhancement;
+  if (e) facts.push(`Dynamic enhancement 1 + φ'dyn + φ''/2 = ${formatNumber(e.value)} (${e.train} at ${formatNumber(e.speed_kmh)} km/h).`);
+  const c = design.comfort;
+  if (c) {
+    const peak = inUnit(c.value, 'm/s^2');
+    facts.push(`Passenger comfort: ${String(c.level).replaceAll('_', ' ')} (${peak.text} ${peak.unit}, ${c.train} at ${formatNumber(c.speed_kmh)} km/h).`);
+  }
+  return el('p', { class: 'facts design-facts' }, facts.join(' '));
+}
+
 async function drawSweep(job, body) {
   const id = job.id;
   const result = await api(`/v1/jobs/${id}/sweep`);
@@ -1135,6 +1162,9 @@ async function drawSweep(job, body) {
         el('td', { class: 'number' }, typeof c.speed_kmh === 'number' ? `${formatNumber(c.speed_kmh)} km/h` : ''),
         el('td', {}, c.clause ?? '', c.confirmed === false ? el('span', { class: 'unconfirmed', title: 'The rule is not confirmed against the standard\'s text' }, ' (to be confirmed)') : null));
     }))));
+
+  const design = sweep.design && typeof sweep.design === 'object' ? sweep.design : null;
+  if (design) body.append(designFacts(design));
 
   const governing = sweep.governing && typeof sweep.governing === 'object' ? Object.entries(sweep.governing) : [];
   if (governing.length) {

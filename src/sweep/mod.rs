@@ -497,6 +497,55 @@ pub struct Check {
     pub confirmed: bool,
 }
 
+/// What the design rules say of the deck besides the verdicts
+/// (docs/design-check-api.md, `design`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DesignSummary {
+    /// The span's first frequency, Hz.
+    pub n0_hz: f64,
+    pub dynamic_analysis: DynamicAnalysisVerdict,
+    /// `φ''` for the span as the determinant length and the line speed.
+    pub irregularity_allowance: design::Ruled<f64>,
+    /// `1 + φ'_dyn + φ''/2` at the largest `φ'_dyn` of the sweep; none
+    /// before a dynamic factor is known.
+    pub dynamic_enhancement: Option<Enhancement>,
+    /// The comfort level the largest carbody acceleration reaches; sprung
+    /// trains only.
+    pub comfort: Option<ComfortLevel>,
+}
+
+/// [`design::dynamic_analysis`] with the Fig. 6.10 limits it used.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DynamicAnalysisVerdict {
+    pub required: bool,
+    pub reason: design::DynamicAnalysis,
+    /// `(lower, upper)` limits of `n0`, Hz; none outside 4–100 m.
+    pub n0_limits_hz: Option<(f64, f64)>,
+    pub clause: &'static str,
+    pub confirmed: bool,
+}
+
+/// The dynamic enhancement of the static effects, at its governing run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Enhancement {
+    pub value: f64,
+    pub train: String,
+    pub speed_kmh: f64,
+    pub clause: &'static str,
+    pub confirmed: bool,
+}
+
+/// [`design::comfort`] of the governing carbody acceleration.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ComfortLevel {
+    pub level: design::Comfort,
+    pub value: f64,
+    pub train: String,
+    pub speed_kmh: f64,
+    pub clause: &'static str,
+    pub confirmed: bool,
+}
+
 /// Everything `GET /v1/jobs/{id}/sweep` shows but the progress.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SweepReport {
@@ -505,6 +554,8 @@ pub struct SweepReport {
     pub resonances: Vec<Resonance>,
     pub governing: std::collections::BTreeMap<&'static str, Governing>,
     pub checks: Vec<Check>,
+    /// With `design`, once a run has given `n0`.
+    pub design: Option<DesignSummary>,
 }
 
 /// Aggregates the rows of a sweep (any order; those not yet finished are
@@ -594,13 +645,66 @@ pub fn aggregate(sweep: &Spec, mut rows: Vec<SweepRow>, n0: f64) -> SweepReport 
     }
 
     let checks = checks(sweep, &governing);
+    let design = design_summary(sweep, &governing, n0);
     SweepReport {
         rows,
         envelope,
         resonances,
         governing,
         checks,
+        design,
     }
+}
+
+/// The rules of a design check that are no verdict on a peak: whether a
+/// dynamic analysis is required, `φ''` and the dynamic enhancement, the
+/// comfort level (none without `design`, or before `n0` is known).
+fn design_summary(
+    sweep: &Spec,
+    governing: &std::collections::BTreeMap<&'static str, Governing>,
+    n0: f64,
+) -> Option<DesignSummary> {
+    let d = sweep.design?;
+    if n0 <= 0.0 {
+        return None;
+    }
+    let e = d.edition;
+    // A simply supported span's determinant length is the span
+    // (EN 1991-2:2003 Table 6.2, case 5.1).
+    let span = sweep.bridge.span_length;
+    let analysis = design::dynamic_analysis(e, d.line_speed_kmh, span, n0);
+    let allowance = design::irregularity_allowance(e, span, n0, d.line_speed_kmh / 3.6);
+    let dynamic_enhancement = governing.get("dynamic_factor").map(|g| Enhancement {
+        value: 1.0 + g.value + allowance.value / 2.0,
+        train: g.train.clone(),
+        speed_kmh: g.speed_kmh,
+        clause: "EN 1991-2:2003 6.4.6.5(3)",
+        confirmed: allowance.confirmed,
+    });
+    let comfort = governing.get("max_carbody_acceleration").map(|g| {
+        let level = design::comfort(e, g.value);
+        ComfortLevel {
+            level: level.value,
+            value: g.value,
+            train: g.train.clone(),
+            speed_kmh: g.speed_kmh,
+            clause: level.clause,
+            confirmed: level.confirmed,
+        }
+    });
+    Some(DesignSummary {
+        n0_hz: n0,
+        dynamic_analysis: DynamicAnalysisVerdict {
+            required: analysis.value != design::DynamicAnalysis::NotRequired,
+            reason: analysis.value,
+            n0_limits_hz: design::frequency_limits(e, span).map(|l| l.value),
+            clause: analysis.clause,
+            confirmed: analysis.confirmed,
+        },
+        irregularity_allowance: allowance,
+        dynamic_enhancement,
+        comfort,
+    })
 }
 
 /// The verdicts of a design check (none without `design`).

@@ -79,6 +79,74 @@ fn aggregation_takes_envelopes_governing_runs_resonances_and_verdicts() {
 }
 
 #[test]
+fn the_design_summary_applies_figs_6_9_and_6_10_annex_c_and_the_comfort_levels() {
+    let rows = || {
+        vec![
+            row("HSLM-A1", 250.0, 0.004, 1.0, None),
+            row("ICE3", 200.0, 0.001, 0.3, Some(1.2)),
+            row("ICE3", 250.0, 0.0015, 0.6, Some(2.4)),
+        ]
+    };
+    let report = aggregate(&sweep(), rows(), 4.0);
+    let d = report.design.expect("a design check has a summary");
+    assert_eq!(d.n0_hz, 4.0);
+    // Line speed 250 km/h > 200: required whatever n0 (Fig. 6.9).
+    assert!(d.dynamic_analysis.required);
+    assert_eq!(
+        d.dynamic_analysis.reason,
+        design::DynamicAnalysis::RequiredBySpeed
+    );
+    // Fig. 6.10 at L = 32 m, by hand: 23.58 x 32^-0.592 = 3.030 Hz,
+    // 94.76 x 32^-0.748 = 7.092 Hz.
+    let (lower, upper) = d.dynamic_analysis.n0_limits_hz.unwrap();
+    assert!(
+        (lower - 3.030).abs() < 1e-3 && (upper - 7.092).abs() < 1e-3,
+        "{lower} {upper}"
+    );
+    // Annex C, L_phi = 32 m, n0 = 4 Hz, v = 69.4 m/s (a = 1):
+    // (56 e^-10.24 + 50 x 0.6 x e^-2.56) / 100 = (0.00200 + 2.31914) / 100.
+    let phi = d.irregularity_allowance.value;
+    assert!((phi - 0.023211).abs() < 1e-6, "{phi}");
+    // 1 + phi'_dyn + phi''/2 at the largest phi'_dyn (0.004 x 10).
+    let e = d.dynamic_enhancement.unwrap();
+    assert!((e.value - (1.04 + phi / 2.0)).abs() < 1e-12);
+    assert_eq!((e.train.as_str(), e.speed_kmh), ("HSLM-A1", 250.0));
+    // 2.4 m/s^2 is above the acceptable 2.0 (Table A2.9).
+    let c = d.comfort.unwrap();
+    assert_eq!(
+        (c.level, c.value, c.speed_kmh),
+        (design::Comfort::Insufficient, 2.4, 250.0)
+    );
+
+    // Up to 200 km/h, n0 decides: inside [3.03, 7.09] Hz not required, above
+    // it required.
+    let mut slow = sweep();
+    slow.design.as_mut().unwrap().line_speed_kmh = 160.0;
+    let verdict = |n0: f64| {
+        aggregate(&slow, rows(), n0)
+            .design
+            .unwrap()
+            .dynamic_analysis
+    };
+    assert!(!verdict(4.0).required);
+    assert_eq!(verdict(4.0).reason, design::DynamicAnalysis::NotRequired);
+    assert_eq!(
+        verdict(7.2).reason,
+        design::DynamicAnalysis::RequiredByFrequency
+    );
+    assert_eq!(
+        verdict(2.9).reason,
+        design::DynamicAnalysis::RequiredByFrequency
+    );
+
+    // No summary before a run has given n0, nor without `design`.
+    assert!(aggregate(&sweep(), Vec::new(), 0.0).design.is_none());
+    let mut plain = sweep();
+    plain.design = None;
+    assert!(aggregate(&plain, rows(), 4.0).design.is_none());
+}
+
+#[test]
 fn a_partial_sweep_aggregates_what_is_there() {
     let report = aggregate(&sweep(), vec![row("ICE3", 250.0, 0.001, 0.2, None)], 4.0);
     assert_eq!(report.envelope.len(), 1);

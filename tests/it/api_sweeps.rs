@@ -211,6 +211,20 @@ async fn two_workers_share_a_sweep_and_its_report_agrees_with_its_rows() {
         assert!((v - ev).abs() < 1e-9 * ev, "{v} vs {ev}");
     }
 
+    // The design summary: n0 of the deck, a dynamic analysis required above
+    // 200 km/h, the enhancement at the largest dynamic factor of the rows.
+    let design = &report["design"];
+    assert_eq!(design["n0_hz"].as_f64(), Some(n0));
+    assert_eq!(design["dynamic_analysis"]["reason"], "required_by_speed");
+    let allowance = design["irregularity_allowance"]["value"].as_f64().unwrap();
+    let largest = rows
+        .iter()
+        .map(|r| r["dynamic_factor"].as_f64().unwrap())
+        .fold(f64::MIN, f64::max);
+    let enhancement = design["dynamic_enhancement"]["value"].as_f64().unwrap();
+    assert!((enhancement - (1.0 + largest + allowance / 2.0)).abs() < 1e-12);
+    assert!(design["comfort"].is_null(), "no sprung train: {design}");
+
     // The plot: a curve per train over the envelope, the check's limit.
     let plot = client
         .get(format!(
