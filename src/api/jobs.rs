@@ -99,9 +99,9 @@ impl JobResource {
         }
     }
 
-    fn full(job: JobRecord) -> Result<Self, ApiError> {
+    fn full(mut job: JobRecord) -> Result<Self, ApiError> {
         let warnings = stored_spec(&job)?.warnings();
-        let spec = serde_json::value::RawValue::from_string(job.spec.clone())?;
+        let spec = serde_json::value::RawValue::from_string(std::mem::take(&mut job.spec))?;
         Ok(JobResource {
             spec: Some(spec),
             warnings: Some(warnings),
