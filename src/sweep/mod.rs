@@ -508,10 +508,10 @@ pub struct DesignSummary {
     pub irregularity_allowance: design::Ruled<f64>,
     /// `1 + φ'_dyn + φ''/2` at the largest `φ'_dyn` of the sweep; none
     /// before a dynamic factor is known.
-    pub dynamic_enhancement: Option<Enhancement>,
+    pub dynamic_enhancement: Option<RuleAtRun>,
     /// The comfort level the largest carbody acceleration reaches; sprung
     /// trains only.
-    pub comfort: Option<ComfortLevel>,
+    pub comfort: Option<RuleAtRun>,
 }
 
 /// [`design::dynamic_analysis`] with the Fig. 6.10 limits it used.
@@ -525,20 +525,12 @@ pub struct DynamicAnalysisVerdict {
     pub confirmed: bool,
 }
 
-/// The dynamic enhancement of the static effects, at its governing run.
+/// A rule applied to the peak of its governing run.
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Enhancement {
-    pub value: f64,
-    pub train: String,
-    pub speed_kmh: f64,
-    pub clause: &'static str,
-    pub confirmed: bool,
-}
-
-/// [`design::comfort`] of the governing carbody acceleration.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct ComfortLevel {
-    pub level: design::Comfort,
+pub struct RuleAtRun {
+    /// The comfort level reached; comfort only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub level: Option<design::Comfort>,
     pub value: f64,
     pub train: String,
     pub speed_kmh: f64,
@@ -674,7 +666,8 @@ fn design_summary(
     let span = sweep.bridge.span_length;
     let analysis = design::dynamic_analysis(e, d.line_speed_kmh, span, n0);
     let allowance = design::irregularity_allowance(e, span, n0, d.line_speed_kmh / 3.6);
-    let dynamic_enhancement = governing.get("dynamic_factor").map(|g| Enhancement {
+    let dynamic_enhancement = governing.get("dynamic_factor").map(|g| RuleAtRun {
+        level: None,
         value: 1.0 + g.value + allowance.value / 2.0,
         train: g.train.clone(),
         speed_kmh: g.speed_kmh,
@@ -683,8 +676,8 @@ fn design_summary(
     });
     let comfort = governing.get("max_carbody_acceleration").map(|g| {
         let level = design::comfort(e, g.value);
-        ComfortLevel {
-            level: level.value,
+        RuleAtRun {
+            level: Some(level.value),
             value: g.value,
             train: g.train.clone(),
             speed_kmh: g.speed_kmh,

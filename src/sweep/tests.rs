@@ -115,7 +115,7 @@ fn the_design_summary_applies_figs_6_9_and_6_10_annex_c_and_the_comfort_levels()
     let c = d.comfort.unwrap();
     assert_eq!(
         (c.level, c.value, c.speed_kmh),
-        (design::Comfort::Insufficient, 2.4, 250.0)
+        (Some(design::Comfort::Insufficient), 2.4, 250.0)
     );
 
     // Up to 200 km/h, n0 decides: inside [3.03, 7.09] Hz not required, above
