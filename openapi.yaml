@@ -751,36 +751,21 @@ components:
           type: array
           items: { $ref: '#/components/schemas/SweepCheck' }
         design:
-          $ref: '#/components/schemas/DesignSummary'
+          allOf:
+            - $ref: '#/components/schemas/DesignSummary'
+          nullable: true
+          description: Null without `design`, or before a run has given `n0`; absent from sweeps that succeeded before it was added.
     DesignSummary:
       type: object
-      nullable: true
       description: |
         What the design rules say of the deck besides the verdicts: whether
         EN 1991-2 asks for a dynamic analysis, the track irregularity
         allowance and the dynamic enhancement of the static effects, and the
-        comfort level of the sprung trains. Null without `design`, or before
-        a run has given `n0`; absent from sweeps that succeeded before it
-        was added.
+        comfort level of the sprung trains.
       required: [n0_hz, dynamic_analysis, irregularity_allowance, dynamic_enhancement, comfort]
       properties:
         n0_hz: { type: number, description: The span's first frequency, Hz. }
-        dynamic_analysis:
-          type: object
-          description: 'EN 1991-2:2003 6.4.4, Figs. 6.9 and 6.10: above 200 km/h always required; up to it, required when n0 lies outside the Fig. 6.10 limits or the span outside 4–100 m.'
-          required: [required, reason, n0_limits_hz, clause, confirmed]
-          properties:
-            required: { type: boolean }
-            reason: { type: string, enum: [required_by_speed, required_outside_figure, required_by_frequency, not_required] }
-            n0_limits_hz:
-              type: array
-              nullable: true
-              description: '[lower, upper] limits of n0, Hz; null outside 4–100 m.'
-              items: { type: number }
-              minItems: 2
-              maxItems: 2
-            clause: { type: string }
-            confirmed: { type: boolean }
+        dynamic_analysis: { $ref: '#/components/schemas/DynamicAnalysisVerdict' }
         irregularity_allowance:
           type: object
           description: "phi'' of EN 1991-2:2003 Annex C, with the span as the determinant length and the line speed."
@@ -790,28 +775,42 @@ components:
             clause: { type: string }
             confirmed: { type: boolean }
         dynamic_enhancement:
-          type: object
+          allOf:
+            - $ref: '#/components/schemas/RuleAtRun'
           nullable: true
           description: "1 + phi'_dyn + phi''/2 (EN 1991-2:2003 6.4.6.5(3)) at the sweep's largest phi'_dyn, the factor on the trains' static effects; null before a dynamic factor is known."
-          required: [value, train, speed_kmh, clause, confirmed]
-          properties:
-            value: { type: number }
-            train: { type: string }
-            speed_kmh: { type: number }
-            clause: { type: string }
-            confirmed: { type: boolean }
         comfort:
-          type: object
+          allOf:
+            - $ref: '#/components/schemas/RuleAtRun'
           nullable: true
-          description: 'The comfort level (EN 1990 A2:2005 A2.4.4.3, Table A2.9) the largest carbody acceleration reaches; null without sprung trains.'
-          required: [level, value, train, speed_kmh, clause, confirmed]
-          properties:
-            level: { type: string, enum: [very_good, good, acceptable, insufficient] }
-            value: { type: number, description: 'm/s^2' }
-            train: { type: string }
-            speed_kmh: { type: number }
-            clause: { type: string }
-            confirmed: { type: boolean }
+          description: 'The comfort level (EN 1990 A2:2005 A2.4.4.3, Table A2.9) the largest carbody acceleration (m/s^2) reaches, in `level`; null without sprung trains.'
+    DynamicAnalysisVerdict:
+      type: object
+      description: 'EN 1991-2:2003 6.4.4, Figs. 6.9 and 6.10: above 200 km/h always required; up to it, required when n0 lies outside the Fig. 6.10 limits or the span outside 4–100 m.'
+      required: [required, reason, n0_limits_hz, clause, confirmed]
+      properties:
+        required: { type: boolean }
+        reason: { type: string, enum: [required_by_speed, required_outside_figure, required_by_frequency, not_required] }
+        n0_limits_hz:
+          type: array
+          nullable: true
+          description: '[lower, upper] limits of n0, Hz; null outside 4–100 m.'
+          items: { type: number }
+          minItems: 2
+          maxItems: 2
+        clause: { type: string }
+        confirmed: { type: boolean }
+    RuleAtRun:
+      type: object
+      description: A rule applied to the peak of its governing run.
+      required: [value, train, speed_kmh, clause, confirmed]
+      properties:
+        level: { type: string, enum: [very_good, good, acceptable, insufficient], description: The comfort level reached; comfort only. }
+        value: { type: number }
+        train: { type: string }
+        speed_kmh: { type: number }
+        clause: { type: string }
+        confirmed: { type: boolean }
     JobList:
       type: object
       required: [jobs, next_cursor]

@@ -112,13 +112,24 @@ pub fn dynamic_factor(_edition: Edition, max_dynamic: f64, max_static: f64) -> O
 /// Track irregularity allowance `φ''` of a determinant length `l_phi` (m),
 /// first frequency `n0` (Hz), speed `v` (m/s): `(a/100) [56 exp(-(L/10)²)
 /// + 50 (L n0/80 - 1) exp(-(L/20)²)]`, at least 0, `a = min(v/22, 1)`:
-/// EN 1991-2:2003 Annex C [C]. The design effect is `(1 + φ'_dyn + φ''/2) y_stat`.
+/// EN 1991-2:2003 Annex C [C]; it enters [`dynamic_enhancement`].
 pub fn irregularity_allowance(_edition: Edition, l_phi: f64, n0: f64, v: f64) -> Ruled<f64> {
     let a = (v / 22.0).min(1.0);
     let phi = a / 100.0
         * (56.0 * (-(l_phi / 10.0).powi(2)).exp()
             + 50.0 * (l_phi * n0 / 80.0 - 1.0) * (-(l_phi / 20.0).powi(2)).exp());
     ruled(phi.max(0.0), "EN 1991-2:2003 Annex C", true)
+}
+
+/// Factor on a train's static effect for its design value, `1 + φ'_dyn +
+/// φ''/2` (`φ'_dyn` of [`dynamic_factor`], `φ''` of
+/// [`irregularity_allowance`]): EN 1991-2:2003 6.4.6.5(3) [C].
+pub fn dynamic_enhancement(_edition: Edition, phi_dyn: f64, phi_irregularity: f64) -> Ruled<f64> {
+    ruled(
+        1.0 + phi_dyn + phi_irregularity / 2.0,
+        "EN 1991-2:2003 6.4.6.5(3)",
+        true,
+    )
 }
 
 /// Whether Fig. 6.10 alone requires a dynamic analysis.

@@ -666,13 +666,16 @@ fn design_summary(
     let span = sweep.bridge.span_length;
     let analysis = design::dynamic_analysis(e, d.line_speed_kmh, span, n0);
     let allowance = design::irregularity_allowance(e, span, n0, d.line_speed_kmh / 3.6);
-    let dynamic_enhancement = governing.get("dynamic_factor").map(|g| RuleAtRun {
-        level: None,
-        value: 1.0 + g.value + allowance.value / 2.0,
-        train: g.train.clone(),
-        speed_kmh: g.speed_kmh,
-        clause: "EN 1991-2:2003 6.4.6.5(3)",
-        confirmed: allowance.confirmed,
+    let dynamic_enhancement = governing.get("dynamic_factor").map(|g| {
+        let factor = design::dynamic_enhancement(e, g.value, allowance.value);
+        RuleAtRun {
+            level: None,
+            value: factor.value,
+            train: g.train.clone(),
+            speed_kmh: g.speed_kmh,
+            clause: factor.clause,
+            confirmed: factor.confirmed && allowance.confirmed,
+        }
     });
     let comfort = governing.get("max_carbody_acceleration").map(|g| {
         let level = design::comfort(e, g.value);
