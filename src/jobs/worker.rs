@@ -612,19 +612,19 @@ impl Worker {
             }
             Ending::LeaseLost => return,
         };
-        if written == Some(true) {
-            self.jobs.status_changed();
-        }
         match written {
-            Some(true) => match &ending {
-                Ending::Succeeded(_) => tracing::info!("job succeeded"),
-                Ending::Cancelled => tracing::info!("job cancelled"),
-                Ending::Interrupted => tracing::info!("job given back to the queue"),
-                Ending::Failed(f) => {
-                    tracing::warn!(title = %f.title, detail = %f.detail, "job failed")
+            Some(true) => {
+                self.jobs.status_changed();
+                match &ending {
+                    Ending::Succeeded(_) => tracing::info!("job succeeded"),
+                    Ending::Cancelled => tracing::info!("job cancelled"),
+                    Ending::Interrupted => tracing::info!("job given back to the queue"),
+                    Ending::Failed(f) => {
+                        tracing::warn!(title = %f.title, detail = %f.detail, "job failed")
+                    }
+                    Ending::LeaseLost => {}
                 }
-                Ending::LeaseLost => {}
-            },
+            }
             Some(false) => {
                 tracing::warn!("the job changed hands meanwhile; its ending is not recorded")
             }
