@@ -372,9 +372,12 @@ fn ratios() {
     let Operators::Direct(ops) = bridge.operators() else {
         unreachable!("a direct spec")
     };
+    // A fresh right-hand side each time: solved again and again, it would
+    // shrink into subnormal numbers, which are slow.
     let mut x = vec![1.0; bridge.span().dofs()];
     let solve = median(5, || {
         for _ in 0..20 {
+            x.fill(1.0);
             ops.factor().solve_in_place(&mut x);
         }
     }) / 20.0;

@@ -8,7 +8,7 @@
 use super::SolveError;
 use super::deck::{Band, BoundContact, BoundRow, DeckResponse, dot_row};
 use super::linear::{Ordering, ProfileFactor, SymmetricLower};
-use super::mirror::{MirrorBasis, SYMMETRY_TOLERANCE, symmetry_error};
+use super::mirror::{MirrorBasis, span_basis};
 use super::newmark::Newmark;
 use super::output::RayleighCoefficients;
 use crate::model::bridge::SpanModel;
@@ -72,19 +72,6 @@ pub struct DirectOperators {
     q_direct: f64,
 }
 
-/// The mirror basis of `span` if it has a mirror that its `K` and `M`
-/// keep, else the identity.
-fn mirror_basis(span: &dyn SpanModel) -> MirrorBasis {
-    span.mirror()
-        .filter(|mirror| {
-            mirror.len() == span.dofs()
-                && symmetry_error(span.stiffness(), mirror) <= SYMMETRY_TOLERANCE
-                && symmetry_error(span.mass(), mirror) <= SYMMETRY_TOLERANCE
-        })
-        .and_then(|mirror| MirrorBasis::new(&mirror))
-        .unwrap_or_else(|| MirrorBasis::identity(span.dofs()))
-}
-
 impl DirectOperators {
     /// Factors `A_b = c1 K + c2 M` with `C = a M + b K` and computes `Z`.
     pub fn new(
@@ -95,7 +82,7 @@ impl DirectOperators {
     ) -> Result<Self, SolveError> {
         let RayleighCoefficients { a: alpha, b: beta } = rayleigh;
         let (c1, c2) = (1.0 + newmark.a1 * beta, newmark.a0 + newmark.a1 * alpha);
-        let basis = mirror_basis(span);
+        let basis = span_basis(span);
         let band = Band::new(span, rail_y);
         // The coordinates the rail-line DOFs touch, by block.
         let mut columns: Vec<Option<Column>> = vec![None; span.dofs()];
@@ -116,26 +103,24 @@ impl DirectOperators {
                 }
             }
         }
-        let mut blocks = Vec::with_capacity(basis.blocks().len());
         let (k, m) = (span.stiffness(), span.mass());
-        for (((range, a), mass), coordinates) in basis
-            .blocks()
-            .iter()
-            .zip(basis.diagonal_blocks(&[(c1, k), (c2, m)]))
-            .zip(basis.diagonal_blocks(&[(1.0, m)]))
-            .zip(&touched)
-        {
-            let factor = ProfileFactor::new(&a, ORDERING).map_err(SolveError::Factorization)?;
-            let local: Vec<usize> = coordinates.iter().map(|&k| k - range.start).collect();
-            let mut z = vec![0.0; range.len() * coordinates.len()];
-            factor.unit_responses(&local, &mut z);
-            blocks.push(Block {
-                range: range.clone(),
-                factor,
-                mass: SymmetricLower::new(&mass),
-                z,
-            });
-        }
+        let blocks = (0..basis.blocks().len())
+            .map(|b| {
+                let range = basis.blocks()[b].clone();
+                let a = basis.diagonal_block(b, &[(c1, k), (c2, m)]);
+                let mass = basis.diagonal_block(b, &[(1.0, m)]);
+                let factor = ProfileFactor::new(&a, ORDERING).map_err(SolveError::Factorization)?;
+                let local: Vec<usize> = touched[b].iter().map(|&k| k - range.start).collect();
+                let mut z = vec![0.0; range.len() * local.len()];
+                factor.unit_responses(&local, &mut z);
+                Ok(Block {
+                    range,
+                    factor,
+                    mass: SymmetricLower::new(&mass),
+                    z,
+                })
+            })
+            .collect::<Result<Vec<Block>, SolveError>>()?;
         let response = |k: usize, l: usize| -> f64 {
             let c = columns[l].expect("a rail-line coordinate");
             let block = &blocks[c.block];

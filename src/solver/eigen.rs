@@ -9,7 +9,7 @@ use faer::linalg::matmul::matmul;
 use faer::sparse::SparseColMat;
 use faer::{Accum, Mat, MatMut, MatRef, Par, Side};
 
-use super::linear::{Ordering, SymmetricFactor, symmetric_spmm};
+use super::linear::{ColumnSolve, Ordering, SymmetricFactor, symmetric_spmm};
 use super::vector_state;
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -53,25 +53,24 @@ pub fn lowest_modes(
     }
 }
 
-/// [`lowest_modes`] reusing `factor`, the factor of `K` (any ordering), on
-/// the sparse path (the dense path does not need it); `None` factors `K`.
+/// [`lowest_modes`] by shift-invert Lanczos on `factor`, the factor of `K`
+/// (any ordering), whatever the size (a block of a mirrored span may be
+/// small where the span is not); `None`: [`lowest_modes`].
 pub fn lowest_modes_factored(
     k: &SparseColMat<usize, f64>,
     m: &SparseColMat<usize, f64>,
-    factor: Option<&SymmetricFactor>,
+    factor: Option<&dyn ColumnSolve>,
     count: usize,
 ) -> Result<Modes, EigenError> {
     match factor {
-        Some(factor) if k.nrows() > DENSE_LIMIT => {
-            sparse_modes_factored(k, m, factor, Wanted { count, limit: None })
-        }
-        _ => lowest_modes(k, m, count),
+        Some(factor) => sparse_modes_factored(k, m, factor, Wanted { count, limit: None }),
+        None => lowest_modes(k, m, count),
     }
 }
 
-/// The factor of `K` the sparse path uses (a banded ordering: less fill
-/// than AMD on a deck), for callers that need `K^-1` too.
-pub fn stiffness_factor(k: &SparseColMat<usize, f64>) -> Result<SymmetricFactor, EigenError> {
+/// The factor of `K` the sparse path uses when given none (a banded
+/// ordering: less fill than AMD on a deck).
+fn stiffness_factor(k: &SparseColMat<usize, f64>) -> Result<SymmetricFactor, EigenError> {
     SymmetricFactor::new(k, Ordering::Banded)
         .map_err(|_| EigenError::NotPositiveDefinite("stiffness"))
 }
@@ -262,24 +261,24 @@ pub fn modes_through(
     }
 }
 
-/// [`modes_through`] reusing `factor`, the factor of `K` (any ordering), on
-/// the sparse path (the dense path does not need it); `None` factors `K`.
+/// [`modes_through`] by shift-invert Lanczos on `factor`, the factor of
+/// `K` (any ordering), whatever the size; `None`: [`modes_through`].
 pub fn modes_through_factored(
     k: &SparseColMat<usize, f64>,
     m: &SparseColMat<usize, f64>,
-    factor: Option<&SymmetricFactor>,
+    factor: Option<&dyn ColumnSolve>,
     min_count: usize,
     max_omega: f64,
 ) -> Result<Modes, EigenError> {
     match factor {
-        Some(factor) if k.nrows() > DENSE_LIMIT => {
+        Some(factor) => {
             let wanted = Wanted {
                 count: min_count,
                 limit: Some(max_omega),
             };
             sparse_modes_factored(k, m, factor, wanted)
         }
-        _ => modes_through(k, m, min_count, max_omega),
+        None => modes_through(k, m, min_count, max_omega),
     }
 }
 
@@ -300,7 +299,7 @@ fn sparse_modes_wanted(
 fn sparse_modes_factored(
     k: &SparseColMat<usize, f64>,
     m: &SparseColMat<usize, f64>,
-    factor: &SymmetricFactor,
+    factor: &dyn ColumnSolve,
     wanted: Wanted,
 ) -> Result<Modes, EigenError> {
     let n = k.nrows();

@@ -223,6 +223,19 @@ pub fn envelope(a: &SparseColMat<usize, f64>, inverse: &[usize]) -> usize {
         .sum()
 }
 
+/// `A^-1` applied to columns: what the shift-invert eigensolver needs of
+/// a factor of `A`.
+pub trait ColumnSolve {
+    /// Overwrites every column of `b` with `A^-1` of it.
+    fn solve_columns_in_place(&self, b: MatMut<'_, f64>);
+}
+
+impl ColumnSolve for SymmetricFactor {
+    fn solve_columns_in_place(&self, b: MatMut<'_, f64>) {
+        SymmetricFactor::solve_columns_in_place(self, b);
+    }
+}
+
 /// Sparse `L L^T` of a symmetric positive definite matrix, with the solve
 /// workspace allocated once (FAER-NOTES, pitfall 7).
 pub struct SymmetricFactor {

@@ -14,8 +14,11 @@
 //! the smaller DOF of each pair, which keeps a banded numbering banded.
 
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
+use faer::{Mat, MatMut};
 
-use crate::model::bridge::InterpolationRow;
+use super::linear::{ColumnSolve, Ordering, SymmetricFactor};
+use super::parallel;
+use crate::model::bridge::{InterpolationRow, SpanModel};
 
 /// `P A P^T = A` must hold to this, relative to `max |A|` (rounding of the
 /// mirrored Gauss points' shape functions is about 1e-15).
@@ -123,63 +126,54 @@ impl MirrorBasis {
         &self.blocks
     }
 
-    /// The diagonal blocks of `Q^T (sum c A) Q` for the terms `(c, A)`,
-    /// each numbered from 0. The blocks off the diagonal are zero when
-    /// `P A P^T = A` and are left out.
-    pub fn diagonal_blocks(
+    /// Diagonal block `block` of `Q^T (sum c A) Q` for the terms `(c, A)`,
+    /// numbered from 0. The blocks off the diagonal are zero when `P A P^T
+    /// = A` and are left out.
+    pub fn diagonal_block(
         &self,
+        block: usize,
         terms: &[(f64, &SparseColMat<usize, f64>)],
-    ) -> Vec<SparseColMat<usize, f64>> {
-        let mut sum = Vec::new();
-        let mut seen = Vec::new();
-        self.blocks
-            .iter()
-            .map(|range| {
-                let n = range.len();
-                sum.clear();
-                sum.resize(n, 0.0);
-                seen.clear();
-                seen.resize(n, false);
-                let mut col_ptr = Vec::with_capacity(n + 1);
-                let mut row_idx = Vec::new();
-                let mut values = Vec::new();
-                let mut rows = Vec::new();
-                col_ptr.push(0);
-                for l in range.clone() {
-                    for (d, ql) in self.coordinate[l].iter() {
-                        for &(c, a) in terms {
-                            let a = a.as_ref();
-                            let range_d = a.col_range(d);
-                            for (&i, &v) in
-                                a.row_idx()[range_d.clone()].iter().zip(&a.val()[range_d])
-                            {
-                                for (k, qk) in self.dof[i].iter() {
-                                    if range.contains(&k) {
-                                        let k = k - range.start;
-                                        sum[k] += c * qk * ql * v;
-                                        if !seen[k] {
-                                            seen[k] = true;
-                                            rows.push(k);
-                                        }
-                                    }
+    ) -> SparseColMat<usize, f64> {
+        let range = &self.blocks[block];
+        let n = range.len();
+        let mut sum = vec![0.0; n];
+        let mut seen = vec![false; n];
+        let mut col_ptr = Vec::with_capacity(n + 1);
+        let mut row_idx = Vec::new();
+        let mut values = Vec::new();
+        let mut rows = Vec::new();
+        col_ptr.push(0);
+        for l in range.clone() {
+            for (d, ql) in self.coordinate[l].iter() {
+                for &(c, a) in terms {
+                    let a = a.as_ref();
+                    let range_d = a.col_range(d);
+                    for (&i, &v) in a.row_idx()[range_d.clone()].iter().zip(&a.val()[range_d]) {
+                        for (k, qk) in self.dof[i].iter() {
+                            if range.contains(&k) {
+                                let k = k - range.start;
+                                sum[k] += c * qk * ql * v;
+                                if !seen[k] {
+                                    seen[k] = true;
+                                    rows.push(k);
                                 }
                             }
                         }
                     }
-                    rows.sort_unstable();
-                    for &k in &rows {
-                        row_idx.push(k);
-                        values.push(sum[k]);
-                        sum[k] = 0.0;
-                        seen[k] = false;
-                    }
-                    rows.clear();
-                    col_ptr.push(row_idx.len());
                 }
-                let symbolic = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
-                SparseColMat::new(symbolic, values)
-            })
-            .collect()
+            }
+            rows.sort_unstable();
+            for &k in &rows {
+                row_idx.push(k);
+                values.push(sum[k]);
+                sum[k] = 0.0;
+                seen[k] = false;
+            }
+            rows.clear();
+            col_ptr.push(row_idx.len());
+        }
+        let symbolic = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
+        SparseColMat::new(symbolic, values)
     }
 
     /// `Q^T x`: the coordinates of the DOF vector `x`.
@@ -221,21 +215,181 @@ pub fn symmetry_error(a: &SparseColMat<usize, f64>, mirror: &[(usize, f64)]) -> 
     if !(0..a.ncols()).all(|j| column(j).0.is_sorted()) {
         return f64::INFINITY;
     }
-    let mut largest = 0.0f64;
-    let mut error = 0.0f64;
-    for j in 0..a.ncols() {
-        let (image_j, sj) = mirror[j];
-        let (image_rows, image_values) = column(image_j);
-        for (&i, &v) in column(j).0.iter().zip(column(j).1) {
-            let (image_i, si) = mirror[i];
-            let image = image_rows
-                .binary_search(&image_i)
-                .map_or(0.0, |p| image_values[p]);
-            largest = largest.max(v.abs());
-            error = error.max((v - si * sj * image).abs());
+    // Two halves of the columns side by side: (largest |A|, largest error).
+    let n = a.ncols();
+    let halves = [0..n / 2, n / 2..n];
+    let parts = parallel::map(&halves, |columns| {
+        let (mut largest, mut error) = (0.0f64, 0.0f64);
+        for j in columns.clone() {
+            let (image_j, sj) = mirror[j];
+            let (image_rows, image_values) = column(image_j);
+            for (&i, &v) in column(j).0.iter().zip(column(j).1) {
+                let (image_i, si) = mirror[i];
+                let image = image_rows
+                    .binary_search(&image_i)
+                    .map_or(0.0, |p| image_values[p]);
+                largest = largest.max(v.abs());
+                error = error.max((v - si * sj * image).abs());
+            }
+        }
+        (largest, error)
+    });
+    let (largest, error) = parts
+        .into_iter()
+        .fold((0.0f64, 0.0f64), |(l, e), (pl, pe)| (l.max(pl), e.max(pe)));
+    error / largest
+}
+
+/// The mirror basis of `span` if it has a mirror that its `K` and `M`
+/// keep, else the identity.
+pub fn span_basis(span: &dyn SpanModel) -> MirrorBasis {
+    span.mirror()
+        .filter(|mirror| {
+            mirror.len() == span.dofs()
+                && symmetry_error(span.stiffness(), mirror) <= SYMMETRY_TOLERANCE
+                && symmetry_error(span.mass(), mirror) <= SYMMETRY_TOLERANCE
+        })
+        .and_then(|mirror| MirrorBasis::new(&mirror))
+        .unwrap_or_else(|| MirrorBasis::identity(span.dofs()))
+}
+
+/// The Cholesky factor of a symmetric positive definite `A` that a mirror
+/// keeps, one factor per diagonal block of `Q^T A Q`: `A^-1 = Q
+/// diag(A_e^-1, A_o^-1) Q^T`. On the paper's plate the two factors hold
+/// 1.03 M values against 1.94 M for one of `K`, and a solve with four
+/// right-hand sides costs a third of one with that factor.
+pub struct MirrorFactor {
+    basis: MirrorBasis,
+    blocks: Vec<SymmetricFactor>,
+}
+
+/// Fill-reducing ordering of each block (see `Ordering`).
+const ORDERING: Ordering = Ordering::Banded;
+
+impl MirrorFactor {
+    /// Factors `a` in `basis`, each block on its own thread (one block:
+    /// `a` itself).
+    pub fn new(a: &SparseColMat<usize, f64>, basis: MirrorBasis) -> Result<Self, String> {
+        let blocks = if basis.blocks().len() == 1 {
+            vec![SymmetricFactor::new(a, ORDERING)?]
+        } else {
+            let blocks: Vec<usize> = (0..basis.blocks().len()).collect();
+            parallel::map(&blocks, |&b| {
+                SymmetricFactor::new(&basis.diagonal_block(b, &[(1.0, a)]), ORDERING)
+            })
+            .into_iter()
+            .collect::<Result<_, _>>()?
+        };
+        Ok(Self { basis, blocks })
+    }
+
+    /// The factor of the blocks' factors, `blocks[b]` that of block `b` of
+    /// `basis` (factored with [`Self::ordering`]).
+    pub fn from_blocks(basis: MirrorBasis, blocks: Vec<SymmetricFactor>) -> Self {
+        assert_eq!(basis.blocks().len(), blocks.len(), "one factor per block");
+        Self { basis, blocks }
+    }
+
+    /// The ordering each block is factored with.
+    pub fn ordering() -> Ordering {
+        ORDERING
+    }
+
+    /// Stored values of the factors (about 8 bytes each).
+    pub fn len_values(&self) -> usize {
+        self.blocks.iter().map(SymmetricFactor::len_values).sum()
+    }
+
+    /// `(A^-1)[dofs, dofs]` (symmetric, exactly): the blocks' inverses on
+    /// the coordinates the DOFs touch ([`SymmetricFactor::inverse_block`],
+    /// each block on its own thread), taken back to the DOFs, `Q_d C Q_d^T`.
+    pub fn inverse_block(&self, dofs: &[usize]) -> Mat<f64> {
+        if self.blocks.len() == 1 {
+            return self.blocks[0].inverse_block(dofs);
+        }
+        let ranges = self.basis.blocks();
+        let block_of = |k: usize| {
+            ranges
+                .iter()
+                .position(|r| r.contains(&k))
+                .expect("every coordinate is in a block")
+        };
+        // The coordinates each block needs, and where each sits there.
+        let mut local: Vec<Vec<usize>> = vec![Vec::new(); ranges.len()];
+        let mut slot = std::collections::HashMap::new();
+        for &dof in dofs {
+            for (k, _) in self.basis.dof_terms(dof) {
+                slot.entry(k).or_insert_with(|| {
+                    let b = block_of(k);
+                    local[b].push(k - ranges[b].start);
+                    (b, local[b].len() - 1)
+                });
+            }
+        }
+        let blocks: Vec<usize> = (0..self.blocks.len()).collect();
+        let inverses = parallel::map(&blocks, |&b| self.blocks[b].inverse_block(&local[b]));
+        let terms: Vec<Vec<(usize, usize, f64)>> = dofs
+            .iter()
+            .map(|&dof| {
+                self.basis
+                    .dof_terms(dof)
+                    .map(|(k, q)| {
+                        let (b, at) = slot[&k];
+                        (b, at, q)
+                    })
+                    .collect()
+            })
+            .collect();
+        let n = dofs.len();
+        let mut out = Mat::<f64>::zeros(n, n);
+        for i in 0..n {
+            for j in 0..=i {
+                let mut value = 0.0;
+                for &(bi, ki, qi) in &terms[i] {
+                    for &(bj, kj, qj) in &terms[j] {
+                        if bi == bj {
+                            value += qi * qj * inverses[bi][(ki, kj)];
+                        }
+                    }
+                }
+                out[(i, j)] = value;
+                out[(j, i)] = value;
+            }
+        }
+        out
+    }
+}
+
+impl ColumnSolve for MirrorFactor {
+    /// `A^-1 b` per column: to coordinates, a solve per block, back.
+    fn solve_columns_in_place(&self, mut b: MatMut<'_, f64>) {
+        if self.blocks.len() == 1 {
+            return self.blocks[0].solve_columns_in_place(b);
+        }
+        let n = self.basis.dim();
+        let (mut x, mut t) = (vec![0.0; n], vec![0.0; n]);
+        let mut coordinates = Mat::<f64>::zeros(n, b.ncols());
+        for c in 0..b.ncols() {
+            x.iter_mut().enumerate().for_each(|(r, v)| *v = b[(r, c)]);
+            self.basis.to_coordinates(&x, &mut t);
+            coordinates
+                .col_mut(c)
+                .iter_mut()
+                .zip(&t)
+                .for_each(|(o, v)| *o = *v);
+        }
+        for (range, factor) in self.basis.blocks().iter().zip(&self.blocks) {
+            factor
+                .solve_columns_in_place(coordinates.as_mut().subrows_mut(range.start, range.len()));
+        }
+        for c in 0..b.ncols() {
+            t.iter_mut()
+                .zip(coordinates.col(c).iter())
+                .for_each(|(o, v)| *o = *v);
+            self.basis.to_dofs(&t, &mut x);
+            x.iter().enumerate().for_each(|(r, v)| b[(r, c)] = *v);
         }
     }
-    error / largest
 }
 
 #[cfg(test)]
@@ -286,7 +440,8 @@ mod tests {
             // (Q diag(A_e, A_o)^-1 Q^T) b = A^-1 b against a dense LU of A.
             let a =
                 crate::solver::linear::linear_combination(1.0, span.stiffness(), 1e5, span.mass());
-            let blocks = basis.diagonal_blocks(&[(1.0, span.stiffness()), (1e5, span.mass())]);
+            let terms = [(1.0, span.stiffness()), (1e5, span.mass())];
+            let blocks: Vec<_> = (0..2).map(|b| basis.diagonal_block(b, &terms)).collect();
             let b = x;
             basis.to_coordinates(&b, &mut t);
             for (range, block) in basis.blocks().iter().zip(&blocks) {
@@ -315,6 +470,58 @@ mod tests {
                 norm(&error),
                 norm(&full)
             );
+        }
+    }
+
+    /// `MirrorFactor` against a dense inverse of `K`: solves, and the block
+    /// of the inverse on two mirrored lines' DOFs, on a plate with a centre
+    /// row (self-mirrored DOFs) and one whose blocks are factored supernodally.
+    #[test]
+    fn the_mirror_factor_solves_and_inverts_on_a_band_like_a_dense_inverse() {
+        for (nodes_x, nodes_y) in [(9, 7), (33, 14)] {
+            let span = plate(nodes_x, nodes_y);
+            let n = span.dofs();
+            let basis = span_basis(&span);
+            assert_eq!(
+                basis.blocks().len(),
+                2,
+                "{nodes_x} x {nodes_y} has a mirror"
+            );
+            let factor = MirrorFactor::new(span.stiffness(), basis).unwrap();
+            let inverse = span
+                .stiffness()
+                .to_dense()
+                .partial_piv_lu()
+                .solve(Mat::<f64>::identity(n, n));
+            let scale = inverse.norm_max();
+
+            let b = Mat::<f64>::from_fn(n, 3, |i, c| ((0.3 + c as f64) * i as f64).sin());
+            let mut x = b.clone();
+            factor.solve_columns_in_place(x.as_mut());
+            let error = (&x - &inverse * &b).norm_max();
+            assert!(
+                error < 1e-9 * (&inverse * &b).norm_max(),
+                "solve: {error:e}"
+            );
+
+            let width = PlateParameters::paper().width;
+            let mut dofs: Vec<usize> = [0.3 * width, 0.7 * width]
+                .iter()
+                .flat_map(|&y| span.line_dofs(y))
+                .collect();
+            dofs.sort_unstable();
+            dofs.dedup();
+            let block = factor.inverse_block(&dofs);
+            for (i, &di) in dofs.iter().enumerate() {
+                for (j, &dj) in dofs.iter().enumerate() {
+                    assert_eq!(block[(i, j)], block[(j, i)], "exactly symmetric");
+                    let error = (block[(i, j)] - inverse[(di, dj)]).abs();
+                    assert!(error < 1e-9 * scale, "({di}, {dj}): {error:e} of {scale:e}");
+                }
+            }
+            // Two factors of about half the size and bandwidth each.
+            let whole = SymmetricFactor::new(span.stiffness(), ORDERING).unwrap();
+            assert!(factor.len_values() < whole.len_values() * 3 / 5);
         }
     }
 }

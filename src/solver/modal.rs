@@ -41,15 +41,16 @@ use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 
 use faer::Mat;
+use faer::sparse::SparseColMat;
 
 use super::SolveError;
 use super::deck::{Band, BoundContact, BoundRow, DeckResponse, flexibility_matrix};
-use super::eigen::{
-    DENSE_LIMIT, EigenError, Modes, lowest_modes_factored, modes_through_factored, stiffness_factor,
-};
-use super::linear::{SymmetricFactor, dot, symmetric_spmv_add};
+use super::eigen::{DENSE_LIMIT, EigenError, Modes, lowest_modes_factored, modes_through_factored};
+use super::linear::{ColumnSolve, SymmetricFactor, dot, symmetric_spmv_add};
+use super::mirror::{MirrorFactor, span_basis};
 use super::newmark::Newmark;
 use super::output::RayleighCoefficients;
+use super::parallel;
 use crate::model::bridge::{InterpolationRow, SpanModel};
 use rail_table::{Located, RailRows};
 
@@ -83,16 +84,94 @@ impl ModalDamping {
 
 impl ModeSelection {
     /// The lowest modes of `span` this selection needs, and at least
-    /// `min_count` (one eigensolve; [`Self::keep`] then picks), reusing
-    /// `factor`, the factor of the span's `K`, when given.
-    pub fn solve_factored(
+    /// `min_count` ([`Self::keep`] then picks), with the factor of the
+    /// span's `K` when `residual` or the sparse eigensolve (more than
+    /// [`DENSE_LIMIT`] DOFs) needs one, so that both share it.
+    ///
+    /// A span with a mirror (`mirror.rs`) is solved block by block, each
+    /// on its own thread: every mode is even or odd, so the lowest modes of
+    /// the span are the lowest of the two blocks' lowest, and a block's
+    /// factor and solves cost about a quarter of the whole span's.
+    pub fn solve(
         &self,
         span: &dyn SpanModel,
         min_count: usize,
-        factor: Option<&SymmetricFactor>,
-    ) -> Result<Modes, EigenError> {
-        let n = span.dofs();
+        residual: bool,
+    ) -> Result<(Modes, Option<MirrorFactor>), EigenError> {
         let (k, m) = (span.stiffness(), span.mass());
+        if !residual && span.dofs() <= DENSE_LIMIT {
+            return Ok((self.solve_matrices(k, m, min_count, None)?, None));
+        }
+        // Lanczos on the factor where the whole span is too large for the
+        // dense path, even in blocks that are not.
+        let sparse = span.dofs() > DENSE_LIMIT;
+        let basis = span_basis(span);
+        let not_positive = |_| EigenError::NotPositiveDefinite("stiffness");
+        if basis.blocks().len() == 1 {
+            let factor = MirrorFactor::new(k, basis).map_err(not_positive)?;
+            let modes = self.solve_matrices(k, m, min_count, sparse.then_some(&factor))?;
+            return Ok((modes, Some(factor)));
+        }
+        let blocks: Vec<usize> = (0..basis.blocks().len()).collect();
+        let solved = parallel::map(&blocks, |&b| {
+            let (kb, mb) = (
+                basis.diagonal_block(b, &[(1.0, k)]),
+                basis.diagonal_block(b, &[(1.0, m)]),
+            );
+            let factor =
+                SymmetricFactor::new(&kb, MirrorFactor::ordering()).map_err(not_positive)?;
+            let modes = self.solve_matrices(&kb, &mb, min_count, sparse.then_some(&factor))?;
+            Ok((modes, factor))
+        })
+        .into_iter()
+        .collect::<Result<Vec<(Modes, SymmetricFactor)>, EigenError>>()?;
+        // Both blocks' modes by increasing frequency, as DOF vectors Q t.
+        let mut order: Vec<(f64, usize, usize)> = solved
+            .iter()
+            .enumerate()
+            .flat_map(|(b, (modes, _))| {
+                modes
+                    .omegas
+                    .iter()
+                    .enumerate()
+                    .map(move |(i, &w)| (w, b, i))
+            })
+            .collect();
+        order.sort_by(|x, y| x.0.total_cmp(&y.0));
+        let n = span.dofs();
+        let mut shapes = Mat::<f64>::zeros(n, order.len());
+        let (mut t, mut x) = (vec![0.0; n], vec![0.0; n]);
+        for (c, &(_, b, i)) in order.iter().enumerate() {
+            let range = basis.blocks()[b].clone();
+            t.fill(0.0);
+            for (r, v) in t[range].iter_mut().enumerate() {
+                *v = solved[b].0.shapes[(r, i)];
+            }
+            basis.to_dofs(&t, &mut x);
+            for (r, v) in x.iter().enumerate() {
+                shapes[(r, c)] = *v;
+            }
+        }
+        let omegas = order.iter().map(|&(w, _, _)| w).collect();
+        let factors = solved.into_iter().map(|(_, factor)| factor).collect();
+        Ok((
+            Modes { omegas, shapes },
+            Some(MirrorFactor::from_blocks(basis, factors)),
+        ))
+    }
+
+    /// The modes of `K phi = omega^2 M phi` this selection needs and at
+    /// least `min_count` (both at most the DOFs): by Lanczos on `factor` of
+    /// `K` if given, else densely (or by Lanczos past [`DENSE_LIMIT`]).
+    fn solve_matrices(
+        &self,
+        k: &SparseColMat<usize, f64>,
+        m: &SparseColMat<usize, f64>,
+        min_count: usize,
+        factor: Option<&dyn ColumnSolve>,
+    ) -> Result<Modes, EigenError> {
+        let n = k.nrows();
+        let min_count = min_count.min(n);
         match *self {
             ModeSelection::Count(count) => {
                 lowest_modes_factored(k, m, factor, count.clamp(1, n).max(min_count))
@@ -134,7 +213,7 @@ pub struct ModalBasis {
     /// residual correction.
     residual: Option<Vec<f64>>,
     /// `K`'s factor, for the residual at probes off the rail lines.
-    stiffness: Option<SymmetricFactor>,
+    stiffness: Option<MirrorFactor>,
     /// `r_p` of the probes seen so far, by their deflection row (the same
     /// probes come back run after run); at most [`PROBE_CACHE_ENTRIES`].
     probe_residuals: Mutex<HashMap<ProbeKey, Arc<Vec<f64>>>>,
@@ -161,20 +240,24 @@ impl ModalBasis {
         selection: ModeSelection,
         residual: bool,
     ) -> Result<Self, SolveError> {
-        let factor = stiffness_factor_for(span, residual)?;
-        let modes = selection.keep(&selection.solve_factored(span, 1, factor.as_ref())?);
-        Self::with_factor(span, rail_y, modes, factor.filter(|_| residual))
+        let (all, factor) = selection.solve(span, 1, residual)?;
+        Self::with_factor(
+            span,
+            rail_y,
+            selection.keep(&all),
+            factor.filter(|_| residual),
+        )
     }
 
     /// The basis of `modes` (the lowest of the span, increasing) and the
     /// residual flexibility of the rest on the rail lines from `stiffness`,
     /// the factor of the span's `K` (the one the eigensolve used); `None`
-    /// leaves the residual out. `K^-1` on the band is [`SymmetricFactor::inverse_block`].
+    /// leaves the residual out. `K^-1` on the band is [`MirrorFactor::inverse_block`].
     pub fn with_factor(
         span: &dyn SpanModel,
         rail_y: [f64; 2],
         modes: Modes,
-        stiffness: Option<SymmetricFactor>,
+        stiffness: Option<MirrorFactor>,
     ) -> Result<Self, SolveError> {
         let band = Band::new(span, rail_y);
         let nm = modes.omegas.len();
@@ -334,20 +417,6 @@ impl ModalBasis {
                 *o += v * p;
             }
         }
-    }
-}
-
-/// The factor of the span's `K` when its modes or residual need one: the
-/// sparse eigensolve path (more than [`DENSE_LIMIT`] DOFs) or the residual,
-/// so that both share one factorisation.
-pub fn stiffness_factor_for(
-    span: &dyn SpanModel,
-    residual: bool,
-) -> Result<Option<SymmetricFactor>, EigenError> {
-    if residual || span.dofs() > DENSE_LIMIT {
-        stiffness_factor(span.stiffness()).map(Some)
-    } else {
-        Ok(None)
     }
 }
 

@@ -12,8 +12,7 @@ use serde::Serialize;
 use super::SolveError;
 use super::damping::rayleigh_coefficients;
 use super::direct::DirectOperators;
-use super::eigen::lowest_circular_frequencies;
-use super::modal::{ModalBasis, ModeSelection, stiffness_factor_for};
+use super::modal::{ModalBasis, ModeSelection};
 use super::moving_load::RailTables;
 use super::newmark::Newmark;
 use super::output::Probe;
@@ -119,15 +118,14 @@ impl PreparedBridge {
         let count = REPORTED_FREQUENCIES.min(span.dofs()).max(2);
         let a = &spec.analysis;
         let (omegas, modes) = match a.solver {
-            SolverKind::Direct => (
-                lowest_circular_frequencies(span.stiffness(), span.mass(), count)?,
-                None,
-            ),
+            SolverKind::Direct => {
+                // The lowest of the modes solved (block by block for a mirrored span).
+                let (all, _) = ModeSelection::Count(count).solve(span.as_ref(), count, false)?;
+                (all.omegas[..count].to_vec(), None)
+            }
             SolverKind::Modal => {
                 // One factor of K for the eigensolve and the residual.
-                let factor = stiffness_factor_for(span.as_ref(), residual)?;
-                let selection = mode_selection(spec);
-                let all = selection.solve_factored(span.as_ref(), count, factor.as_ref())?;
+                let (all, factor) = mode_selection(spec).solve(span.as_ref(), count, residual)?;
                 let factor = factor.filter(|_| residual);
                 (all.omegas[..count].to_vec(), Some((all, factor)))
             }

@@ -807,3 +807,84 @@ fn the_residual_between_contacts_is_that_of_exact_rows() {
         "N R c^T: {worst:?} of {scale:?}"
     );
 }
+
+/// The eigensolve of a mirrored span, block by block, against the whole
+/// span's Lanczos on its own factor (`eigen::modes_through`): the same
+/// modes up to 90 Hz on the paper's plate (each block over 800 DOFs, so
+/// sparse too), and on a 9 x 7 plate (dense blocks, a self-mirrored
+/// centre row) every one of its lowest 20, by count.
+#[test]
+fn a_mirrored_span_has_the_modes_of_the_whole_span() {
+    use tbis::model::plate::{PlateParameters, PlateSpan};
+    use tbis::solver::eigen::{dense_modes, modes_through};
+    let check = |span: &PlateSpan, selection: ModeSelection, whole: tbis::solver::eigen::Modes| {
+        let (modes, factor) = selection.solve(span, 6, true).unwrap();
+        assert!(factor.is_some());
+        let modes = selection.keep(&modes);
+        let whole = selection.keep(&whole);
+        assert_eq!(modes.omegas.len(), whole.omegas.len());
+        let (k, m) = (span.stiffness(), span.mass());
+        for (i, (&w, &w_whole)) in modes.omegas.iter().zip(&whole.omegas).enumerate() {
+            assert!(
+                (w - w_whole).abs() < 1e-9 * w_whole,
+                "mode {i}: {w} against {w_whole}"
+            );
+            // K phi = w^2 M phi, phi^T M phi = 1 and, the frequencies being
+            // distinct, the same shape up to sign: |phi^T M phi_whole| = 1.
+            let phi: Vec<f64> = (0..span.dofs()).map(|r| modes.shapes[(r, i)]).collect();
+            let other: Vec<f64> = (0..span.dofs()).map(|r| whole.shapes[(r, i)]).collect();
+            let (kphi, mphi) = (apply(k, &phi), apply(m, &phi));
+            // The backward error (`eigen.rs`): a plain ratio to |K phi| is
+            // ~1e-7 for accurate modes of this ill-conditioned K.
+            let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+            let r: Vec<f64> = kphi.iter().zip(&mphi).map(|(a, b)| a - w * w * b).collect();
+            let backward =
+                dot(&r, &r).sqrt() / ((norm_1(k) + w * w * norm_1(m)) * dot(&phi, &phi).sqrt());
+            assert!(backward < 1e-10, "mode {i}: backward error {backward:e}");
+            assert!((dot(&phi, &mphi) - 1.0).abs() < 1e-10);
+            assert!(
+                (dot(&other, &mphi).abs() - 1.0).abs() < 1e-7,
+                "mode {i} shape"
+            );
+        }
+    };
+    let paper = PlateSpan::new(PlateParameters::paper()).unwrap();
+    let limit = ModeSelection::MaxFrequency(90.0);
+    let whole = modes_through(
+        paper.stiffness(),
+        paper.mass(),
+        6,
+        2.0 * std::f64::consts::PI * 90.0,
+    );
+    check(&paper, limit, whole.unwrap());
+
+    let small = PlateSpan::new(PlateParameters {
+        nodes_x: 9,
+        nodes_y: 7,
+        ..PlateParameters::paper()
+    })
+    .unwrap();
+    let whole = dense_modes(&small.stiffness().to_dense(), &small.mass().to_dense(), 20);
+    check(&small, ModeSelection::Count(20), whole.unwrap());
+}
+
+/// Largest absolute column sum.
+fn norm_1(a: &faer::sparse::SparseColMat<usize, f64>) -> f64 {
+    let a = a.as_ref();
+    (0..a.ncols())
+        .map(|j| a.val()[a.col_range(j)].iter().map(|v| v.abs()).sum::<f64>())
+        .fold(0.0, f64::max)
+}
+
+/// `A x` of a sparse matrix in full storage.
+fn apply(a: &faer::sparse::SparseColMat<usize, f64>, x: &[f64]) -> Vec<f64> {
+    let mut out = vec![0.0; a.nrows()];
+    let a = a.as_ref();
+    for (j, &xj) in x.iter().enumerate() {
+        let range = a.col_range(j);
+        for (&i, &v) in a.row_idx()[range.clone()].iter().zip(&a.val()[range]) {
+            out[i] += v * xj;
+        }
+    }
+    out
+}

@@ -21,6 +21,7 @@ use crate::model::bridge::{InterpolationRow, SpanModel};
 use crate::solver::SolveError;
 use crate::solver::deck::Band;
 use crate::solver::linear::dot;
+use crate::solver::parallel;
 
 /// Largest accepted difference between a tabulated and an exact row entry,
 /// relative to the largest row entry on the line.
@@ -496,7 +497,8 @@ pub struct RailRows {
 }
 
 impl RailRows {
-    /// [`RailLine::new`] of each rail line.
+    /// [`RailLine::new`] of each rail line, side by side on their own
+    /// threads (a line of the paper's plate takes ~50 ms).
     pub fn new(
         span: &dyn SpanModel,
         rail_y: [f64; 2],
@@ -505,12 +507,17 @@ impl RailRows {
         modes: usize,
         residual: Option<&[f64]>,
     ) -> Result<Self, SolveError> {
-        let mut lines: Vec<RailLine> = Vec::new();
+        let mut ys: Vec<f64> = Vec::new();
         for y in rail_y {
-            if !lines.iter().any(|l| l.y == y) {
-                lines.push(RailLine::new(span, y, band, phi_band, modes, residual)?);
+            if !ys.contains(&y) {
+                ys.push(y);
             }
         }
+        let lines = parallel::map(&ys, |&y| {
+            RailLine::new(span, y, band, phi_band, modes, residual)
+        })
+        .into_iter()
+        .collect::<Result<Vec<RailLine>, SolveError>>()?;
         Ok(Self { lines })
     }
 
