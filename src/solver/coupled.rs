@@ -23,6 +23,7 @@ use nalgebra::{DMatrix, DVector};
 use super::deck::{BoundContact, BoundRow, DeckResponse};
 use super::direct::{DirectDeck, DirectOperators};
 use super::linear::dot;
+use super::mirror::span_basis;
 use super::newmark::Newmark;
 use super::output::{Probe, RayleighCoefficients};
 use super::record::{Recorder, Sample, contact_labels};
@@ -685,6 +686,7 @@ pub fn integrate(
 ) -> Result<Response, SolveError> {
     let ops = DirectOperators::new(
         problem.span,
+        span_basis(problem.span),
         problem.rail_y,
         problem.newmark,
         problem.rayleigh,

@@ -8,7 +8,7 @@
 use super::SolveError;
 use super::deck::{Band, BoundContact, BoundRow, DeckResponse, dot_row};
 use super::linear::{Ordering, ProfileFactor, SymmetricLower};
-use super::mirror::{MirrorBasis, span_basis};
+use super::mirror::MirrorBasis;
 use super::newmark::Newmark;
 use super::output::RayleighCoefficients;
 use crate::model::bridge::SpanModel;
@@ -73,16 +73,17 @@ pub struct DirectOperators {
 }
 
 impl DirectOperators {
-    /// Factors `A_b = c1 K + c2 M` with `C = a M + b K` and computes `Z`.
+    /// Factors `A_b = c1 K + c2 M` with `C = a M + b K` and computes `Z`,
+    /// in `basis`, the span's mirror basis (`mirror::span_basis`).
     pub fn new(
         span: &dyn SpanModel,
+        basis: MirrorBasis,
         rail_y: [f64; 2],
         newmark: Newmark,
         rayleigh: RayleighCoefficients,
     ) -> Result<Self, SolveError> {
         let RayleighCoefficients { a: alpha, b: beta } = rayleigh;
         let (c1, c2) = (1.0 + newmark.a1 * beta, newmark.a0 + newmark.a1 * alpha);
-        let basis = span_basis(span);
         let band = Band::new(span, rail_y);
         // The coordinates the rail-line DOFs touch, by block.
         let mut columns: Vec<Option<Column>> = vec![None; span.dofs()];
@@ -463,6 +464,7 @@ mod tests {
     use super::*;
     use crate::model::bridge::{BridgeError, InterpolationRow};
     use crate::model::plate::{PlateParameters, PlateSpan};
+    use crate::solver::mirror::span_basis;
     use faer::linalg::solvers::Solve;
 
     /// A span that hides its mirror: the solver keeps the identity basis.
@@ -522,8 +524,9 @@ mod tests {
         let nm = Newmark::average_acceleration(2e-3);
         let rayleigh = RayleighCoefficients { a: 0.3, b: 2e-5 };
         let rails = [2.5, 4.0];
-        let split = DirectOperators::new(&plate, rails, nm, rayleigh).unwrap();
-        let full = DirectOperators::new(&full_span, rails, nm, rayleigh).unwrap();
+        let split = DirectOperators::new(&plate, span_basis(&plate), rails, nm, rayleigh).unwrap();
+        let full =
+            DirectOperators::new(&full_span, span_basis(&full_span), rails, nm, rayleigh).unwrap();
         assert!(split.is_split() && !full.is_split());
         assert!(2 * split.factor().len_values() < 3 * full.factor().len_values() / 2);
 

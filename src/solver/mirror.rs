@@ -274,25 +274,31 @@ impl MirrorFactor {
             vec![SymmetricFactor::new(a, ORDERING)?]
         } else {
             let blocks: Vec<usize> = (0..basis.blocks().len()).collect();
-            parallel::map(&blocks, |&b| {
-                SymmetricFactor::new(&basis.diagonal_block(b, &[(1.0, a)]), ORDERING)
-            })
-            .into_iter()
-            .collect::<Result<_, _>>()?
+            parallel::map(&blocks, |&b| Self::factored_block(&basis, b, a))
+                .into_iter()
+                .map(|block| block.map(|(_, factor)| factor))
+                .collect::<Result<_, _>>()?
         };
         Ok(Self { basis, blocks })
     }
 
+    /// Block `b` of `Q^T A Q` in `basis` and its factor, as [`Self::new`]
+    /// factors it.
+    pub fn factored_block(
+        basis: &MirrorBasis,
+        b: usize,
+        a: &SparseColMat<usize, f64>,
+    ) -> Result<(SparseColMat<usize, f64>, SymmetricFactor), String> {
+        let block = basis.diagonal_block(b, &[(1.0, a)]);
+        let factor = SymmetricFactor::new(&block, ORDERING)?;
+        Ok((block, factor))
+    }
+
     /// The factor of the blocks' factors, `blocks[b]` that of block `b` of
-    /// `basis` (factored with [`Self::ordering`]).
+    /// `basis` (from [`Self::factored_block`]).
     pub fn from_blocks(basis: MirrorBasis, blocks: Vec<SymmetricFactor>) -> Self {
         assert_eq!(basis.blocks().len(), blocks.len(), "one factor per block");
         Self { basis, blocks }
-    }
-
-    /// The ordering each block is factored with.
-    pub fn ordering() -> Ordering {
-        ORDERING
     }
 
     /// Stored values of the factors (about 8 bytes each).

@@ -47,7 +47,7 @@ use super::SolveError;
 use super::deck::{Band, BoundContact, BoundRow, DeckResponse, flexibility_matrix};
 use super::eigen::{DENSE_LIMIT, EigenError, Modes, lowest_modes_factored, modes_through_factored};
 use super::linear::{ColumnSolve, SymmetricFactor, dot, symmetric_spmv_add};
-use super::mirror::{MirrorFactor, span_basis};
+use super::mirror::{MirrorBasis, MirrorFactor, span_basis};
 use super::newmark::Newmark;
 use super::output::RayleighCoefficients;
 use super::parallel;
@@ -88,13 +88,15 @@ impl ModeSelection {
     /// span's `K` when `residual` or the sparse eigensolve (more than
     /// [`DENSE_LIMIT`] DOFs) needs one, so that both share it.
     ///
-    /// A span with a mirror (`mirror.rs`) is solved block by block, each
-    /// on its own thread: every mode is even or odd, so the lowest modes of
-    /// the span are the lowest of the two blocks' lowest, and a block's
-    /// factor and solves cost about a quarter of the whole span's.
+    /// `basis` is the span's mirror basis ([`span_basis`]). A span with a
+    /// mirror (`mirror.rs`) is solved block by block, each on its own
+    /// thread: every mode is even or odd, so the lowest modes of the span
+    /// are the lowest of the two blocks' lowest, and a block's factor and
+    /// solves cost about a quarter of the whole span's.
     pub fn solve(
         &self,
         span: &dyn SpanModel,
+        basis: &MirrorBasis,
         min_count: usize,
         residual: bool,
     ) -> Result<(Modes, Option<MirrorFactor>), EigenError> {
@@ -105,21 +107,16 @@ impl ModeSelection {
         // Lanczos on the factor where the whole span is too large for the
         // dense path, even in blocks that are not.
         let sparse = span.dofs() > DENSE_LIMIT;
-        let basis = span_basis(span);
         let not_positive = |_| EigenError::NotPositiveDefinite("stiffness");
         if basis.blocks().len() == 1 {
-            let factor = MirrorFactor::new(k, basis).map_err(not_positive)?;
+            let factor = MirrorFactor::new(k, basis.clone()).map_err(not_positive)?;
             let modes = self.solve_matrices(k, m, min_count, sparse.then_some(&factor))?;
             return Ok((modes, Some(factor)));
         }
         let blocks: Vec<usize> = (0..basis.blocks().len()).collect();
         let solved = parallel::map(&blocks, |&b| {
-            let (kb, mb) = (
-                basis.diagonal_block(b, &[(1.0, k)]),
-                basis.diagonal_block(b, &[(1.0, m)]),
-            );
-            let factor =
-                SymmetricFactor::new(&kb, MirrorFactor::ordering()).map_err(not_positive)?;
+            let (kb, factor) = MirrorFactor::factored_block(basis, b, k).map_err(not_positive)?;
+            let mb = basis.diagonal_block(b, &[(1.0, m)]);
             let modes = self.solve_matrices(&kb, &mb, min_count, sparse.then_some(&factor))?;
             Ok((modes, factor))
         })
@@ -156,7 +153,7 @@ impl ModeSelection {
         let factors = solved.into_iter().map(|(_, factor)| factor).collect();
         Ok((
             Modes { omegas, shapes },
-            Some(MirrorFactor::from_blocks(basis, factors)),
+            Some(MirrorFactor::from_blocks(basis.clone(), factors)),
         ))
     }
 
@@ -240,7 +237,7 @@ impl ModalBasis {
         selection: ModeSelection,
         residual: bool,
     ) -> Result<Self, SolveError> {
-        let (all, factor) = selection.solve(span, 1, residual)?;
+        let (all, factor) = selection.solve(span, &span_basis(span), 1, residual)?;
         Self::with_factor(
             span,
             rail_y,

@@ -12,6 +12,7 @@ use serde::Serialize;
 use super::SolveError;
 use super::damping::rayleigh_coefficients;
 use super::direct::DirectOperators;
+use super::mirror::span_basis;
 use super::modal::{ModalBasis, ModeSelection};
 use super::moving_load::RailTables;
 use super::newmark::Newmark;
@@ -117,15 +118,19 @@ impl PreparedBridge {
         let started = Instant::now();
         let count = REPORTED_FREQUENCIES.min(span.dofs()).max(2);
         let a = &spec.analysis;
+        // Found once: the eigensolve and the direct operators both split by it.
+        let basis = span_basis(span.as_ref());
         let (omegas, modes) = match a.solver {
             SolverKind::Direct => {
                 // The lowest of the modes solved (block by block for a mirrored span).
-                let (all, _) = ModeSelection::Count(count).solve(span.as_ref(), count, false)?;
+                let selection = ModeSelection::Count(count);
+                let (all, _) = selection.solve(span.as_ref(), &basis, count, false)?;
                 (all.omegas[..count].to_vec(), None)
             }
             SolverKind::Modal => {
                 // One factor of K for the eigensolve and the residual.
-                let (all, factor) = mode_selection(spec).solve(span.as_ref(), count, residual)?;
+                let (all, factor) =
+                    mode_selection(spec).solve(span.as_ref(), &basis, count, residual)?;
                 let factor = factor.filter(|_| residual);
                 (all.omegas[..count].to_vec(), Some((all, factor)))
             }
@@ -137,6 +142,7 @@ impl PreparedBridge {
         let operators = match modes {
             None => Operators::Direct(DirectOperators::new(
                 span.as_ref(),
+                basis,
                 spec.track.rail_y,
                 Newmark::new(a.newmark_beta, a.newmark_gamma, spec.dt()),
                 rayleigh,

@@ -817,8 +817,9 @@ fn the_residual_between_contacts_is_that_of_exact_rows() {
 fn a_mirrored_span_has_the_modes_of_the_whole_span() {
     use tbis::model::plate::{PlateParameters, PlateSpan};
     use tbis::solver::eigen::{dense_modes, modes_through};
+    use tbis::solver::mirror::span_basis;
     let check = |span: &PlateSpan, selection: ModeSelection, whole: tbis::solver::eigen::Modes| {
-        let (modes, factor) = selection.solve(span, 6, true).unwrap();
+        let (modes, factor) = selection.solve(span, &span_basis(span), 6, true).unwrap();
         assert!(factor.is_some());
         let modes = selection.keep(&modes);
         let whole = selection.keep(&whole);
