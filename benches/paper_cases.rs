@@ -322,8 +322,11 @@ fn run(spec: &Spec) {
 }
 
 /// Issue 9's rows, each as a ratio to `B`, the direct paper beam case, in
-/// one process, `B` measured between the rows. The modal plate rows run
-/// first so that the peak resident memory printed after them is theirs
+/// one process. Every run of a row sits between two runs of `B` and is
+/// divided by their mean, and a row's ratio is the median of those: the
+/// machine's speed drifts by tens of per cent within minutes, and a ratio to
+/// the `B` of the same minute does not see that drift. The modal plate rows
+/// run first so that the peak resident memory printed after them is theirs
 /// (`B`'s runs before them hold far less).
 fn ratios() {
     let parse = |s: &str| Spec::parse(s.as_bytes()).expect("benchmark specs are valid");
@@ -331,25 +334,20 @@ fn ratios() {
     let plate_direct = parse(r#"{"bridge":{"model":"plate"}}"#);
     let beam_modal = parse(r#"{"bridge":{"model":"beam"},"analysis":{"solver":"modal"}}"#);
 
-    // B runs three times before every row, and the ratios are to the median
-    // of all of them: the machine's speed drifts by tens of per cent within
-    // minutes.
-    let mut b_times = paper_beam_times(3);
-    let built = median(3, || run(&plate_modal));
-    b_times.extend(paper_beam_times(3));
+    let mut b_times = Vec::new();
+    let built = paired(5, &mut b_times, || run(&plate_modal));
     let prepared = PreparedBridge::prepare(&plate_modal).expect("prepares");
-    let reused = median(3, || {
+    let reused = paired(5, &mut b_times, || {
         simulate_on(&prepared, BridgeOrigin::Reused, &plate_modal, &mut |_| {
             Control::Continue
         })
         .expect("runs");
     });
     let modal_rss = peak_rss_mib();
-    b_times.extend(paper_beam_times(3));
-    let beam = median(11, || run(&beam_modal));
-    b_times.extend(paper_beam_times(3));
+    let beam = paired(11, &mut b_times, || run(&beam_modal));
     // One run of a design-check sweep on the paper's beam: HSLM-A1 at
-    // 300 km/h, modal, on the prepared bridge (and tables) the sweep reuses.
+    // 300 km/h, modal, on the prepared bridge (and tables) the sweep reuses;
+    // each timed sample is `SWEEP_RUNS` runs.
     let sweep = parse(
         r#"{"bridge":{"model":"beam"},"analysis":{"solver":"modal"},
             "irregularity":{"kind":"none"},
@@ -360,13 +358,20 @@ fn ratios() {
         tbis::sweep::run(&sweep, 0, &bridges, &mut |_| Control::Continue).expect("runs");
     };
     sweep_run();
-    let per_sweep_run = median(21, sweep_run);
-    b_times.extend(paper_beam_times(3));
-    let mut integration = 0.0;
-    let direct = median(1, || {
-        let out = simulate(&plate_direct, &mut |_| Control::Continue).expect("runs");
-        integration = out.results.timing.integration_s;
+    const SWEEP_RUNS: usize = 20;
+    let sweep_runs = paired(11, &mut b_times, || {
+        (0..SWEEP_RUNS).for_each(|_| sweep_run())
     });
+    let per_sweep_run = Row {
+        wall: sweep_runs.wall / SWEEP_RUNS as f64,
+        ratio: sweep_runs.ratio / SWEEP_RUNS as f64,
+    };
+    let mut integration = Vec::new();
+    let direct = paired(3, &mut b_times, || {
+        let out = simulate(&plate_direct, &mut |_| Control::Continue).expect("runs");
+        integration.push(out.results.timing.integration_s);
+    });
+    let integration = median_of(integration);
     // The floor of a direct step: one triangular solve pair of the same factor.
     let bridge = PreparedBridge::prepare(&plate_direct).expect("prepares");
     let Operators::Direct(ops) = bridge.operators() else {
@@ -385,7 +390,6 @@ fn ratios() {
     let moving_steps =
         grid.steps - (plate_direct.analysis.lead_in / (grid.speed * grid.dt)).floor() as usize;
 
-    b_times.extend(paper_beam_times(3));
     let (b_min, b_max) = b_times
         .iter()
         .fold((f64::INFINITY, 0.0f64), |(lo, hi), &t| {
@@ -394,12 +398,12 @@ fn ratios() {
     let runs = b_times.len();
     let b = median_of(b_times);
     println!(
-        "B = direct beam paper case = {b:.3} s (median of {runs} runs between the rows, \
-         {b_min:.3} to {b_max:.3})\n"
+        "B = direct beam paper case = {b:.3} s (median of {runs} runs, {b_min:.3} to {b_max:.3}); \
+         a row's ratio is the median over its runs of (run / mean of the B runs either side)\n"
     );
-    println!("| row | wall (s) | ratio to B | target |");
+    println!("| row | wall (s, median) | ratio to B | target |");
     println!("|---|---|---|---|");
-    for (row, t, target) in [
+    for (row, r, target) in [
         ("plate modal, deck built", built, "<= 5 B"),
         ("plate modal, deck reused", reused, "<= 1 B"),
         ("beam modal", beam, "<= 0.3 B"),
@@ -410,11 +414,11 @@ fn ratios() {
             "<= 0.005 B",
         ),
     ] {
-        println!("| {row} | {t:.4} | {:.3} B | {target} |", t / b);
+        println!("| {row} | {:.4} | {:.3} B | {target} |", r.wall, r.ratio);
     }
     println!(
-        "\nplate direct: integration {integration:.3} s over {moving_steps} moving steps; one \
-         solve pair {:.3} ms; integration / (steps x solve) = {:.2}",
+        "\nplate direct: integration {integration:.3} s (median) over {moving_steps} moving \
+         steps; one solve pair {:.3} ms; integration / (steps x solve) = {:.2}",
         solve * 1e3,
         integration / (moving_steps as f64 * solve)
     );
@@ -423,6 +427,37 @@ fn ratios() {
         modal_rss.map_or("-".into(), |m| format!("{m:.0}"))
     );
     vector_state_cost(&plate_direct);
+}
+
+/// A row's median wall time and its median ratio to `B`.
+#[derive(Clone, Copy)]
+struct Row {
+    wall: f64,
+    ratio: f64,
+}
+
+/// `repeats` runs of `f`, each between two runs of `B` (a row's first `B`
+/// is the last of the row before it) and divided by their mean; every `B`
+/// is added to `b_times`.
+fn paired(repeats: usize, b_times: &mut Vec<f64>, mut f: impl FnMut()) -> Row {
+    if b_times.is_empty() {
+        b_times.extend(paper_beam_times(1));
+    }
+    let (mut walls, mut ratios) = (Vec::new(), Vec::new());
+    for _ in 0..repeats {
+        let before = *b_times.last().expect("a B run");
+        let started = Instant::now();
+        f();
+        let wall = started.elapsed().as_secs_f64();
+        let after = paper_beam_times(1)[0];
+        b_times.push(after);
+        walls.push(wall);
+        ratios.push(wall / (0.5 * (before + after)));
+    }
+    Row {
+        wall: median_of(walls),
+        ratio: median_of(ratios),
+    }
 }
 
 /// One RPIM deflection row of the paper plate after a 64 x 64 faer
