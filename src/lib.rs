@@ -13,6 +13,7 @@ pub mod config;
 pub mod design;
 pub mod jobs;
 pub mod model;
+pub mod parallel;
 pub mod plots;
 pub mod reference;
 pub mod solver;

@@ -17,7 +17,7 @@ use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use faer::{Mat, MatMut};
 
 use super::linear::{ColumnSolve, Ordering, SymmetricFactor};
-use super::parallel;
+use crate::parallel;
 use crate::model::bridge::{InterpolationRow, SpanModel};
 
 /// `P A P^T = A` must hold to this, relative to `max |A|` (rounding of the

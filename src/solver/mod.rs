@@ -12,7 +12,6 @@ pub mod modal;
 pub mod moving_load;
 pub mod newmark;
 pub mod output;
-pub mod parallel;
 pub mod prepared;
 pub mod record;
 pub mod simulation;

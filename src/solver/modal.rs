@@ -50,7 +50,7 @@ use super::linear::{ColumnSolve, SymmetricFactor, dot, symmetric_spmv_add};
 use super::mirror::{MirrorBasis, MirrorFactor, span_basis};
 use super::newmark::Newmark;
 use super::output::RayleighCoefficients;
-use super::parallel;
+use crate::parallel;
 use crate::model::bridge::{InterpolationRow, SpanModel};
 use rail_table::{Located, RailRows};
 

@@ -18,6 +18,7 @@ use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use super::grid::{NodeGrid, SupportWindow};
 use super::quadrature::gauss_legendre;
 use super::rpim::{MomentFactor, MomentFailure, Multiquadric, ShapeFunctions};
+use crate::parallel;
 
 /// One nodal field of the FSDT displacement (paper Eq. 33).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -247,6 +248,8 @@ struct CellIntegral {
     pairs: Vec<(isize, usize)>,
     stiffness: Vec<[f64; P * P]>,
     mass: Vec<f64>,
+    /// The smallest and largest row node of the pairs, relative as in `pairs`.
+    rows: (isize, isize),
 }
 
 /// `w (B_b,I^T D_b B_b,J + B_s,I^T D_s B_s,J)` for the fields
@@ -369,14 +372,16 @@ impl CellIntegral {
             pairs: Vec::new(),
             stiffness: Vec::new(),
             mass: Vec::new(),
+            rows: (isize::MAX, isize::MIN),
         };
         for index in (0..n * n).filter(|&index| coupled[index]) {
             let (li, lj) = (index / n, index % n);
             let ((ix, iy), (jx, jy)) = (relative(li), relative(lj));
             let ox = (jx - ix + reach as isize) as usize;
             let oy = (jy - iy + reach as isize) as usize;
-            out.pairs
-                .push((ix * grid.nodes_y as isize + iy, ox * store_span + oy));
+            let row = ix * grid.nodes_y as isize + iy;
+            out.rows = (out.rows.0.min(row), out.rows.1.max(row));
+            out.pairs.push((row, ox * store_span + oy));
             out.stiffness.push(stiffness[index]);
             out.mass.push(mass[index]);
         }
@@ -511,35 +516,68 @@ pub fn assemble(
         let w = grid.support(0.0, (c as f64 + a) * grid.dy, chi);
         (w.iy0, w.iy1)
     });
+    let cells: Vec<(usize, usize)> = (0..grid.nodes_x - 1)
+        .flat_map(|cx| (0..grid.nodes_y - 1).map(move |cy| (cx, cy)))
+        .collect();
+    let class = |(cx, cy): (usize, usize)| class_x[cx] * count_y + class_y[cy];
     let mut integrals: Vec<Option<CellIntegral>> = (0..count_x * count_y).map(|_| None).collect();
-    for cx in 0..grid.nodes_x - 1 {
-        for cy in 0..grid.nodes_y - 1 {
-            let slot = &mut integrals[class_x[cx] * count_y + class_y[cy]];
-            if slot.is_none() {
-                let points = cell_points(disc, cx, cy, &full_rule, shear_rule.as_ref());
-                *slot = Some(CellIntegral::new(
-                    &mut shapes,
-                    section,
-                    span,
-                    (cx, cy),
-                    &points,
-                )?);
-            }
-            let cell = slot.as_ref().expect("integrated above");
+    for &(cx, cy) in &cells {
+        let slot = &mut integrals[class((cx, cy))];
+        if slot.is_none() {
+            let points = cell_points(disc, cx, cy, &full_rule, shear_rule.as_ref());
+            *slot = Some(CellIntegral::new(
+                &mut shapes,
+                section,
+                span,
+                (cx, cy),
+                &points,
+            )?);
+        }
+    }
+    // Every cell adds its class's integral in, on two threads: one adds the
+    // pairs whose row node is in the first half of the nodes, the other the
+    // rest, so that they write to disjoint halves of the stores.
+    let half = (grid.nodes_x / 2) * grid.nodes_y;
+    let (mut k_values, mut m_values) =
+        (std::mem::take(&mut k.values), std::mem::take(&mut m.values));
+    let add_cells = |nodes: std::ops::Range<usize>, k_part: &mut [f64], m_part: &mut [f64]| {
+        for &(cx, cy) in &cells {
+            let cell = integrals[class((cx, cy))]
+                .as_ref()
+                .expect("integrated above");
             let base = grid.node(cx, cy) as isize;
+            // Saturating: a cell without pairs has (isize::MAX, isize::MIN).
+            let (first, last) = (
+                base.saturating_add(cell.rows.0),
+                base.saturating_add(cell.rows.1),
+            );
+            if last < nodes.start as isize || first >= nodes.end as isize {
+                continue;
+            }
             for ((&(row, offset), block), &mass) in
                 cell.pairs.iter().zip(&cell.stiffness).zip(&cell.mass)
             {
                 let node = (base + row) as usize;
-                let s = k.start(node, offset);
-                for (v, b) in k.values[s..s + P * P].iter_mut().zip(block) {
+                if !nodes.contains(&node) {
+                    continue;
+                }
+                let s = k.start(node - nodes.start, offset);
+                for (v, b) in k_part[s..s + P * P].iter_mut().zip(block) {
                     *v += b;
                 }
-                let s = m.start(node, offset);
-                m.values[s] += mass;
+                m_part[m.start(node - nodes.start, offset)] += mass;
             }
         }
+    };
+    {
+        let (k_low, k_high) = k_values.split_at_mut(k.start(half, 0));
+        let (m_low, m_high) = m_values.split_at_mut(m.start(half, 0));
+        parallel::join(
+            || add_cells(0..half, k_low, m_low),
+            || add_cells(half..grid.node_count(), k_high, m_high),
+        );
     }
+    (k.values, m.values) = (k_values, m_values);
     let dof_of = dof_map(&grid, &disc.layout, supports);
     let dofs = dof_of.iter().flatten().count();
     let inertia = [
@@ -547,11 +585,17 @@ pub fn assemble(
         section.inertia_theta,
         section.inertia_theta,
     ];
+    let (stiffness, mass) = parallel::join(
+        || k.into_matrix(&dof_of, dofs, |pair, a, b| pair[a * P + b]),
+        || {
+            m.into_matrix(&dof_of, dofs, |pair, a, b| {
+                if a == b { inertia[a] * pair[0] } else { 0.0 }
+            })
+        },
+    );
     Ok(Assembled {
-        stiffness: k.into_matrix(&dof_of, dofs, |pair, a, b| pair[a * P + b]),
-        mass: m.into_matrix(&dof_of, dofs, |pair, a, b| {
-            if a == b { inertia[a] * pair[0] } else { 0.0 }
-        }),
+        stiffness,
+        mass,
         dof_of,
     })
 }

@@ -18,10 +18,10 @@
 //! table is built, and tested at random points (`rail_rows_match_the_exact_rows`).
 
 use crate::model::bridge::{InterpolationRow, SpanModel};
+use crate::parallel;
 use crate::solver::SolveError;
 use crate::solver::deck::Band;
 use crate::solver::linear::dot;
-use crate::solver::parallel;
 
 /// Largest accepted difference between a tabulated and an exact row entry,
 /// relative to the largest row entry on the line.

@@ -1,8 +1,8 @@
-//! Coarse fork–join on scoped threads, for the one-off work of preparing a
-//! deck: a few tasks of tens of milliseconds each (the two blocks of a
-//! mirrored span, its two rail lines), where a thread costs ~20 µs. A
-//! panic in a task resumes in the caller, so the job's `catch_unwind`
-//! still sees it.
+//! Coarse fork–join on scoped threads, for the one-off work of building
+//! and preparing a deck: a few tasks of milliseconds or more each (the two
+//! halves of a plate's assembly, the two blocks of a mirrored span, its two
+//! rail lines), where a thread costs ~20 µs. A panic in a task resumes in
+//! the caller, so the job's `catch_unwind` still sees it.
 
 /// `f` of every item, each on its own thread (the first on the caller's),
 /// in the order of `items`.
@@ -27,6 +27,15 @@ pub fn map<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync) -> Vec<R> 
     })
 }
 
+/// `(a(), b())`, `b` on a thread of its own.
+pub fn join<A, B: Send>(a: impl FnOnce() -> A, b: impl FnOnce() -> B + Send) -> (A, B) {
+    std::thread::scope(|scope| {
+        let b = scope.spawn(b);
+        let a = a();
+        (a, b.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -44,5 +53,9 @@ mod tests {
             message.downcast_ref::<String>().map(String::as_str),
             Some("task 2")
         );
+        assert_eq!(join(|| 1, || "two"), (1, "two"));
+        let caught = std::panic::catch_unwind(|| join(|| 1, || panic!("the second")));
+        let message = caught.expect_err("the panic of the second closure");
+        assert_eq!(message.downcast_ref::<&str>(), Some(&"the second"));
     }
 }
