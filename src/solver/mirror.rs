@@ -17,8 +17,8 @@ use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use faer::{Mat, MatMut};
 
 use super::linear::{ColumnSolve, Ordering, SymmetricFactor};
-use crate::parallel;
 use crate::model::bridge::{InterpolationRow, SpanModel};
+use crate::parallel;
 
 /// `P A P^T = A` must hold to this, relative to `max |A|` (rounding of the
 /// mirrored Gauss points' shape functions is about 1e-15).
@@ -204,32 +204,34 @@ impl MirrorBasis {
     }
 }
 
-/// `max |A - P A P^T| / max |A|` for the signed involution `mirror`
-/// (infinite if a column of `A` is not sorted, which the look-up needs).
+/// `max |A - P A P^T| / max |A|` for the signed involution `mirror`.
 pub fn symmetry_error(a: &SparseColMat<usize, f64>, mirror: &[(usize, f64)]) -> f64 {
     let a = a.as_ref();
     let column = |j: usize| {
         let range = a.col_range(j);
         (&a.row_idx()[range.clone()], &a.val()[range])
     };
-    if !(0..a.ncols()).all(|j| column(j).0.is_sorted()) {
-        return f64::INFINITY;
-    }
     // Two halves of the columns side by side: (largest |A|, largest error).
+    // Each column's image is scattered into a dense column, so that every
+    // entry finds its image by one read.
     let n = a.ncols();
     let halves = [0..n / 2, n / 2..n];
     let parts = parallel::map(&halves, |columns| {
         let (mut largest, mut error) = (0.0f64, 0.0f64);
+        let mut image = vec![0.0; a.nrows()];
         for j in columns.clone() {
             let (image_j, sj) = mirror[j];
             let (image_rows, image_values) = column(image_j);
+            for (&r, &v) in image_rows.iter().zip(image_values) {
+                image[r] = v;
+            }
             for (&i, &v) in column(j).0.iter().zip(column(j).1) {
                 let (image_i, si) = mirror[i];
-                let image = image_rows
-                    .binary_search(&image_i)
-                    .map_or(0.0, |p| image_values[p]);
                 largest = largest.max(v.abs());
-                error = error.max((v - si * sj * image).abs());
+                error = error.max((v - si * sj * image[image_i]).abs());
+            }
+            for &r in image_rows {
+                image[r] = 0.0;
             }
         }
         (largest, error)
@@ -424,6 +426,30 @@ mod tests {
         // theta_y taken as even: the check must fail by far.
         let wrong: Vec<(usize, f64)> = mirror.iter().map(|&(e, _)| (e, 1.0)).collect();
         assert!(symmetry_error(span.stiffness(), &wrong) > 1e-3);
+    }
+
+    /// An entry whose mirror image is not stored counts in full: on a 3 x 3
+    /// matrix mirrored by `0 <-> 2`, `A[0, 1] = 2` has no `A[2, 1]`.
+    #[test]
+    fn an_entry_without_its_image_breaks_the_symmetry() {
+        let matrix = |entries: &[(usize, usize, f64)]| {
+            let triplets: Vec<_> = entries
+                .iter()
+                .map(|&(i, j, v)| faer::sparse::Triplet::new(i, j, v))
+                .collect();
+            SparseColMat::<usize, f64>::try_new_from_triplets(3, 3, &triplets).unwrap()
+        };
+        let mirror = [(2, 1.0), (1, 1.0), (0, 1.0)];
+        let mut entries = vec![
+            (0, 0, 4.0),
+            (2, 2, 4.0),
+            (1, 1, 1.0),
+            (0, 1, 2.0),
+            (1, 0, 2.0),
+        ];
+        assert_eq!(symmetry_error(&matrix(&entries), &mirror), 0.5);
+        entries.extend([(2, 1, 2.0), (1, 2, 2.0)]);
+        assert_eq!(symmetry_error(&matrix(&entries), &mirror), 0.0);
     }
 
     #[test]
