@@ -50,8 +50,8 @@ use super::linear::{ColumnSolve, SymmetricFactor, dot, symmetric_spmv_add};
 use super::mirror::{MirrorBasis, MirrorFactor, span_basis};
 use super::newmark::Newmark;
 use super::output::RayleighCoefficients;
-use crate::parallel;
 use crate::model::bridge::{InterpolationRow, SpanModel};
+use crate::parallel;
 use rail_table::{Located, RailRows};
 
 /// Which modes of a span are kept.
@@ -267,16 +267,19 @@ impl ModalBasis {
         let residual = stiffness.as_ref().map(|factor| {
             let nb = band.len();
             let inverse = factor.inverse_block(&band.dofs);
+            // R = K^-1 - Φ Ω^-2 Φ^T on the band, one triangle and its mirror.
+            let scaled: Vec<f64> = phi_band
+                .chunks_exact(nm.max(1))
+                .flat_map(|row| row.iter().zip(&modes.omegas).map(|(p, w)| p / (w * w)))
+                .collect();
             let mut r = vec![0.0; nb * nb];
             for bi in 0..nb {
-                for bj in 0..nb {
-                    let modal: f64 = (0..nm)
-                        .map(|i| {
-                            phi_band[bi * nm + i] * phi_band[bj * nm + i]
-                                / (modes.omegas[i] * modes.omegas[i])
-                        })
-                        .sum();
-                    r[bi * nb + bj] = inverse[(bi, bj)] - modal;
+                let scaled_i = &scaled[bi * nm..(bi + 1) * nm];
+                for bj in bi..nb {
+                    let value =
+                        inverse[(bi, bj)] - dot(scaled_i, &phi_band[bj * nm..(bj + 1) * nm]);
+                    r[bi * nb + bj] = value;
+                    r[bj * nb + bi] = value;
                 }
             }
             r
