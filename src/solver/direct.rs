@@ -8,7 +8,7 @@
 use super::SolveError;
 use super::deck::{Band, BoundContact, BoundRow, DeckResponse, dot_row};
 use super::linear::{Ordering, ProfileFactor, SymmetricLower};
-use super::mirror::MirrorBasis;
+use super::mirror::{MirrorBasis, TouchedCoordinates};
 use super::newmark::Newmark;
 use super::output::RayleighCoefficients;
 use crate::model::bridge::SpanModel;
@@ -86,24 +86,14 @@ impl DirectOperators {
         let (c1, c2) = (1.0 + newmark.a1 * beta, newmark.a0 + newmark.a1 * alpha);
         let band = Band::new(span, rail_y);
         // The coordinates the rail-line DOFs touch, by block.
-        let mut columns: Vec<Option<Column>> = vec![None; span.dofs()];
-        let mut touched: Vec<Vec<usize>> = vec![Vec::new(); basis.blocks().len()];
-        for &dof in &band.dofs {
-            for (k, _) in basis.dof_terms(dof) {
-                if columns[k].is_none() {
-                    let block = basis
-                        .blocks()
-                        .iter()
-                        .position(|r| r.contains(&k))
-                        .expect("every coordinate is in a block");
-                    columns[k] = Some(Column {
-                        block,
-                        column: touched[block].len(),
-                    });
-                    touched[block].push(k);
-                }
-            }
-        }
+        let TouchedCoordinates {
+            by_block: touched,
+            place,
+        } = basis.touched_coordinates(&band.dofs);
+        let columns: Vec<Option<Column>> = place
+            .into_iter()
+            .map(|p| p.map(|(block, column)| Column { block, column }))
+            .collect();
         let (k, m) = (span.stiffness(), span.mass());
         let blocks = (0..basis.blocks().len())
             .map(|b| {

@@ -51,6 +51,14 @@ impl Terms {
     }
 }
 
+/// The coordinates some DOFs touch ([`MirrorBasis::touched_coordinates`]).
+pub struct TouchedCoordinates {
+    /// Per block, its coordinates in the order first met.
+    pub by_block: Vec<Vec<usize>>,
+    /// Per coordinate, its `(block, place in by_block[block])`; `None` if untouched.
+    pub place: Vec<Option<(usize, usize)>>,
+}
+
 /// The orthonormal basis `Q` of a span's DOFs in which its matrices are
 /// block diagonal (the identity, one block, for a span without a mirror).
 #[derive(Debug, Clone)]
@@ -124,6 +132,25 @@ impl MirrorBasis {
     /// Coordinate ranges of the diagonal blocks.
     pub fn blocks(&self) -> &[std::ops::Range<usize>] {
         &self.blocks
+    }
+
+    /// The coordinates the DOFs `dofs` touch.
+    pub fn touched_coordinates(&self, dofs: &[usize]) -> TouchedCoordinates {
+        let mut touched: Vec<Vec<usize>> = vec![Vec::new(); self.blocks.len()];
+        let mut place = vec![None; self.dim()];
+        for &dof in dofs {
+            for (k, _) in self.dof_terms(dof) {
+                if place[k].is_none() {
+                    let block = self.blocks.partition_point(|r| r.end <= k);
+                    place[k] = Some((block, touched[block].len()));
+                    touched[block].push(k);
+                }
+            }
+        }
+        TouchedCoordinates {
+            by_block: touched,
+            place,
+        }
     }
 
     /// Diagonal block `block` of `Q^T (sum c A) Q` for the terms `(c, A)`,
@@ -316,24 +343,13 @@ impl MirrorFactor {
             return self.blocks[0].inverse_block(dofs);
         }
         let ranges = self.basis.blocks();
-        let block_of = |k: usize| {
-            ranges
-                .iter()
-                .position(|r| r.contains(&k))
-                .expect("every coordinate is in a block")
-        };
         // The coordinates each block needs, and where each sits there.
-        let mut local: Vec<Vec<usize>> = vec![Vec::new(); ranges.len()];
-        let mut slot = std::collections::HashMap::new();
-        for &dof in dofs {
-            for (k, _) in self.basis.dof_terms(dof) {
-                slot.entry(k).or_insert_with(|| {
-                    let b = block_of(k);
-                    local[b].push(k - ranges[b].start);
-                    (b, local[b].len() - 1)
-                });
-            }
-        }
+        let TouchedCoordinates { by_block, place } = self.basis.touched_coordinates(dofs);
+        let local: Vec<Vec<usize>> = by_block
+            .iter()
+            .zip(ranges)
+            .map(|(ks, range)| ks.iter().map(|&k| k - range.start).collect())
+            .collect();
         let blocks: Vec<usize> = (0..self.blocks.len()).collect();
         let inverses = parallel::map(&blocks, |&b| self.blocks[b].inverse_block(&local[b]));
         let terms: Vec<Vec<(usize, usize, f64)>> = dofs
@@ -342,7 +358,7 @@ impl MirrorFactor {
                 self.basis
                     .dof_terms(dof)
                     .map(|(k, q)| {
-                        let (b, at) = slot[&k];
+                        let (b, at) = place[k].expect("a coordinate of the DOFs");
                         (b, at, q)
                     })
                     .collect()
