@@ -141,8 +141,53 @@ pub fn simulate_on(
     progress: &mut dyn FnMut(f64) -> Control,
 ) -> Result<SimulationOutput, SolveError> {
     ensure_fits(bridge, spec)?;
+    let (response, modal, integration_s) = with_problem(bridge, spec, |problem| {
+        let started = Instant::now();
+        let newmark = problem.newmark;
+        let span = problem.span;
+        let (response, modal) = match bridge.operators() {
+            Operators::Direct(ops) => {
+                let mut deck = DirectDeck::new(ops, span, problem.spans, newmark);
+                (integrate_on(problem, &mut deck, progress)?, None)
+            }
+            Operators::Modal(basis) => {
+                let damping = match spec.bridge.damping_model {
+                    DampingModel::Rayleigh => ModalDamping::Rayleigh(problem.rayleigh),
+                    DampingModel::Modal => ModalDamping::Uniform(spec.bridge.damping_ratio),
+                };
+                let mut deck = ModalDeck::new(basis, span, problem.spans, newmark, damping);
+                let response = integrate_on(problem, &mut deck, progress)?;
+                let frequencies_hz: Vec<f64> = basis.omegas().iter().map(|w| w / TAU).collect();
+                let modal = ModalResults {
+                    modes: frequencies_hz.len(),
+                    acceleration_band_hz: frequencies_hz.last().copied().unwrap_or(0.0),
+                    frequencies_hz,
+                    residual_flexibility: basis.has_residual(),
+                };
+                (response, Some(modal))
+            }
+        };
+        Ok((response, modal, started.elapsed().as_secs_f64()))
+    })?;
+    Ok(finished(
+        bridge,
+        origin,
+        spec,
+        response.recorder,
+        modal,
+        integration_s,
+    ))
+}
+
+/// The coupled problem of `spec` on `bridge`, handed to `run`: its train,
+/// time grid, probes and rail irregularity (tabulated over the range the
+/// wheels travel).
+pub fn with_problem<R>(
+    bridge: &PreparedBridge,
+    spec: &Spec,
+    run: impl FnOnce(&Problem<'_>) -> Result<R, SolveError>,
+) -> Result<R, SolveError> {
     let span = bridge.span();
-    let rayleigh = bridge.rayleigh();
     let grid = spec.time_grid();
     let train = spec.train();
     let (first, last) = spec.contact_range();
@@ -158,8 +203,7 @@ pub fn simulate_on(
         [s.r, s.slope, s.curvature]
     };
     let a = &spec.analysis;
-    let newmark = Newmark::new(a.newmark_beta, a.newmark_gamma, grid.dt);
-    let problem = Problem {
+    run(&Problem {
         span,
         spans: spec.bridge.spans,
         train: &train,
@@ -168,42 +212,11 @@ pub fn simulate_on(
         speed: grid.speed,
         start_position: grid.start_position,
         steps: grid.steps,
-        newmark,
-        rayleigh,
+        newmark: Newmark::new(a.newmark_beta, a.newmark_gamma, grid.dt),
+        rayleigh: bridge.rayleigh(),
         probes: probes(spec, span),
         every: spec.outputs.every,
-    };
-    let started = Instant::now();
-    let (response, modal) = match bridge.operators() {
-        Operators::Direct(ops) => {
-            let mut deck = DirectDeck::new(ops, span, problem.spans, newmark);
-            (integrate_on(&problem, &mut deck, progress)?, None)
-        }
-        Operators::Modal(basis) => {
-            let damping = match spec.bridge.damping_model {
-                DampingModel::Rayleigh => ModalDamping::Rayleigh(rayleigh),
-                DampingModel::Modal => ModalDamping::Uniform(spec.bridge.damping_ratio),
-            };
-            let mut deck = ModalDeck::new(basis, span, problem.spans, newmark, damping);
-            let response = integrate_on(&problem, &mut deck, progress)?;
-            let frequencies_hz: Vec<f64> = basis.omegas().iter().map(|w| w / TAU).collect();
-            let modal = ModalResults {
-                modes: frequencies_hz.len(),
-                acceleration_band_hz: frequencies_hz.last().copied().unwrap_or(0.0),
-                frequencies_hz,
-                residual_flexibility: basis.has_residual(),
-            };
-            (response, Some(modal))
-        }
-    };
-    Ok(finished(
-        bridge,
-        origin,
-        spec,
-        response.recorder,
-        modal,
-        started.elapsed().as_secs_f64(),
-    ))
+    })
 }
 
 /// An error unless `bridge` was prepared for `spec` ([`PreparedBridge::fits`]).
