@@ -22,7 +22,11 @@ use std::time::Instant;
 
 use tbis::app::Server;
 use tbis::config::ServeConfig;
+use tbis::solver::SolveError;
+use tbis::solver::coupled::integrate_on;
+use tbis::solver::deck::{BoundContact, BoundRow, DeckResponse};
 use tbis::solver::prepared::Operators;
+use tbis::solver::simulation::with_problem;
 use tbis::solver::{BridgeCache, BridgeOrigin, Control, PreparedBridge, simulate, simulate_on};
 use tbis::spec::Spec;
 
@@ -344,7 +348,10 @@ fn ratios() {
         .expect("runs");
     });
     let modal_rss = peak_rss_mib();
+    let plate_shared = paired(5, &mut b_times, || shared_work(&prepared, &plate_modal));
     let beam = paired(11, &mut b_times, || run(&beam_modal));
+    let beam_bridge = PreparedBridge::prepare(&beam_modal).expect("prepares");
+    let beam_shared = paired(11, &mut b_times, || shared_work(&beam_bridge, &beam_modal));
     // One run of a design-check sweep on the paper's beam: HSLM-A1 at
     // 300 km/h, modal, on the prepared bridge (and tables) the sweep reuses;
     // each timed sample is `SWEEP_RUNS` runs.
@@ -417,6 +424,12 @@ fn ratios() {
         println!("| {row} | {:.4} | {:.3} B | {target} |", r.wall, r.ratio);
     }
     println!(
+        "\nwhat every run of the same train does whatever its deck (the rail table and the \
+         coupled loop over a rigid deck, recorded): beam {:.3} B, plate {:.3} B; a run's \
+         ratio is at least this plus its deck's own work",
+        beam_shared.ratio, plate_shared.ratio
+    );
+    println!(
         "\nplate direct: integration {integration:.3} s (median) over {moving_steps} moving \
          steps; one solve pair {:.3} ms; integration / (steps x solve) = {:.2}",
         solve * 1e3,
@@ -427,6 +440,64 @@ fn ratios() {
         modal_rss.map_or("-".into(), |m| format!("{m:.0}"))
     );
     vector_state_cost(&plate_direct);
+}
+
+/// A deck that does not move: the contact points ride the rails as on
+/// firm ground, so a run over it costs what every coupled run of the same
+/// spec costs whatever its deck (the train, the rail irregularity under the
+/// wheels, the recording).
+struct RigidDeck {
+    dofs: usize,
+}
+
+impl DeckResponse for RigidDeck {
+    fn start(&mut self, _: &[f64], _: &[f64], _: &[f64]) -> Result<(), SolveError> {
+        Ok(())
+    }
+    fn bind_probes(&mut self, _: &[BoundRow<'_>]) -> Result<(), SolveError> {
+        Ok(())
+    }
+    fn predict(&mut self, _: &[bool]) {}
+    fn needs_rows(&self) -> bool {
+        false
+    }
+    fn bind(&mut self, _: &[BoundContact<'_>], _: f64) -> Result<(), SolveError> {
+        Ok(())
+    }
+    fn history(&self, _: usize) -> [f64; 3] {
+        [0.0; 3]
+    }
+    fn flexibility(&self, _: usize, _: usize) -> f64 {
+        0.0
+    }
+    fn apply(&mut self, _: &[f64]) {}
+    fn is_finite(&self) -> bool {
+        true
+    }
+    fn advance(&mut self, _: &[bool]) {}
+    fn contact_kinematics(&self, _: usize) -> [f64; 3] {
+        [0.0; 3]
+    }
+    fn probe(&self, _: usize) -> [f64; 2] {
+        [0.0; 2]
+    }
+    fn final_state(&self) -> (Vec<f64>, Vec<f64>) {
+        (vec![0.0; self.dofs], vec![0.0; self.dofs])
+    }
+}
+
+/// One run of `spec`'s train over a [`RigidDeck`] in place of `bridge`'s
+/// deck, with the rail table and the recording as `simulate_on` makes them.
+fn shared_work(bridge: &PreparedBridge, spec: &Spec) {
+    with_problem(bridge, spec, |problem| {
+        let mut deck = RigidDeck {
+            dofs: problem.span.dofs() * problem.spans,
+        };
+        let response = integrate_on(problem, &mut deck, &mut |_| Control::Continue)?;
+        std::hint::black_box(response.recorder.finish());
+        Ok(())
+    })
+    .expect("runs");
 }
 
 /// A row's median wall time and its median ratio to `B`.
