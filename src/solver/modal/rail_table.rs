@@ -17,11 +17,15 @@
 //! The error bound is checked against `SpanModel::deflection_row` when the
 //! table is built, and tested at random points (`rail_rows_match_the_exact_rows`).
 
+use faer::linalg::matmul::matmul;
+use faer::{Accum, Mat, MatMut, MatRef, Par};
+
 use crate::model::bridge::{InterpolationRow, SpanModel};
 use crate::parallel;
 use crate::solver::SolveError;
 use crate::solver::deck::Band;
 use crate::solver::linear::dot;
+use crate::solver::vector_state;
 
 /// Largest accepted difference between a tabulated and an exact row entry,
 /// relative to the largest row entry on the line.
@@ -196,24 +200,21 @@ impl RailLine {
                 }
                 if let Some(r) = residual {
                     // (R N^T)[c] = sum over the row's columns a of R[c, a] N[a],
-                    // and R is symmetric: R[c, a] is row a of R at c.
+                    // and R is symmetric: R[c, a] is row a of R at c. One
+                    // product, band x row columns by row columns x degree + 1.
                     let nb = band.len();
+                    let rows_of_r =
+                        Mat::<f64>::from_fn(nb, cols, |c, a| r[piece.columns[a] * nb + c]);
                     piece.residual = vec![0.0; nb * n];
-                    let mut column = vec![0.0; n];
-                    for (a, &col) in piece.columns.iter().enumerate() {
-                        for (k, v) in column.iter_mut().enumerate() {
-                            *v = piece.coefficients[k * cols + a];
-                        }
-                        for (out, &rv) in piece
-                            .residual
-                            .chunks_exact_mut(n)
-                            .zip(&r[col * nb..(col + 1) * nb])
-                        {
-                            for (o, v) in out.iter_mut().zip(&column) {
-                                *o += rv * v;
-                            }
-                        }
-                    }
+                    matmul(
+                        MatMut::from_row_major_slice_mut(&mut piece.residual, nb, n),
+                        Accum::Replace,
+                        rows_of_r.as_ref(),
+                        MatRef::from_column_major_slice(&piece.coefficients, cols, n),
+                        1.0,
+                        Par::Seq,
+                    );
+                    vector_state::clear();
                 }
                 piece
             })
