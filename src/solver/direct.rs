@@ -8,7 +8,7 @@
 use super::SolveError;
 use super::deck::{Band, BoundContact, BoundRow, DeckResponse, dot_row};
 use super::linear::{Ordering, ProfileFactor, SymmetricLower};
-use super::mirror::{MirrorBasis, TouchedCoordinates};
+use super::mirror::{MirrorBasis, Place, TouchedCoordinates};
 use super::newmark::Newmark;
 use super::output::RayleighCoefficients;
 use crate::model::bridge::SpanModel;
@@ -45,13 +45,6 @@ impl SpanFactor<'_> {
     }
 }
 
-/// Where a rail-line coordinate's response is stored.
-#[derive(Debug, Clone, Copy)]
-struct Column {
-    block: usize,
-    column: usize,
-}
-
 /// The constant operators of one span for one step size and damping.
 ///
 /// Everything is held in the span's mirror basis (`mirror.rs`, the
@@ -61,8 +54,9 @@ struct Column {
 pub struct DirectOperators {
     basis: MirrorBasis,
     blocks: Vec<Block>,
-    /// The response column of each coordinate (`None` off the rail lines).
-    columns: Vec<Option<Column>>,
+    /// The block and `Z` column of each coordinate's response (`None` off
+    /// the rail lines).
+    columns: Vec<Option<Place>>,
     band: Band,
     /// `S^T A_b^-1 S` over the rail-line DOFs (row-major, `band.len()` square):
     /// the flexibility between two of them.
@@ -88,12 +82,8 @@ impl DirectOperators {
         // The coordinates the rail-line DOFs touch, by block.
         let TouchedCoordinates {
             by_block: touched,
-            place,
+            place: columns,
         } = basis.touched_coordinates(&band.dofs);
-        let columns: Vec<Option<Column>> = place
-            .into_iter()
-            .map(|p| p.map(|(block, column)| Column { block, column }))
-            .collect();
         let (k, m) = (span.stiffness(), span.mass());
         let blocks = (0..basis.blocks().len())
             .map(|b| {

@@ -55,8 +55,16 @@ impl Terms {
 pub struct TouchedCoordinates {
     /// Per block, its coordinates in the order first met.
     pub by_block: Vec<Vec<usize>>,
-    /// Per coordinate, its `(block, place in by_block[block])`; `None` if untouched.
-    pub place: Vec<Option<(usize, usize)>>,
+    /// Per coordinate, where it sits in `by_block`; `None` if untouched.
+    pub place: Vec<Option<Place>>,
+}
+
+/// A touched coordinate's block and its index among that block's touched
+/// coordinates (`by_block[block][column]`).
+#[derive(Debug, Clone, Copy)]
+pub struct Place {
+    pub block: usize,
+    pub column: usize,
 }
 
 /// The orthonormal basis `Q` of a span's DOFs in which its matrices are
@@ -142,7 +150,10 @@ impl MirrorBasis {
             for (k, _) in self.dof_terms(dof) {
                 if place[k].is_none() {
                     let block = self.blocks.partition_point(|r| r.end <= k);
-                    place[k] = Some((block, touched[block].len()));
+                    place[k] = Some(Place {
+                        block,
+                        column: touched[block].len(),
+                    });
                     touched[block].push(k);
                 }
             }
@@ -358,8 +369,8 @@ impl MirrorFactor {
                 self.basis
                     .dof_terms(dof)
                     .map(|(k, q)| {
-                        let (b, at) = place[k].expect("a coordinate of the DOFs");
-                        (b, at, q)
+                        let at = place[k].expect("a coordinate of the DOFs");
+                        (at.block, at.column, q)
                     })
                     .collect()
             })
