@@ -32,8 +32,10 @@
 //! the band the results report.
 //!
 //! Cost of a step: `O(modes x wheels)` for the modes, and for the residual
-//! `O(band x row)` per wheel (`R N^T` of its row) and `O(row)` per pair of
-//! wheels: no sparse solve and no sparse product.
+//! `O(row x terms)` per pair of wheels (`R N^T` on the other's row from the
+//! rail tables, `terms` Chebyshev terms per piece; `O(row²)` for a row
+//! off the tables) and `O(terms x probes)` per wheel for the probes: no
+//! sparse solve and no sparse product.
 
 mod rail_table;
 
@@ -52,7 +54,7 @@ use super::newmark::Newmark;
 use super::output::RayleighCoefficients;
 use crate::model::bridge::{InterpolationRow, SpanModel};
 use crate::parallel;
-use rail_table::{Located, RailRows};
+use rail_table::{LineProducts, Located, RailRows};
 
 /// Which modes of a span are kept.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -435,13 +437,32 @@ struct Bound {
     /// Chebyshev values there; `None` if bound exactly.
     at: Option<(usize, Located)>,
     t: Vec<f64>,
+    /// The Chebyshev weights of `curvature` on the contact's piece, where
+    /// one interpolant gives it (empty otherwise).
+    curvature_t: Vec<f64>,
 }
 
-/// A probe: `N_p Φ` and, with the residual, `r_p` with `N_p R_full g = r_p . g`.
+/// A probe: `N_p Φ` and, with the residual, `r_p` with `N_p R_full g = r_p . g`
+/// and its place `probe_groups[group].members[slot]` (`group` out of range
+/// without the residual).
 struct ProbeRow {
     span: usize,
     phi: Vec<f64>,
     residual: Arc<Vec<f64>>,
+    group: usize,
+    slot: usize,
+}
+
+/// The probes of one span with the residual: their residual rows against
+/// the rows along each rail line ([`LineProducts`], empty without rail
+/// tables), and the step's residual at each.
+struct ProbeGroup {
+    span: usize,
+    members: Vec<usize>,
+    lines: Vec<LineProducts>,
+    /// `r_p . N^T net` and `r_p . curvature^T net` of the step's loads on
+    /// the span, per member.
+    values: [Vec<f64>; 2],
 }
 
 /// The modal state of every span over one run, and the quasi-static
@@ -484,10 +505,7 @@ pub struct ModalDeck<'a> {
     t2: Vec<f64>,
     acc: Vec<f64>,
     probes: Vec<ProbeRow>,
-    /// `[N^T net, curvature^T net]` on the band of each span (`spans x
-    /// band`) and the band columns each span's loads touch.
-    loads: [Vec<f64>; 2],
-    touched: Vec<(usize, usize)>,
+    probe_groups: Vec<ProbeGroup>,
 }
 
 impl<'a> ModalDeck<'a> {
@@ -537,8 +555,7 @@ impl<'a> ModalDeck<'a> {
             t2: Vec::new(),
             acc: Vec::new(),
             probes: Vec::new(),
-            loads: Default::default(),
-            touched: Vec::new(),
+            probe_groups: Vec::new(),
         }
     }
 
@@ -586,6 +603,7 @@ impl<'a> ModalDeck<'a> {
         line.phi(at, &b.t, &mut b.phi);
         b.at = Some((index, at));
         b.curvature.clear();
+        b.curvature_t.clear();
         if self.basis.residual.is_none() {
             return true;
         }
@@ -604,6 +622,7 @@ impl<'a> ModalDeck<'a> {
                 }
                 line.row(at, &self.t2, &mut self.rows[0]);
                 b.curvature.extend(self.rows[0].iter().map(|&(_, v)| v));
+                b.curvature_t.clone_from(&self.t2);
             } else {
                 b.curvature.resize(b.row.len(), 0.0);
                 for (&p, w) in found.iter().zip(SECOND_DIFFERENCE) {
@@ -644,6 +663,7 @@ impl<'a> ModalDeck<'a> {
         }
         self.basis.project_band(&b.row, &mut b.phi);
         b.curvature.clear();
+        b.curvature_t.clear();
         if self.basis.residual.is_none() {
             return Ok(());
         }
@@ -727,13 +747,49 @@ impl DeckResponse for ModalDeck<'_> {
         let rows: Vec<&InterpolationRow> = probes.iter().map(|&(_, row)| row).collect();
         let residuals = self.basis.probe_residuals(&rows);
         self.probes.clear();
+        self.probe_groups.clear();
         for (k, &(span, row)) in probes.iter().enumerate() {
-            let phi = self.basis.project(row);
+            let residual = residuals.get(k).cloned().unwrap_or_default();
+            let (mut group, mut slot) = (usize::MAX, 0);
+            if !residual.is_empty() {
+                group = match self.probe_groups.iter().position(|g| g.span == span) {
+                    Some(g) => g,
+                    None => {
+                        self.probe_groups.push(ProbeGroup {
+                            span,
+                            members: Vec::new(),
+                            lines: Vec::new(),
+                            values: Default::default(),
+                        });
+                        self.probe_groups.len() - 1
+                    }
+                };
+                let members = &mut self.probe_groups[group].members;
+                slot = members.len();
+                members.push(k);
+            }
             self.probes.push(ProbeRow {
                 span,
-                phi,
-                residual: residuals.get(k).cloned().unwrap_or_default(),
+                phi: self.basis.project(row),
+                residual,
+                group,
+                slot,
             });
+        }
+        for g in &mut self.probe_groups {
+            let vectors: Vec<&[f64]> = g
+                .members
+                .iter()
+                .map(|&k| self.probes[k].residual.as_slice())
+                .collect();
+            if let Some(tables) = &self.basis.rails {
+                g.lines = tables
+                    .lines()
+                    .iter()
+                    .map(|l| l.products(&vectors))
+                    .collect();
+            }
+            g.values = [vec![0.0; vectors.len()], vec![0.0; vectors.len()]];
         }
         Ok(())
     }
@@ -885,32 +941,33 @@ impl DeckResponse for ModalDeck<'_> {
                     .sum();
             }
         }
-        // The band loads `N^T net` and `curvature^T net` of each span, for
-        // the probes' residual.
-        if self.basis.has_residual() && !self.probes.is_empty() {
-            let nb = self.basis.band.len();
-            if self.loads[0].is_empty() {
-                self.loads = [vec![0.0; self.spans * nb], vec![0.0; self.spans * nb]];
-                self.touched = vec![(0, 0); self.spans];
+        // The probes' residual `r_p . N^T net` and `r_p . curvature^T net`:
+        // from the rail tables' products where the contact is tabulated,
+        // else over its row.
+        for g in &mut self.probe_groups {
+            g.values.iter_mut().for_each(|v| v.fill(0.0));
+        }
+        for (b, &f) in self.bound[..n].iter().zip(&self.net) {
+            let Some(g) = self.probe_groups.iter_mut().find(|g| g.span == b.span) else {
+                continue;
+            };
+            let [u, a] = &mut g.values;
+            let tabulated = b.at.filter(|_| !g.lines.is_empty());
+            if let Some((line, at)) = tabulated {
+                g.lines[line].add(at, &b.t, f, u);
             }
-            for (s, &(lo, hi)) in self.touched.iter().enumerate() {
-                for loads in &mut self.loads {
-                    loads[s * nb + lo..s * nb + hi].fill(0.0);
+            if let Some((line, at)) = tabulated.filter(|_| !b.curvature_t.is_empty()) {
+                g.lines[line].add(at, &b.curvature_t, f, a);
+            }
+            for (slot, &k) in g.members.iter().enumerate() {
+                let r = &self.probes[k].residual;
+                if tabulated.is_none() {
+                    u[slot] += f * b.row.iter().map(|&(c, v)| r[c] * v).sum::<f64>();
                 }
-            }
-            self.touched.fill((usize::MAX, 0));
-            for (b, &f) in self.bound[..n].iter().zip(&self.net) {
-                let (lo, hi) = &mut self.touched[b.span];
-                for (k, &(c, v)) in b.row.iter().enumerate() {
-                    self.loads[0][b.span * nb + c] += f * v;
-                    self.loads[1][b.span * nb + c] +=
-                        f * b.curvature.get(k).copied().unwrap_or(0.0);
-                    *lo = (*lo).min(c);
-                    *hi = (*hi).max(c + 1);
+                if tabulated.is_none() || b.curvature_t.is_empty() {
+                    let curvature = b.row.iter().zip(&b.curvature);
+                    a[slot] += f * curvature.map(|(&(c, _), v)| r[c] * v).sum::<f64>();
                 }
-            }
-            for t in &mut self.touched {
-                t.0 = t.0.min(t.1);
             }
         }
     }
@@ -954,14 +1011,10 @@ impl DeckResponse for ModalDeck<'_> {
     fn probe(&self, k: usize) -> [f64; 2] {
         let p = &self.probes[k];
         let modes = self.modes(p.span);
-        let (mut residual, mut convective) = (0.0, 0.0);
-        if !p.residual.is_empty() && !self.loads[0].is_empty() {
-            let nb = self.basis.band.len();
-            let (lo, hi) = self.touched[p.span];
-            let (r, at) = (&p.residual[lo..hi], p.span * nb);
-            residual = dot(r, &self.loads[0][at + lo..at + hi]);
-            convective = dot(r, &self.loads[1][at + lo..at + hi]);
-        }
+        let [residual, convective] = self
+            .probe_groups
+            .get(p.group)
+            .map_or([0.0; 2], |g| [g.values[0][p.slot], g.values[1][p.slot]]);
         [
             dot(&p.phi, &self.q[modes.clone()]) + residual,
             dot(&p.phi, &self.qdd[modes]) + convective,

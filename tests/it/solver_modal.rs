@@ -707,7 +707,8 @@ fn the_cache_bound_evicts() {
 /// tables) against the same products from exact RPIM rows and `K^-1` by a
 /// sparse solve: `N_i R N_j^T` and `N_i R c_j^T`, `c_j = v² (N(x + h) - 2
 /// N(x) + N(x - h)) / h²` the curvature the contact's load carries along at
-/// speed `v` (`h` its travel in a step), `R = K^-1 - Φ Ω^-2 Φ^T`.
+/// speed `v` (`h` its travel in a step), `R = K^-1 - Φ Ω^-2 Φ^T`; then the
+/// residual at probes under loads at those contacts, the same way.
 #[test]
 fn the_residual_between_contacts_is_that_of_exact_rows() {
     use tbis::model::bridge::InterpolationRow;
@@ -805,6 +806,45 @@ fn the_residual_between_contacts_is_that_of_exact_rows() {
     assert!(
         worst[1] <= 1e-5 * scale[1],
         "N R c^T: {worst:?} of {scale:?}"
+    );
+
+    // Probes at mid-span across the width and one off it: under loads `f`
+    // at the contacts (the modes at rest), a probe's displacement is the
+    // residual `sum N_p R N_j^T f_j` and its acceleration `sum N_p R c_j^T f_j`.
+    let probe_at = [
+        [16.0, 0.0],
+        [16.0, y0],
+        [16.0, 4.5],
+        [16.0, 13.0],
+        [9.5, 7.0],
+    ];
+    let probe_rows: Vec<InterpolationRow> = probe_at.iter().map(|&[x, y]| row(x, y)).collect();
+    let bound: Vec<(usize, &InterpolationRow)> = probe_rows.iter().map(|r| (0, r)).collect();
+    deck.bind_probes(&bound).unwrap();
+    let f = [1.0e5, -2.0e4, 7.0e4, 3.0e4];
+    deck.apply(&f);
+    let mut worst = [0.0f64; 2];
+    let mut scale = [0.0f64; 2];
+    for (k, p) in probe_rows.iter().enumerate() {
+        let want = [
+            (0..n).map(|j| f[j] * residual(p, &rows[j])).sum::<f64>(),
+            (0..n)
+                .map(|j| f[j] * residual(p, &curvatures[j]))
+                .sum::<f64>(),
+        ];
+        for (m, (got, want)) in deck.probe(k).into_iter().zip(want).enumerate() {
+            worst[m] = worst[m].max((got - want).abs());
+            scale[m] = scale[m].max(want.abs());
+        }
+    }
+    assert!(scale[0] > 0.0 && scale[1] > 0.0, "{scale:?}");
+    assert!(
+        worst[0] <= 1e-8 * scale[0],
+        "probe u: {worst:?} of {scale:?}"
+    );
+    assert!(
+        worst[1] <= 1e-5 * scale[1],
+        "probe a: {worst:?} of {scale:?}"
     );
 }
 

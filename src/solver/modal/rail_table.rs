@@ -297,6 +297,31 @@ impl RailLine {
         true
     }
 
+    /// [`LineProducts`] of `vectors`, each over the band.
+    pub fn products(&self, vectors: &[&[f64]]) -> LineProducts {
+        let count = vectors.len();
+        let pieces = self
+            .pieces
+            .iter()
+            .map(|p| {
+                let cols = p.columns.len();
+                let mut values = vec![0.0; (p.degree() + 1) * count];
+                for (k, out) in values.chunks_exact_mut(count.max(1)).enumerate() {
+                    let coefficients = &p.coefficients[k * cols..(k + 1) * cols];
+                    for (o, g) in out.iter_mut().zip(vectors) {
+                        *o = coefficients
+                            .iter()
+                            .zip(&p.columns)
+                            .map(|(c, &col)| c * g[col])
+                            .sum();
+                    }
+                }
+                values
+            })
+            .collect();
+        LineProducts { pieces, count }
+    }
+
     /// Memory held, bytes.
     pub fn bytes(&self) -> usize {
         self.pieces
@@ -305,6 +330,32 @@ impl RailLine {
                 8 * (p.columns.len() + p.coefficients.len() + p.phi.len() + p.residual.len()) + 40
             })
             .sum()
+    }
+}
+
+/// Fixed band vectors `g_p` (the probes' residual rows) against the rows
+/// along a rail line, tabulated on its pieces: `g_p . N(x)^T = sum over k
+/// of T_k(s) values[k * count + p]`, the vectors side by side. A moving row
+/// then meets every vector in `terms x count` products, not in a dot over
+/// the band per vector.
+#[derive(Debug, Clone)]
+pub struct LineProducts {
+    /// Per piece, `terms x count`, row-major.
+    pieces: Vec<Vec<f64>>,
+    count: usize,
+}
+
+impl LineProducts {
+    /// `out[p] += scale g_p . N^T` for the row of Chebyshev weights `t` on
+    /// `at`'s piece (a point's [`RailLine::basis`], or a combination of
+    /// several on that piece).
+    pub fn add(&self, at: Located, t: &[f64], scale: f64, out: &mut [f64]) {
+        let values = &self.pieces[at.piece];
+        for (&w, v) in t.iter().zip(values.chunks_exact(self.count.max(1))) {
+            for (o, v) in out.iter_mut().zip(v) {
+                *o += scale * w * v;
+            }
+        }
     }
 }
 
@@ -531,6 +582,11 @@ impl RailRows {
         &self.lines[index]
     }
 
+    /// The lines, in the order of [`Self::index`].
+    pub fn lines(&self) -> &[RailLine] {
+        &self.lines
+    }
+
     pub fn bytes(&self) -> usize {
         self.lines.iter().map(RailLine::bytes).sum()
     }
@@ -542,7 +598,8 @@ mod tests {
     use crate::model::beam::{BeamParameters, BeamSpan};
     use crate::model::plate::{PlateParameters, PlateSpan};
 
-    /// Tabulated rows and `N Φ` against `deflection_row` at 3,000 points
+    /// Tabulated rows, `N Φ`, `R N^T` and products with fixed vectors
+    /// against `deflection_row` at 3,000 points
     /// spread over the span (not the fit's own points): the same columns,
     /// and values within 10 TOLERANCE of the largest entry (the check at
     /// build time bounds the error at the extrema of the next Chebyshev
@@ -562,6 +619,9 @@ mod tests {
             })
             .collect();
         let line = RailLine::new(span, y, &band, &phi_band, modes, Some(&r)).unwrap();
+        // Two band vectors against the rows, tabulated.
+        let g: [Vec<f64>; 2] = [0.71, 1.3].map(|w| (0..nb).map(|k| (w * k as f64).cos()).collect());
+        let products = line.products(&[&g[0], &g[1]]);
         let mut z: Vec<f64> = Vec::new();
         let length = span.length();
         let (mut exact, mut mapped, mut t, mut row, mut phi) =
@@ -598,6 +658,14 @@ mod tests {
                     (p - e).abs() <= 1e-8 * scale.max(1.0),
                     "x = {x}: {p} vs {e}"
                 );
+            }
+            let mut got = [0.0; 2];
+            products.add(at, &t, 2.0, &mut got);
+            // |g| <= 1: within twice the row's error summed over its entries.
+            let bound = 2.0 * mapped.len() as f64 * 10.0 * TOLERANCE * scale.max(1.0);
+            for (got, g) in got.iter().zip(&g) {
+                let e: f64 = mapped.iter().map(|&(c, v)| 2.0 * g[c] * v).sum();
+                assert!((got - e).abs() <= bound, "x = {x}: {got} vs {e}");
             }
             // R N^T on the row's own columns.
             assert!(line.residual(at, &t, &mapped, &mut z));
