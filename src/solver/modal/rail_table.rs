@@ -35,7 +35,7 @@ pub const TOLERANCE: f64 = 1e-10;
 const SCAN_POINTS: usize = 1024;
 
 /// Chebyshev degrees tried before a piece is split.
-const DEGREES: [usize; 2] = [15, 31];
+const DEGREES: [usize; 3] = [7, 15, 31];
 
 /// Pieces narrower than this (relative to the span) that still fail the
 /// check are left to exact evaluation.
