@@ -167,6 +167,11 @@ impl MirrorBasis {
     /// Diagonal block `block` of `Q^T (sum c A) Q` for the terms `(c, A)`,
     /// numbered from 0. The blocks off the diagonal are zero when `P A P^T
     /// = A` and are left out.
+    ///
+    /// Column `l` needs one column of each `A`: for a pair `d < e` with `P
+    /// e_d = s e_e`, `A Q e_l = (A e_d ± s A e_e) / √2 = (I ± P) A e_d / √2`
+    /// (`A P = P A`), and `Q^T P = ± Q^T` on an even or odd block, so `Q^T
+    /// A Q e_l = √2 Q^T A e_d`: twice the first DOF's term.
     pub fn diagonal_block(
         &self,
         block: usize,
@@ -182,19 +187,20 @@ impl MirrorBasis {
         let mut rows = Vec::new();
         col_ptr.push(0);
         for l in range.clone() {
-            for (d, ql) in self.coordinate[l].iter() {
-                for &(c, a) in terms {
-                    let a = a.as_ref();
-                    let range_d = a.col_range(d);
-                    for (&i, &v) in a.row_idx()[range_d.clone()].iter().zip(&a.val()[range_d]) {
-                        for (k, qk) in self.dof[i].iter() {
-                            if range.contains(&k) {
-                                let k = k - range.start;
-                                sum[k] += c * qk * ql * v;
-                                if !seen[k] {
-                                    seen[k] = true;
-                                    rows.push(k);
-                                }
+            let coordinate = &self.coordinate[l];
+            let (d, q) = coordinate.terms[0];
+            let ql = q * coordinate.len as f64;
+            for &(c, a) in terms {
+                let a = a.as_ref();
+                let range_d = a.col_range(d);
+                for (&i, &v) in a.row_idx()[range_d.clone()].iter().zip(&a.val()[range_d]) {
+                    for (k, qk) in self.dof[i].iter() {
+                        if range.contains(&k) {
+                            let k = k - range.start;
+                            sum[k] += c * qk * ql * v;
+                            if !seen[k] {
+                                seen[k] = true;
+                                rows.push(k);
                             }
                         }
                     }
