@@ -780,33 +780,19 @@ fn the_residual_between_contacts_is_that_of_exact_rows() {
         let modal: f64 = (0..w.len()).map(|m| pa[m] * pb[m] / (w[m] * w[m])).sum();
         full - modal
     };
-    let mut worst = [0.0f64; 2];
-    let mut scale = [0.0f64; 2];
+    let mut pairs = Worst::default();
     for i in 0..n {
         for j in 0..n {
-            let expected = [
-                residual(&rows[i], &rows[j]),
-                residual(&rows[i], &curvatures[j]),
-            ];
-            for (k, (got, want)) in [r[i * n + j], s[i * n + j]]
-                .into_iter()
-                .zip(expected)
-                .enumerate()
-            {
-                worst[k] = worst[k].max((got - want).abs());
-                scale[k] = scale[k].max(want.abs());
-            }
+            pairs.add(
+                [r[i * n + j], s[i * n + j]],
+                [
+                    residual(&rows[i], &rows[j]),
+                    residual(&rows[i], &curvatures[j]),
+                ],
+            );
         }
     }
-    assert!(scale[0] > 0.0 && scale[1] > 0.0, "{scale:?}");
-    assert!(
-        worst[0] <= 1e-8 * scale[0],
-        "N R N^T: {worst:?} of {scale:?}"
-    );
-    assert!(
-        worst[1] <= 1e-5 * scale[1],
-        "N R c^T: {worst:?} of {scale:?}"
-    );
+    pairs.check([1e-8, 1e-5], ["N R N^T", "N R c^T"]);
 
     // Probes at mid-span across the width and one off it: under loads `f`
     // at the contacts (the modes at rest), a probe's displacement is the
@@ -823,29 +809,43 @@ fn the_residual_between_contacts_is_that_of_exact_rows() {
     deck.bind_probes(&bound).unwrap();
     let f = [1.0e5, -2.0e4, 7.0e4, 3.0e4];
     deck.apply(&f);
-    let mut worst = [0.0f64; 2];
-    let mut scale = [0.0f64; 2];
+    let mut probes = Worst::default();
     for (k, p) in probe_rows.iter().enumerate() {
-        let want = [
-            (0..n).map(|j| f[j] * residual(p, &rows[j])).sum::<f64>(),
-            (0..n)
-                .map(|j| f[j] * residual(p, &curvatures[j]))
-                .sum::<f64>(),
-        ];
-        for (m, (got, want)) in deck.probe(k).into_iter().zip(want).enumerate() {
-            worst[m] = worst[m].max((got - want).abs());
-            scale[m] = scale[m].max(want.abs());
+        let loaded =
+            |to: &[Vec<(usize, f64)>]| -> f64 { (0..n).map(|j| f[j] * residual(p, &to[j])).sum() };
+        probes.add(deck.probe(k), [loaded(&rows), loaded(&curvatures)]);
+    }
+    probes.check([1e-8, 1e-5], ["probe u", "probe a"]);
+}
+
+/// The largest differences between two quantities and their references,
+/// and the largest references.
+#[derive(Default)]
+struct Worst {
+    difference: [f64; 2],
+    scale: [f64; 2],
+}
+
+impl Worst {
+    fn add(&mut self, got: [f64; 2], want: [f64; 2]) {
+        for k in 0..2 {
+            self.difference[k] = self.difference[k].max((got[k] - want[k]).abs());
+            self.scale[k] = self.scale[k].max(want[k].abs());
         }
     }
-    assert!(scale[0] > 0.0 && scale[1] > 0.0, "{scale:?}");
-    assert!(
-        worst[0] <= 1e-8 * scale[0],
-        "probe u: {worst:?} of {scale:?}"
-    );
-    assert!(
-        worst[1] <= 1e-5 * scale[1],
-        "probe a: {worst:?} of {scale:?}"
-    );
+
+    /// Each difference within `tolerance` of its (nonzero) scale.
+    fn check(&self, tolerance: [f64; 2], what: [&str; 2]) {
+        for k in 0..2 {
+            assert!(
+                self.scale[k] > 0.0 && self.difference[k] <= tolerance[k] * self.scale[k],
+                "{}: {} of {}",
+                what[k],
+                self.difference[k],
+                self.scale[k]
+            );
+        }
+    }
 }
 
 /// The eigensolve of a mirrored span, block by block, against the whole
