@@ -442,23 +442,22 @@ struct Bound {
     curvature_t: Vec<f64>,
 }
 
-/// A probe: `N_p Φ` and, with the residual, `r_p` with `N_p R_full g = r_p . g`
-/// and its place `probe_groups[group].members[slot]` (`group` out of range
-/// without the residual).
+/// A probe: `N_p Φ` and, with the residual, its place
+/// `probe_groups[group].residuals[slot]` (`group` out of range without).
 struct ProbeRow {
     span: usize,
     phi: Vec<f64>,
-    residual: Arc<Vec<f64>>,
     group: usize,
     slot: usize,
 }
 
-/// The probes of one span with the residual: their residual rows against
-/// the rows along each rail line ([`LineProducts`], empty without rail
-/// tables), and the step's residual at each.
+/// The probes of one span with the residual: their `r_p` (`N_p R_full g =
+/// r_p . g` for loads `g` on the band), those against the rows along each
+/// rail line ([`LineProducts`], empty without rail tables), and the step's
+/// residual at each.
 struct ProbeGroup {
     span: usize,
-    members: Vec<usize>,
+    residuals: Vec<Arc<Vec<f64>>>,
     lines: Vec<LineProducts>,
     /// `r_p . N^T net` and `r_p . curvature^T net` of the step's loads on
     /// the span, per member.
@@ -757,31 +756,26 @@ impl DeckResponse for ModalDeck<'_> {
                     None => {
                         self.probe_groups.push(ProbeGroup {
                             span,
-                            members: Vec::new(),
+                            residuals: Vec::new(),
                             lines: Vec::new(),
                             values: Default::default(),
                         });
                         self.probe_groups.len() - 1
                     }
                 };
-                let members = &mut self.probe_groups[group].members;
-                slot = members.len();
-                members.push(k);
+                let residuals = &mut self.probe_groups[group].residuals;
+                slot = residuals.len();
+                residuals.push(residual);
             }
             self.probes.push(ProbeRow {
                 span,
                 phi: self.basis.project(row),
-                residual,
                 group,
                 slot,
             });
         }
         for g in &mut self.probe_groups {
-            let vectors: Vec<&[f64]> = g
-                .members
-                .iter()
-                .map(|&k| self.probes[k].residual.as_slice())
-                .collect();
+            let vectors: Vec<&[f64]> = g.residuals.iter().map(|r| r.as_slice()).collect();
             if let Some(tables) = &self.basis.rails {
                 g.lines = tables
                     .lines()
@@ -959,15 +953,17 @@ impl DeckResponse for ModalDeck<'_> {
             if let Some((line, at)) = tabulated.filter(|_| !b.curvature_t.is_empty()) {
                 g.lines[line].add(at, &b.curvature_t, f, a);
             }
-            for (slot, &k) in g.members.iter().enumerate() {
-                let r = &self.probes[k].residual;
-                if tabulated.is_none() {
+            let row_off_table = tabulated.is_none();
+            if !row_off_table && !b.curvature_t.is_empty() {
+                // Both from the tables.
+                continue;
+            }
+            for (slot, r) in g.residuals.iter().enumerate() {
+                if row_off_table {
                     u[slot] += f * b.row.iter().map(|&(c, v)| r[c] * v).sum::<f64>();
                 }
-                if tabulated.is_none() || b.curvature_t.is_empty() {
-                    let curvature = b.row.iter().zip(&b.curvature);
-                    a[slot] += f * curvature.map(|(&(c, _), v)| r[c] * v).sum::<f64>();
-                }
+                let curvature = b.row.iter().zip(&b.curvature);
+                a[slot] += f * curvature.map(|(&(c, _), v)| r[c] * v).sum::<f64>();
             }
         }
     }
