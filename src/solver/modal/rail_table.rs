@@ -264,15 +264,9 @@ impl RailLine {
 
     /// `N Φ` for Chebyshev weights `t` on `at`'s piece.
     pub fn phi(&self, at: Located, t: &[f64], out: &mut Vec<f64>) {
-        let p = &self.pieces[at.piece];
-        let m = self.modes;
         out.clear();
-        out.resize(m, 0.0);
-        for (k, &w) in t.iter().enumerate() {
-            for (o, v) in out.iter_mut().zip(&p.phi[k * m..(k + 1) * m]) {
-                *o += w * v;
-            }
-        }
+        out.resize(self.modes, 0.0);
+        add_terms(t, &self.pieces[at.piece].phi, self.modes, 1.0, out);
     }
 
     /// `R N^T` for Chebyshev weights `t` on `at`'s piece, on the columns of
@@ -350,11 +344,16 @@ impl LineProducts {
     /// `at`'s piece (a point's [`RailLine::basis`], or a combination of
     /// several on that piece).
     pub fn add(&self, at: Located, t: &[f64], scale: f64, out: &mut [f64]) {
-        let values = &self.pieces[at.piece];
-        for (&w, v) in t.iter().zip(values.chunks_exact(self.count.max(1))) {
-            for (o, v) in out.iter_mut().zip(v) {
-                *o += scale * w * v;
-            }
+        add_terms(t, &self.pieces[at.piece], self.count, scale, out);
+    }
+}
+
+/// `out += scale sum over k of t[k] terms[k]`, `terms` a piece's table of
+/// `width` values per Chebyshev term.
+fn add_terms(t: &[f64], terms: &[f64], width: usize, scale: f64, out: &mut [f64]) {
+    for (&w, term) in t.iter().zip(terms.chunks_exact(width.max(1))) {
+        for (o, v) in out.iter_mut().zip(term) {
+            *o += scale * w * v;
         }
     }
 }
