@@ -32,10 +32,11 @@
 //! the band the results report.
 //!
 //! Cost of a step: `O(modes x wheels)` for the modes, and for the residual
-//! `O(row x terms)` per pair of wheels (`R N^T` on the other's row from the
-//! rail tables, `terms` Chebyshev terms per piece; `O(row²)` for a row
-//! off the tables) and `O(terms x probes)` per wheel for the probes: no
-//! sparse solve and no sparse product.
+//! `O(terms²)` per pair of wheels (`N R N^T` from a block per pair of
+//! pieces of the rail tables, `terms` Chebyshev terms per piece, built when
+//! a run first meets the pair; `O(row x terms)` or `O(row²)` with a row off
+//! the tables) and `O(terms x probes)` per wheel for the probes: no sparse
+//! solve and no sparse product.
 
 mod rail_table;
 
@@ -54,7 +55,7 @@ use super::newmark::Newmark;
 use super::output::RayleighCoefficients;
 use crate::model::bridge::{InterpolationRow, SpanModel};
 use crate::parallel;
-use rail_table::{LineProducts, Located, RailRows};
+use rail_table::{Curvature, LineProducts, Located, RailPoint, RailRows, ResidualPairs};
 
 /// Which modes of a span are kept.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -426,6 +427,7 @@ impl ModalBasis {
 #[derive(Default)]
 struct Bound {
     span: usize,
+    /// Empty for a tabulated contact until [`ModalDeck::fill_rows`].
     row: Vec<(usize, f64)>,
     phi: Vec<f64>,
     /// `v² ∂²N/∂x²` on the row's columns, in its order (a second difference
@@ -437,9 +439,31 @@ struct Bound {
     /// Chebyshev values there; `None` if bound exactly.
     at: Option<(usize, Located)>,
     t: Vec<f64>,
-    /// The Chebyshev weights of `curvature` on the contact's piece, where
-    /// one interpolant gives it (empty otherwise).
+    /// A tabulated contact's curvature: its Chebyshev weights on the
+    /// contact's piece where one interpolant gives it, else its stencil
+    /// points and their weights (both empty without a curvature).
     curvature_t: Vec<f64>,
+    curvature_points: Vec<(Located, f64)>,
+}
+
+impl Bound {
+    /// Where the contact is in the rail tables, with its curvature.
+    fn rail_point(&self) -> Option<RailPoint<'_>> {
+        let (line, at) = self.at?;
+        let curvature = if !self.curvature_t.is_empty() {
+            Curvature::OnPiece(&self.curvature_t)
+        } else if !self.curvature_points.is_empty() {
+            Curvature::Points(&self.curvature_points)
+        } else {
+            Curvature::None
+        };
+        Some(RailPoint {
+            line,
+            at,
+            t: &self.t,
+            curvature,
+        })
+    }
 }
 
 /// A probe: `N_p Φ` and, with the residual, its place
@@ -501,10 +525,11 @@ pub struct ModalDeck<'a> {
     rows: [Vec<(usize, f64)>; 5],
     exact: InterpolationRow,
     t: Vec<f64>,
-    t2: Vec<f64>,
     acc: Vec<f64>,
     probes: Vec<ProbeRow>,
     probe_groups: Vec<ProbeGroup>,
+    /// The residual between tabulated contacts (with rail tables and `R`).
+    pairs: Option<ResidualPairs>,
 }
 
 impl<'a> ModalDeck<'a> {
@@ -551,10 +576,14 @@ impl<'a> ModalDeck<'a> {
             rows: Default::default(),
             exact: InterpolationRow::new(),
             t: Vec::new(),
-            t2: Vec::new(),
             acc: Vec::new(),
             probes: Vec::new(),
             probe_groups: Vec::new(),
+            pairs: basis
+                .rails
+                .as_ref()
+                .filter(|_| basis.residual.is_some())
+                .and_then(ResidualPairs::new),
         }
     }
 
@@ -598,43 +627,66 @@ impl<'a> ModalDeck<'a> {
         }
         let b = &mut self.bound[i];
         line.basis(at, &mut b.t);
-        line.row(at, &b.t, &mut b.row);
         line.phi(at, &b.t, &mut b.phi);
         b.at = Some((index, at));
+        // The rows themselves only if a partner needs them (`fill_rows`).
+        b.row.clear();
         b.curvature.clear();
         b.curvature_t.clear();
+        b.curvature_points.clear();
         if self.basis.residual.is_none() {
             return true;
         }
         for stencil in STENCILS {
-            let found: Option<Vec<_>> = stencil.iter().map(|&k| points[k].flatten()).collect();
-            let Some(found) = found else { continue };
+            let [Some(p0), Some(p1), Some(p2)] = stencil.map(|k| points[k].flatten()) else {
+                continue;
+            };
+            let found = [p0, p1, p2];
             if found.iter().all(|&p| line.same_piece(p, at)) {
                 // One interpolant: the difference of its Chebyshev values.
-                self.t2.clear();
-                self.t2.resize(b.t.len(), 0.0);
+                b.curvature_t.resize(b.t.len(), 0.0);
                 for (&p, w) in found.iter().zip(SECOND_DIFFERENCE) {
                     line.basis(p, &mut self.t);
-                    for (o, v) in self.t2.iter_mut().zip(&self.t) {
+                    for (o, v) in b.curvature_t.iter_mut().zip(&self.t) {
                         *o += scale * w * v;
                     }
                 }
-                line.row(at, &self.t2, &mut self.rows[0]);
-                b.curvature.extend(self.rows[0].iter().map(|&(_, v)| v));
-                b.curvature_t.clone_from(&self.t2);
             } else {
-                b.curvature.resize(b.row.len(), 0.0);
-                for (&p, w) in found.iter().zip(SECOND_DIFFERENCE) {
-                    line.basis(p, &mut self.t);
-                    line.row(p, &self.t, &mut self.rows[0]);
-                    for (o, &(_, v)) in b.curvature.iter_mut().zip(&self.rows[0]) {
-                        *o += scale * w * v;
-                    }
-                }
+                b.curvature_points.extend(
+                    found
+                        .iter()
+                        .zip(SECOND_DIFFERENCE)
+                        .map(|(&p, w)| (p, scale * w)),
+                );
             }
             break;
         }
         true
+    }
+
+    /// The row and curvature row of tabulated contact `i` in band columns
+    /// (an exactly bound partner's residual runs over them).
+    fn fill_rows(&mut self, i: usize) {
+        let b = &mut self.bound[i];
+        let (Some((index, at)), Some(tables)) = (b.at, &self.basis.rails) else {
+            return;
+        };
+        let line = tables.line(index);
+        line.row(at, &b.t, &mut b.row);
+        b.curvature.clear();
+        if !b.curvature_t.is_empty() {
+            line.row(at, &b.curvature_t, &mut self.rows[0]);
+            b.curvature.extend(self.rows[0].iter().map(|&(_, v)| v));
+        } else if !b.curvature_points.is_empty() {
+            b.curvature.resize(b.row.len(), 0.0);
+            for &(p, w) in &b.curvature_points {
+                line.basis(p, &mut self.t);
+                line.row(p, &self.t, &mut self.rows[0]);
+                for (o, &(_, v)) in b.curvature.iter_mut().zip(&self.rows[0]) {
+                    *o += w * v;
+                }
+            }
+        }
     }
 
     /// Binds contact `i` at `[x, y]` from exact rows (`row`, or evaluated
@@ -663,6 +715,7 @@ impl<'a> ModalDeck<'a> {
         self.basis.project_band(&b.row, &mut b.phi);
         b.curvature.clear();
         b.curvature_t.clear();
+        b.curvature_points.clear();
         if self.basis.residual.is_none() {
             return Ok(());
         }
@@ -702,6 +755,39 @@ impl<'a> ModalDeck<'a> {
             }
         }
         Ok(())
+    }
+
+    /// `[N_i R N_j^T, N_i R c_j^T, N_j R c_i^T]` from the blocks per pair
+    /// of pieces, if both contacts come from the rail tables (`slot`
+    /// numbers the pair for [`ResidualPairs::pair`]).
+    fn tabulated_pair(&mut self, i: usize, j: usize, slot: usize) -> Option<[f64; 3]> {
+        let tables = self.basis.rails.as_ref()?;
+        let pairs = self.pairs.as_mut()?;
+        let (a, b) = (self.bound[i].rail_point()?, self.bound[j].rail_point()?);
+        Some(pairs.pair(tables, slot, a, b))
+    }
+
+    /// `acc = N_i R` on the columns of contact `j` (`R` is symmetric), from
+    /// the rail tables if `i` is tabulated.
+    fn residual_on_row(&mut self, r: &[f64], i: usize, j: usize) {
+        let (bi, bj) = (&self.bound[i], &self.bound[j]);
+        let tabulated = bi.at.is_some_and(|(line, at)| {
+            let tables = self.basis.rails.as_ref().expect("bound from a table");
+            tables
+                .line(line)
+                .residual(at, &bi.t, &bj.row, &mut self.acc)
+        });
+        if !tabulated {
+            let nb = self.basis.band.len();
+            self.acc.clear();
+            self.acc.resize(bj.row.len(), 0.0);
+            for &(a, va) in &bi.row {
+                let r_a = &r[a * nb..(a + 1) * nb];
+                for (o, &(col, _)) in self.acc.iter_mut().zip(&bj.row) {
+                    *o += va * r_a[col];
+                }
+            }
+        }
     }
 }
 
@@ -830,42 +916,39 @@ impl DeckResponse for ModalDeck<'_> {
         }
         self.residual_c.clear();
         self.convective.clear();
-        let Some(r) = &self.basis.residual else {
+        let basis = self.basis;
+        let Some(r) = &basis.residual else {
             return Ok(());
         };
-        let nb = self.basis.band.len();
         self.residual_c.resize(n * n, 0.0);
         self.convective.resize(n * n, 0.0);
+        if self.pairs.is_none() || self.bound[..n].iter().any(|b| b.at.is_none()) {
+            for i in 0..n {
+                self.fill_rows(i);
+            }
+        }
         for i in 0..n {
-            for j in 0..n {
-                let (bi, bj) = (&self.bound[i], &self.bound[j]);
-                if bi.span != bj.span {
+            for j in 0..=i {
+                if self.bound[i].span != self.bound[j].span {
                     continue;
                 }
-                // acc = N_i R on the columns of j (R is symmetric), from the
-                // rail tables if i is tabulated.
-                let tabulated = bi.at.is_some_and(|(line, at)| {
-                    let tables = self.basis.rails.as_ref().expect("bound from a table");
-                    tables
-                        .line(line)
-                        .residual(at, &bi.t, &bj.row, &mut self.acc)
-                });
-                if !tabulated {
-                    self.acc.clear();
-                    self.acc.resize(bj.row.len(), 0.0);
-                    for &(a, va) in &bi.row {
-                        let r_a = &r[a * nb..(a + 1) * nb];
-                        for (o, &(col, _)) in self.acc.iter_mut().zip(&bj.row) {
-                            *o += va * r_a[col];
-                        }
-                    }
-                }
-                if j <= i {
-                    let value: f64 = self.acc.iter().zip(&bj.row).map(|(a, b)| a * b.1).sum();
+                if let Some([value, ij, ji]) = self.tabulated_pair(i, j, i * n + j) {
                     self.residual_c[i * n + j] = value;
                     self.residual_c[j * n + i] = value;
+                    self.convective[i * n + j] = ij;
+                    self.convective[j * n + i] = ji;
+                    continue;
                 }
+                self.residual_on_row(r, i, j);
+                let bj = &self.bound[j];
+                let value: f64 = self.acc.iter().zip(&bj.row).map(|(a, b)| a * b.1).sum();
+                self.residual_c[i * n + j] = value;
+                self.residual_c[j * n + i] = value;
                 self.convective[i * n + j] = dot(&self.acc, &bj.curvature);
+                if j != i {
+                    self.residual_on_row(r, j, i);
+                    self.convective[j * n + i] = dot(&self.acc, &self.bound[i].curvature);
+                }
             }
         }
         Ok(())
@@ -946,22 +1029,19 @@ impl DeckResponse for ModalDeck<'_> {
                 continue;
             };
             let [u, a] = &mut g.values;
-            let tabulated = b.at.filter(|_| !g.lines.is_empty());
-            if let Some((line, at)) = tabulated {
-                g.lines[line].add(at, &b.t, f, u);
-            }
-            if let Some((line, at)) = tabulated.filter(|_| !b.curvature_t.is_empty()) {
-                g.lines[line].add(at, &b.curvature_t, f, a);
-            }
-            let row_off_table = tabulated.is_none();
-            if !row_off_table && !b.curvature_t.is_empty() {
-                // Both from the tables.
+            let tabulated = b.at.zip(self.basis.rails.as_ref());
+            if let Some(((line, at), tables)) = tabulated.filter(|_| !g.lines.is_empty()) {
+                let products = &g.lines[line];
+                products.add(at, &b.t, f, u);
+                products.add(at, &b.curvature_t, f, a);
+                for &(p, w) in &b.curvature_points {
+                    tables.line(line).basis(p, &mut self.t);
+                    products.add(p, &self.t, f * w, a);
+                }
                 continue;
             }
             for (slot, r) in g.residuals.iter().enumerate() {
-                if row_off_table {
-                    u[slot] += f * b.row.iter().map(|&(c, v)| r[c] * v).sum::<f64>();
-                }
+                u[slot] += f * b.row.iter().map(|&(c, v)| r[c] * v).sum::<f64>();
                 let curvature = b.row.iter().zip(&b.curvature);
                 a[slot] += f * curvature.map(|(&(c, _), v)| r[c] * v).sum::<f64>();
             }
@@ -1035,9 +1115,17 @@ impl DeckResponse for ModalDeck<'_> {
         }
         if let Some(r) = &self.basis.residual {
             let nb = self.basis.band.len();
+            let mut tabulated = Vec::new();
             for (b, &f) in self.bound[..self.n_bound].iter().zip(&self.net) {
+                let row = match (b.at, &self.basis.rails) {
+                    (Some((line, at)), Some(tables)) if b.row.is_empty() => {
+                        tables.line(line).row(at, &b.t, &mut tabulated);
+                        &tabulated
+                    }
+                    _ => &b.row,
+                };
                 // R is symmetric: column c is row c.
-                for &(c, value) in &b.row {
+                for &(c, value) in row {
                     for (&dof, rv) in self.basis.band.dofs.iter().zip(&r[c * nb..(c + 1) * nb]) {
                         u[b.span * ns + dof] += rv * value * f;
                     }

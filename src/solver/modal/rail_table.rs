@@ -17,6 +17,8 @@
 //! The error bound is checked against `SpanModel::deflection_row` when the
 //! table is built, and tested at random points (`rail_rows_match_the_exact_rows`).
 
+use std::collections::HashMap;
+
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
 
@@ -541,6 +543,268 @@ impl Builder<'_> {
     }
 }
 
+/// A contact's curvature row `c` (a second difference of rows), as the
+/// rail tables give it.
+#[derive(Debug, Clone, Copy)]
+pub enum Curvature<'a> {
+    /// No curvature.
+    None,
+    /// Chebyshev weights on the contact's own piece (the stencil on one
+    /// interpolant).
+    OnPiece(&'a [f64]),
+    /// `sum of w N(x_k)` over stencil points on other pieces of the line.
+    Points(&'a [(Located, f64)]),
+}
+
+/// A point on a rail line with its Chebyshev values and its curvature.
+#[derive(Debug, Clone, Copy)]
+pub struct RailPoint<'a> {
+    pub line: usize,
+    pub at: Located,
+    pub t: &'a [f64],
+    pub curvature: Curvature<'a>,
+}
+
+impl RailPoint<'_> {
+    /// The curvature's weights on the point's own piece (empty if none).
+    fn on_piece(&self) -> &[f64] {
+        match self.curvature {
+            Curvature::OnPiece(t) => t,
+            _ => &[],
+        }
+    }
+}
+
+/// The residual between pairs of rail points from blocks per pair of
+/// pieces, each built when a run first meets it and kept for the run.
+///
+/// On piece `p`, `N(x) = t(x)^T C_p` (on the piece's columns) and `R N(x)^T
+/// = T_p t(x)` (the piece's residual table), so for `x'` on piece `q`
+/// `N(x') R N(x)^T = t(x')^T G_qp t(x)` with `G_qp = C_q T_p[cols_q]`, of
+/// `terms_q x terms_p`. Wheels at fixed spacings meet the same pairs of
+/// pieces step after step: a pair then costs `2 terms²` products, not
+/// `row x terms` and two dots over the row. `G_pq = G_qp^T`, so one block
+/// serves both orders.
+#[derive(Debug)]
+pub struct ResidualPairs {
+    /// The global number of each line's first piece.
+    starts: Vec<usize>,
+    /// `(lo, hi)` global piece numbers to the offset of `G_hi,lo`.
+    offsets: HashMap<(usize, usize), usize>,
+    blocks: Vec<f64>,
+    /// Per caller's slot, the last `(lo, hi, offset)` met there.
+    recent: Vec<(usize, usize, usize)>,
+    /// Scratch: `G^T` times two vectors, Chebyshev values, a block's factor.
+    y: [Vec<f64>; 2],
+    t: Vec<f64>,
+    gathered: Vec<f64>,
+}
+
+impl ResidualPairs {
+    /// `None` if the tables hold no residual.
+    pub fn new(rows: &RailRows) -> Option<Self> {
+        let mut starts = Vec::with_capacity(rows.lines.len());
+        let mut total = 0;
+        for line in &rows.lines {
+            if line.pieces.iter().any(|p| p.residual.is_empty()) {
+                return None;
+            }
+            starts.push(total);
+            total += line.pieces.len();
+        }
+        Some(Self {
+            starts,
+            offsets: HashMap::new(),
+            blocks: Vec::new(),
+            recent: Vec::new(),
+            y: Default::default(),
+            t: Vec::new(),
+            gathered: Vec::new(),
+        })
+    }
+
+    /// `[N_a R N_b^T, N_a R c_b^T, N_b R c_a^T]` (`c` a point's curvature
+    /// row) for two points of `rows`, the tables this was made for. `slot`
+    /// is the caller's number for this pair of points: a slot that meets the
+    /// same pieces as at its last call skips the look-up.
+    pub fn pair(
+        &mut self,
+        rows: &RailRows,
+        slot: usize,
+        a: RailPoint<'_>,
+        b: RailPoint<'_>,
+    ) -> [f64; 3] {
+        let ga = self.starts[a.line] + a.at.piece;
+        let gb = self.starts[b.line] + b.at.piece;
+        // Rows of the block belong to `hi`, its columns to `lo`.
+        let (lo, hi, swapped) = if ga <= gb {
+            (a, b, false)
+        } else {
+            (b, a, true)
+        };
+        let key = (ga.min(gb), ga.max(gb));
+        if self.recent.len() <= slot {
+            self.recent.resize(slot + 1, (usize::MAX, usize::MAX, 0));
+        }
+        let offset = match self.recent[slot] {
+            (l, h, offset) if (l, h) == key => offset,
+            _ => {
+                let offset = self.block(rows, (lo.line, lo.at), (hi.line, hi.at));
+                self.recent[slot] = (key.0, key.1, offset);
+                offset
+            }
+        };
+        let [value, mut hi_on_lo, mut lo_on_hi] = fused(
+            &self.blocks[offset..],
+            [hi.t, hi.on_piece()],
+            [lo.t, lo.on_piece()],
+            &mut self.y,
+        );
+        // Stencil points on other pieces, one block each.
+        for (point, other, out) in [(hi, lo, &mut hi_on_lo), (lo, hi, &mut lo_on_hi)] {
+            if let Curvature::Points(stencil) = other.curvature {
+                for &(at, w) in stencil {
+                    *out +=
+                        w * self.product(rows, (point.line, point.at, point.t), (other.line, at));
+                }
+            }
+        }
+        if swapped {
+            [value, hi_on_lo, lo_on_hi]
+        } else {
+            [value, lo_on_hi, hi_on_lo]
+        }
+    }
+
+    /// `N_u R N(x)^T` between the row of weights `u` on a point's piece
+    /// and the row at `x`.
+    fn product(
+        &mut self,
+        rows: &RailRows,
+        (line, at, u): (usize, Located, &[f64]),
+        (x_line, x): (usize, Located),
+    ) -> f64 {
+        rows.lines[x_line].basis(x, &mut self.t);
+        let t = std::mem::take(&mut self.t);
+        let ga = self.starts[line] + at.piece;
+        let gb = self.starts[x_line] + x.piece;
+        let value = if ga <= gb {
+            let offset = self.block(rows, (line, at), (x_line, x));
+            fused(&self.blocks[offset..], [&t, &[]], [u, &[]], &mut self.y)[0]
+        } else {
+            let offset = self.block(rows, (x_line, x), (line, at));
+            fused(&self.blocks[offset..], [u, &[]], [&t, &[]], &mut self.y)[0]
+        };
+        self.t = t;
+        value
+    }
+
+    /// The offset of `G_hi,lo`, built if new.
+    fn block(&mut self, rows: &RailRows, lo: (usize, Located), hi: (usize, Located)) -> usize {
+        let key = (
+            self.starts[lo.0] + lo.1.piece,
+            self.starts[hi.0] + hi.1.piece,
+        );
+        *self.offsets.entry(key).or_insert_with(|| {
+            let offset = self.blocks.len();
+            pair_block(
+                &rows.lines[hi.0].pieces[hi.1.piece],
+                &rows.lines[lo.0].pieces[lo.1.piece],
+                &mut self.gathered,
+                &mut self.blocks,
+            );
+            offset
+        })
+    }
+}
+
+/// `[t_r^T G t_c, t_r^T G c_c, c_r^T G t_c]` for a block `G` (at the start
+/// of `block`, as [`pair_block`] lays it out) with rows on the piece of
+/// `[t_r, c_r]` and columns on that of `[t_c, c_c]`; a `c` may be empty (no
+/// curvature).
+fn fused(
+    block: &[f64],
+    [t_r, c_r]: [&[f64]; 2],
+    [t_c, c_c]: [&[f64]; 2],
+    y: &mut [Vec<f64>; 2],
+) -> [f64; 3] {
+    let nc = t_c.len();
+    match block_width(nc) {
+        8 => fused_fixed::<8>(block, [t_r, c_r], [t_c, c_c]),
+        16 => fused_fixed::<16>(block, [t_r, c_r], [t_c, c_c]),
+        _ => {
+            // y1 = G^T t_r, y2 = G^T c_r.
+            let [y1, y2] = y;
+            for (y, weights) in [(&mut *y1, t_r), (&mut *y2, c_r)] {
+                y.clear();
+                y.resize(nc, 0.0);
+                for (row, &w) in block.chunks_exact(nc).zip(weights) {
+                    for (o, &g) in y.iter_mut().zip(row) {
+                        *o += w * g;
+                    }
+                }
+            }
+            [dot(y1, t_c), dot(y1, c_c), dot(y2, t_c)]
+        }
+    }
+}
+
+/// [`fused`] on rows padded to `W` values, which the compiler unrolls.
+fn fused_fixed<const W: usize>(
+    block: &[f64],
+    [t_r, c_r]: [&[f64]; 2],
+    [t_c, c_c]: [&[f64]; 2],
+) -> [f64; 3] {
+    let mut y = [[0.0; W]; 2];
+    for (y, weights) in y.iter_mut().zip([t_r, c_r]) {
+        for (row, &w) in block.chunks_exact(W).zip(weights) {
+            let row: &[f64; W] = row.try_into().expect("rows of W values");
+            for (o, &g) in y.iter_mut().zip(row) {
+                *o += w * g;
+            }
+        }
+    }
+    let nc = t_c.len();
+    let [y1, y2] = [&y[0][..nc], &y[1][..nc]];
+    [dot(y1, t_c), dot(y1, c_c), dot(y2, t_c)]
+}
+
+/// The row width of a block whose columns have `terms` terms: padded to 8
+/// or 16 (nearly every piece), else `terms`.
+fn block_width(terms: usize) -> usize {
+    match terms {
+        0..=8 => 8,
+        9..=16 => 16,
+        _ => terms,
+    }
+}
+
+/// Appends `G_qp = C_q T_p[cols_q]`, `terms_q x terms_p` row-major, its
+/// rows padded to [`block_width`]; `gathered` is scratch for `T_p[cols_q]`.
+fn pair_block(q: &Piece, p: &Piece, gathered: &mut Vec<f64>, out: &mut Vec<f64>) {
+    let (nq, np, cols) = (q.degree() + 1, p.degree() + 1, q.columns.len());
+    gathered.clear();
+    for &c in &q.columns {
+        gathered.extend_from_slice(&p.residual[c * np..(c + 1) * np]);
+    }
+    let width = block_width(np);
+    let start = out.len();
+    out.resize(start + nq * width, 0.0);
+    // Row-major with a stride as the transpose of column-major:
+    // `MatMut::from_row_major_slice_with_stride_mut` of faer 0.24 lays the
+    // slice out column-major (faer-rs pull request 267).
+    matmul(
+        MatMut::from_column_major_slice_with_stride_mut(&mut out[start..], np, nq, width)
+            .transpose_mut(),
+        Accum::Replace,
+        MatRef::from_row_major_slice(&q.coefficients, nq, cols),
+        MatRef::from_row_major_slice(gathered, cols, np),
+        1.0,
+        Par::Seq,
+    );
+    vector_state::clear();
+}
+
 /// The deflection rows along both rail lines of a deck.
 #[derive(Debug, Clone)]
 pub struct RailRows {
@@ -609,14 +873,8 @@ mod tests {
         let phi_band: Vec<f64> = (0..band.len() * modes)
             .map(|k| (0.37 * k as f64).sin())
             .collect();
-        // A symmetric stand-in for R.
         let nb = band.len();
-        let r: Vec<f64> = (0..nb * nb)
-            .map(|k| {
-                let (i, j) = (k / nb, k % nb);
-                1.0 / (1.0 + (i as f64 - j as f64).abs())
-            })
-            .collect();
+        let r = stand_in_residual(nb);
         let line = RailLine::new(span, y, &band, &phi_band, modes, Some(&r)).unwrap();
         // Two band vectors against the rows, tabulated.
         let g: [Vec<f64>; 2] = [0.71, 1.3].map(|w| (0..nb).map(|k| (w * k as f64).cos()).collect());
@@ -678,6 +936,199 @@ mod tests {
         }
         assert!(worst <= 10.0 * TOLERANCE * scale, "{worst} of {scale}");
         line.pieces.len()
+    }
+
+    /// A symmetric stand-in for `R` on `nb` band columns.
+    fn stand_in_residual(nb: usize) -> Vec<f64> {
+        (0..nb * nb)
+            .map(|k| {
+                let (i, j) = (k / nb, k % nb);
+                1.0 / (1.0 + (i as f64 - j as f64).abs())
+            })
+            .collect()
+    }
+
+    /// A rail point for [`ResidualPairs`] and, from exact rows, its row and
+    /// curvature row in band columns (columns may repeat).
+    struct TestPoint {
+        line: usize,
+        at: Located,
+        t: Vec<f64>,
+        curvature_t: Vec<f64>,
+        points: Vec<(Located, f64)>,
+        row: Vec<(usize, f64)>,
+        curvature: Vec<(usize, f64)>,
+    }
+
+    impl TestPoint {
+        fn rail_point(&self) -> RailPoint<'_> {
+            let curvature = if !self.curvature_t.is_empty() {
+                Curvature::OnPiece(&self.curvature_t)
+            } else if !self.points.is_empty() {
+                Curvature::Points(&self.points)
+            } else {
+                Curvature::None
+            };
+            RailPoint {
+                line: self.line,
+                at: self.at,
+                t: &self.t,
+                curvature,
+            }
+        }
+    }
+
+    /// `ResidualPairs::pair` against sums over exact rows with a stand-in
+    /// `R`, on a coarse plate: points on both rails, in both orders, with a
+    /// curvature on the point's own piece, over points on other pieces, or
+    /// none; each pair met twice on one slot (the second time without the
+    /// look-up) and slots shared between pairs on other pieces.
+    #[test]
+    fn residual_pairs_match_sums_over_exact_rows() {
+        let plate = PlateSpan::new(PlateParameters {
+            nodes_x: 17,
+            nodes_y: 8,
+            ..PlateParameters::paper()
+        })
+        .unwrap();
+        let ys = [13.0 / 7.0 * 2.0, 5.3];
+        let band = Band::new(&plate, ys);
+        let nb = band.len();
+        let r = stand_in_residual(nb);
+        let rows = RailRows::new(&plate, ys, &band, &vec![0.0; nb], 1, Some(&r)).unwrap();
+        let exact = |x: f64, y: f64| {
+            let (mut row, mut mapped) = (InterpolationRow::new(), Vec::new());
+            plate.deflection_row(x, y, &mut row).unwrap();
+            band.map_row(&row, &mut mapped).unwrap();
+            mapped
+        };
+        let weights = [0.7, -1.4, 0.7];
+        let points: Vec<TestPoint> = (0..24)
+            .map(|k| {
+                let (line, y) = (k % 2, ys[k % 2]);
+                let x = 32.0 * (0.05 + 0.9 * (k as f64 * 0.618_033_988_749_895).fract());
+                let table = rows.line(line);
+                let at = table.locate(x).expect("off the boundaries");
+                let mut t = Vec::new();
+                table.basis(at, &mut t);
+                let (mut curvature_t, mut stencil) = (Vec::new(), Vec::new());
+                let mut curvature = Vec::new();
+                let offsets: &[f64] = match k % 3 {
+                    0 => &[],
+                    // Within the piece: pieces are wider than 1 mm.
+                    1 => &[-1e-4, 0.0, 1e-4],
+                    _ => &[-1.3, 0.0, 0.9],
+                };
+                let mut tk = Vec::new();
+                for (&dx, &w) in offsets.iter().zip(&weights) {
+                    let xk = x + dx;
+                    let pk = table.locate(xk).expect("off the boundaries");
+                    curvature.extend(exact(xk, y).into_iter().map(|(c, v)| (c, w * v)));
+                    if k % 3 == 1 {
+                        assert!(table.same_piece(pk, at));
+                        table.basis(pk, &mut tk);
+                        curvature_t.resize(t.len(), 0.0);
+                        for (o, v) in curvature_t.iter_mut().zip(&tk) {
+                            *o += w * v;
+                        }
+                    } else {
+                        stencil.push((pk, w));
+                    }
+                }
+                TestPoint {
+                    line,
+                    at,
+                    t,
+                    curvature_t,
+                    points: stencil,
+                    row: exact(x, y),
+                    curvature,
+                }
+            })
+            .collect();
+        let bilinear = |a: &[(usize, f64)], b: &[(usize, f64)]| -> f64 {
+            a.iter()
+                .map(|&(i, u)| b.iter().map(|&(j, v)| u * r[i * nb + j] * v).sum::<f64>())
+                .sum()
+        };
+        let mut pairs = ResidualPairs::new(&rows).unwrap();
+        let (mut worst, mut scale) = ([0.0f64; 3], [0.0f64; 3]);
+        let mut widths = Vec::new();
+        for (k, a) in points.iter().enumerate() {
+            for b in &points[k..] {
+                let want = [
+                    bilinear(&a.row, &b.row),
+                    bilinear(&a.row, &b.curvature),
+                    bilinear(&b.row, &a.curvature),
+                ];
+                let [v, ab, ba] = pairs.pair(&rows, 0, b.rail_point(), a.rail_point());
+                let swapped = [v, ba, ab];
+                for got in [
+                    pairs.pair(&rows, k % 4, a.rail_point(), b.rail_point()),
+                    pairs.pair(&rows, k % 4, a.rail_point(), b.rail_point()),
+                    swapped,
+                ] {
+                    for q in 0..3 {
+                        worst[q] = worst[q].max((got[q] - want[q]).abs());
+                        scale[q] = scale[q].max(want[q].abs());
+                    }
+                }
+            }
+            widths.push(block_width(a.t.len()));
+        }
+        for q in 0..3 {
+            assert!(
+                scale[q] > 0.0 && worst[q] <= 1e-8 * scale[q],
+                "{q}: {} of {}",
+                worst[q],
+                scale[q]
+            );
+        }
+        assert!(widths.contains(&8) && widths.contains(&16), "{widths:?}");
+    }
+
+    /// `fused` against the sums it stands for, on rows padded with NaN (a
+    /// padded column must not reach a result), for blocks of every width.
+    #[test]
+    fn a_fused_block_product_is_three_bilinear_forms() {
+        let values =
+            |n: usize, w: f64| -> Vec<f64> { (0..n).map(|k| (w * (k + 1) as f64).sin()).collect() };
+        for (nr, nc) in [(3, 5), (8, 8), (13, 11), (16, 16), (20, 9), (7, 20)] {
+            let width = block_width(nc);
+            let g = |l: usize, k: usize| ((l * 31 + k * 17) as f64 * 0.1).cos();
+            let block: Vec<f64> = (0..nr * width)
+                .map(|e| {
+                    let (l, k) = (e / width, e % width);
+                    if k < nc { g(l, k) } else { f64::NAN }
+                })
+                .collect();
+            let (t_r, c_r, t_c, c_c) = (
+                values(nr, 0.3),
+                values(nr, 1.1),
+                values(nc, 0.7),
+                values(nc, 2.3),
+            );
+            let form = |u: &[f64], v: &[f64]| -> f64 {
+                (0..nr)
+                    .map(|l| (0..nc).map(|k| u[l] * g(l, k) * v[k]).sum::<f64>())
+                    .sum()
+            };
+            let mut y = Default::default();
+            for (c_r, c_c) in [(&c_r[..], &c_c[..]), (&[][..], &[][..])] {
+                let got = fused(&block, [&t_r, c_r], [&t_c, c_c], &mut y);
+                let want = [
+                    form(&t_r, &t_c),
+                    if c_c.is_empty() { 0.0 } else { form(&t_r, c_c) },
+                    if c_r.is_empty() { 0.0 } else { form(c_r, &t_c) },
+                ];
+                for (got, want) in got.iter().zip(want) {
+                    assert!(
+                        (got - want).abs() <= 1e-13 * nr as f64 * nc as f64,
+                        "{nr} x {nc}: {got} vs {want}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]
