@@ -450,18 +450,11 @@ impl Bound {
     /// Where the contact is in the rail tables, with its curvature.
     fn rail_point(&self) -> Option<RailPoint<'_>> {
         let (line, at) = self.at?;
-        let curvature = if !self.curvature_t.is_empty() {
-            Curvature::OnPiece(&self.curvature_t)
-        } else if !self.curvature_points.is_empty() {
-            Curvature::Points(&self.curvature_points)
-        } else {
-            Curvature::None
-        };
         Some(RailPoint {
             line,
             at,
             t: &self.t,
-            curvature,
+            curvature: Curvature::of(&self.curvature_t, &self.curvature_points),
         })
     }
 }

@@ -556,6 +556,20 @@ pub enum Curvature<'a> {
     Points(&'a [(Located, f64)]),
 }
 
+impl<'a> Curvature<'a> {
+    /// From weights on the point's piece if any, else its stencil points if
+    /// any, else none.
+    pub fn of(on_piece: &'a [f64], points: &'a [(Located, f64)]) -> Self {
+        if !on_piece.is_empty() {
+            Curvature::OnPiece(on_piece)
+        } else if !points.is_empty() {
+            Curvature::Points(points)
+        } else {
+            Curvature::None
+        }
+    }
+}
+
 /// A point on a rail line with its Chebyshev values and its curvature.
 #[derive(Debug, Clone, Copy)]
 pub struct RailPoint<'a> {
@@ -962,18 +976,11 @@ mod tests {
 
     impl TestPoint {
         fn rail_point(&self) -> RailPoint<'_> {
-            let curvature = if !self.curvature_t.is_empty() {
-                Curvature::OnPiece(&self.curvature_t)
-            } else if !self.points.is_empty() {
-                Curvature::Points(&self.points)
-            } else {
-                Curvature::None
-            };
             RailPoint {
                 line: self.line,
                 at: self.at,
                 t: &self.t,
-                curvature,
+                curvature: Curvature::of(&self.curvature_t, &self.points),
             }
         }
     }
