@@ -608,6 +608,8 @@ pub struct ResidualPairs {
     blocks: Vec<f64>,
     /// Per caller's slot, the last `(lo, hi, offset)` met there.
     recent: Vec<(usize, usize, usize)>,
+    /// The most values `blocks` holds before it starts again.
+    max_values: usize,
     /// Scratch: `G^T` times two vectors, Chebyshev values, a block's factor.
     y: [Vec<f64>; 2],
     t: Vec<f64>,
@@ -631,6 +633,7 @@ impl ResidualPairs {
             offsets: HashMap::new(),
             blocks: Vec::new(),
             recent: Vec::new(),
+            max_values: MAX_BLOCK_VALUES,
             y: Default::default(),
             t: Vec::new(),
             gathered: Vec::new(),
@@ -713,24 +716,35 @@ impl ResidualPairs {
         value
     }
 
-    /// The offset of `G_hi,lo`, built if new.
+    /// The offset of `G_hi,lo`, built if new (after dropping every block
+    /// if they would pass `max_values`).
     fn block(&mut self, rows: &RailRows, lo: (usize, Located), hi: (usize, Located)) -> usize {
         let key = (
             self.starts[lo.0] + lo.1.piece,
             self.starts[hi.0] + hi.1.piece,
         );
+        let (q, p) = (
+            &rows.lines[hi.0].pieces[hi.1.piece],
+            &rows.lines[lo.0].pieces[lo.1.piece],
+        );
+        let len = (q.degree() + 1) * block_width(p.degree() + 1);
+        if self.blocks.len() + len > self.max_values && !self.offsets.contains_key(&key) {
+            self.offsets.clear();
+            self.blocks.clear();
+            self.recent.fill((usize::MAX, usize::MAX, 0));
+        }
         *self.offsets.entry(key).or_insert_with(|| {
             let offset = self.blocks.len();
-            pair_block(
-                &rows.lines[hi.0].pieces[hi.1.piece],
-                &rows.lines[lo.0].pieces[lo.1.piece],
-                &mut self.gathered,
-                &mut self.blocks,
-            );
+            pair_block(q, p, &mut self.gathered, &mut self.blocks);
             offset
         })
     }
 }
+
+/// The most values a run's [`ResidualPairs`] holds (64 MiB; the paper's
+/// train on its plate builds about 10 MiB): a longer or less regular train
+/// builds its blocks again rather than grow without bound.
+const MAX_BLOCK_VALUES: usize = 8 << 20;
 
 /// `[t_r^T G t_c, t_r^T G c_c, c_r^T G t_c]` for a block `G` (at the start
 /// of `block`, as [`pair_block`] lays it out) with rows on the piece of
@@ -989,7 +1003,8 @@ mod tests {
     /// `R`, on a coarse plate: points on both rails, in both orders, with a
     /// curvature on the point's own piece, over points on other pieces, or
     /// none; each pair met twice on one slot (the second time without the
-    /// look-up) and slots shared between pairs on other pieces.
+    /// look-up), slots shared between pairs on other pieces, and blocks
+    /// dropped when they pass their bound.
     #[test]
     fn residual_pairs_match_sums_over_exact_rows() {
         let plate = PlateSpan::new(PlateParameters {
@@ -1058,7 +1073,10 @@ mod tests {
                 .map(|&(i, u)| b.iter().map(|&(j, v)| u * r[i * nb + j] * v).sum::<f64>())
                 .sum()
         };
+        // The second holds at most one block: it starts again on every new one.
         let mut pairs = ResidualPairs::new(&rows).unwrap();
+        let mut small = ResidualPairs::new(&rows).unwrap();
+        small.max_values = 16 * 16;
         let (mut worst, mut scale) = ([0.0f64; 3], [0.0f64; 3]);
         let mut widths = Vec::new();
         for (k, a) in points.iter().enumerate() {
@@ -1070,10 +1088,14 @@ mod tests {
                 ];
                 let [v, ab, ba] = pairs.pair(&rows, 0, b.rail_point(), a.rail_point());
                 let swapped = [v, ba, ab];
+                // Slot 0 meets the pair again after slot 1 has met another.
+                small.pair(&rows, 0, a.rail_point(), b.rail_point());
+                small.pair(&rows, 1, points[0].rail_point(), points[1].rail_point());
                 for got in [
                     pairs.pair(&rows, k % 4, a.rail_point(), b.rail_point()),
                     pairs.pair(&rows, k % 4, a.rail_point(), b.rail_point()),
                     swapped,
+                    small.pair(&rows, 0, a.rail_point(), b.rail_point()),
                 ] {
                     for q in 0..3 {
                         worst[q] = worst[q].max((got[q] - want[q]).abs());
