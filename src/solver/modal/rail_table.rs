@@ -71,6 +71,40 @@ impl Piece {
         (2.0 * x - self.a - self.b) / (self.b - self.a)
     }
 
+    /// Appends `C V[cols]`: the piece's Chebyshev coefficients (`terms x
+    /// cols`) times the rows at its columns of `v` (`band x width`,
+    /// row-major), `terms x width` row-major with rows `stride` apart (the
+    /// padding zero); `gathered` is scratch for `V[cols]`.
+    fn times_rows(
+        &self,
+        v: &[f64],
+        width: usize,
+        stride: usize,
+        gathered: &mut Vec<f64>,
+        out: &mut Vec<f64>,
+    ) {
+        let (n, cols) = (self.degree() + 1, self.columns.len());
+        gathered.clear();
+        for &c in &self.columns {
+            gathered.extend_from_slice(&v[c * width..(c + 1) * width]);
+        }
+        let start = out.len();
+        out.resize(start + n * stride, 0.0);
+        // Row-major with a stride as the transpose of column-major:
+        // `MatMut::from_row_major_slice_with_stride_mut` of faer 0.24 lays the
+        // slice out column-major (faer-rs pull request 267).
+        matmul(
+            MatMut::from_column_major_slice_with_stride_mut(&mut out[start..], width, n, stride)
+                .transpose_mut(),
+            Accum::Replace,
+            MatRef::from_row_major_slice(&self.coefficients, n, cols),
+            MatRef::from_row_major_slice(gathered, cols, width),
+            1.0,
+            Par::Seq,
+        );
+        vector_state::clear();
+    }
+
     /// The row in band columns for Chebyshev weights `t`.
     fn row(&self, t: &[f64], out: &mut Vec<(usize, f64)>) {
         let cols = self.columns.len();
@@ -188,18 +222,9 @@ impl RailLine {
                 let mut piece = f.piece;
                 let n = piece.degree() + 1;
                 let cols = piece.columns.len();
-                piece.phi = vec![0.0; n * modes];
-                for k in 0..n {
-                    for (c, &col) in piece.columns.iter().enumerate() {
-                        let v = piece.coefficients[k * cols + c];
-                        for (o, p) in piece.phi[k * modes..(k + 1) * modes]
-                            .iter_mut()
-                            .zip(&phi_band[col * modes..(col + 1) * modes])
-                        {
-                            *o += v * p;
-                        }
-                    }
-                }
+                let mut phi = Vec::new();
+                piece.times_rows(phi_band, modes, modes, &mut Vec::new(), &mut phi);
+                piece.phi = phi;
                 if let Some(r) = residual {
                     // (R N^T)[c] = sum over the row's columns a of R[c, a] N[a],
                     // and R is symmetric: R[c, a] is row a of R at c. One
@@ -296,22 +321,18 @@ impl RailLine {
     /// [`LineProducts`] of `vectors`, each over the band.
     pub fn products(&self, vectors: &[&[f64]]) -> LineProducts {
         let count = vectors.len();
+        // The vectors side by side, `band x count`.
+        let band = vectors.first().map_or(0, |v| v.len());
+        let side_by_side: Vec<f64> = (0..band)
+            .flat_map(|c| vectors.iter().map(move |g| g[c]))
+            .collect();
+        let mut gathered = Vec::new();
         let pieces = self
             .pieces
             .iter()
             .map(|p| {
-                let cols = p.columns.len();
-                let mut values = vec![0.0; (p.degree() + 1) * count];
-                for (k, out) in values.chunks_exact_mut(count.max(1)).enumerate() {
-                    let coefficients = &p.coefficients[k * cols..(k + 1) * cols];
-                    for (o, g) in out.iter_mut().zip(vectors) {
-                        *o = coefficients
-                            .iter()
-                            .zip(&p.columns)
-                            .map(|(c, &col)| c * g[col])
-                            .sum();
-                    }
-                }
+                let mut values = Vec::new();
+                p.times_rows(&side_by_side, count, count, &mut gathered, &mut values);
                 values
             })
             .collect();
@@ -810,27 +831,8 @@ fn block_width(terms: usize) -> usize {
 /// Appends `G_qp = C_q T_p[cols_q]`, `terms_q x terms_p` row-major, its
 /// rows padded to [`block_width`]; `gathered` is scratch for `T_p[cols_q]`.
 fn pair_block(q: &Piece, p: &Piece, gathered: &mut Vec<f64>, out: &mut Vec<f64>) {
-    let (nq, np, cols) = (q.degree() + 1, p.degree() + 1, q.columns.len());
-    gathered.clear();
-    for &c in &q.columns {
-        gathered.extend_from_slice(&p.residual[c * np..(c + 1) * np]);
-    }
-    let width = block_width(np);
-    let start = out.len();
-    out.resize(start + nq * width, 0.0);
-    // Row-major with a stride as the transpose of column-major:
-    // `MatMut::from_row_major_slice_with_stride_mut` of faer 0.24 lays the
-    // slice out column-major (faer-rs pull request 267).
-    matmul(
-        MatMut::from_column_major_slice_with_stride_mut(&mut out[start..], np, nq, width)
-            .transpose_mut(),
-        Accum::Replace,
-        MatRef::from_row_major_slice(&q.coefficients, nq, cols),
-        MatRef::from_row_major_slice(gathered, cols, np),
-        1.0,
-        Par::Seq,
-    );
-    vector_state::clear();
+    let np = p.degree() + 1;
+    q.times_rows(&p.residual, np, block_width(np), gathered, out);
 }
 
 /// The deflection rows along both rail lines of a deck.
