@@ -1022,8 +1022,8 @@ impl DeckResponse for ModalDeck<'_> {
                 continue;
             };
             let [u, a] = &mut g.values;
-            let tabulated = b.at.zip(self.basis.rails.as_ref());
-            if let Some(((line, at), tables)) = tabulated.filter(|_| !g.lines.is_empty()) {
+            // With rail tables every group has its products on each line.
+            if let Some(((line, at), tables)) = b.at.zip(self.basis.rails.as_ref()) {
                 let products = &g.lines[line];
                 products.add(at, &b.t, f, u);
                 products.add(at, &b.curvature_t, f, a);
@@ -1110,12 +1110,12 @@ impl DeckResponse for ModalDeck<'_> {
             let nb = self.basis.band.len();
             let mut tabulated = Vec::new();
             for (b, &f) in self.bound[..self.n_bound].iter().zip(&self.net) {
-                let row = match (b.at, &self.basis.rails) {
-                    (Some((line, at)), Some(tables)) if b.row.is_empty() => {
+                let row = match b.at.zip(self.basis.rails.as_ref()) {
+                    Some(((line, at), tables)) => {
                         tables.line(line).row(at, &b.t, &mut tabulated);
                         &tabulated
                     }
-                    _ => &b.row,
+                    None => &b.row,
                 };
                 // R is symmetric: column c is row c.
                 for &(c, value) in row {
