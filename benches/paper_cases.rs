@@ -478,8 +478,9 @@ impl DeckResponse for RigidDeck {
     fn contact_kinematics(&self, _: usize) -> [f64; 3] {
         [0.0; 3]
     }
-    fn probe(&self, _: usize) -> [f64; 2] {
-        [0.0; 2]
+    fn probes(&self, w: &mut [f64], w_ddot: &mut [f64]) {
+        w.fill(0.0);
+        w_ddot.fill(0.0);
     }
     fn final_state(&self) -> (Vec<f64>, Vec<f64>) {
         (vec![0.0; self.dofs], vec![0.0; self.dofs])

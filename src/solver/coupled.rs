@@ -630,9 +630,7 @@ impl<'a> CoupledSystem<'a> {
         out: &mut Outputs,
         recorder: &mut Recorder,
     ) {
-        for i in 0..self.probe_rows.len() {
-            [out.probe_u[i], out.probe_a[i]] = deck.probe(i);
-        }
+        deck.probes(&mut out.probe_u, &mut out.probe_a);
         let mut on_deck = set.active.iter().enumerate().peekable();
         for (c, value) in out.carbody.iter_mut().enumerate() {
             *value = state.a_v[6 * c];

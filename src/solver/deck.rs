@@ -86,8 +86,8 @@ pub trait DeckResponse {
     /// `w` with the residual deflection, `w''` with its convective
     /// acceleration, `w'` without.
     fn contact_kinematics(&self, i: usize) -> [f64; 3];
-    /// `[w, w'']` at probe `k`.
-    fn probe(&self, k: usize) -> [f64; 2];
+    /// `w` and `w''` at every probe (after `advance`), in the order bound.
+    fn probes(&self, w: &mut [f64], w_ddot: &mut [f64]);
     /// Displacement and velocity of every span DOF (spans one after another).
     fn final_state(&self) -> (Vec<f64>, Vec<f64>);
 }

@@ -416,13 +416,12 @@ impl DeckResponse for DirectDeck<'_> {
         ]
     }
 
-    fn probe(&self, k: usize) -> [f64; 2] {
-        let p = &self.probes[k];
-        let range = self.span_range(p.span);
-        [
-            dot_row(&p.coordinates, &self.u[range.clone()]),
-            dot_row(&p.coordinates, &self.a[range]),
-        ]
+    fn probes(&self, w: &mut [f64], w_ddot: &mut [f64]) {
+        for ((p, w), w_ddot) in self.probes.iter().zip(w).zip(w_ddot) {
+            let range = self.span_range(p.span);
+            *w = dot_row(&p.coordinates, &self.u[range.clone()]);
+            *w_ddot = dot_row(&p.coordinates, &self.a[range]);
+        }
     }
 
     fn final_state(&self) -> (Vec<f64>, Vec<f64>) {
@@ -568,7 +567,10 @@ mod tests {
                 for i in 0..4 {
                     out.extend(deck.contact_kinematics(i));
                 }
-                out.extend(deck.probe(0));
+                let mut probe = [[0.0]; 2];
+                let [w, w_ddot] = &mut probe;
+                deck.probes(w, w_ddot);
+                out.extend(probe.map(|[v]| v));
                 history.push(out);
             }
         }

@@ -459,25 +459,21 @@ impl Bound {
     }
 }
 
-/// A probe: `N_p Φ` and, with the residual, its place
-/// `probe_groups[group].residuals[slot]` (`group` out of range without).
-struct ProbeRow {
-    span: usize,
-    phi: Vec<f64>,
-    group: usize,
-    slot: usize,
-}
-
-/// The probes of one span with the residual: their `r_p` (`N_p R_full g =
-/// r_p . g` for loads `g` on the band), those against the rows along each
-/// rail line ([`LineProducts`], empty without rail tables), and the step's
-/// residual at each.
+/// A run of consecutive probes on one span: their `N_p Φ` side by side
+/// and, with the residual, their `r_p` (`N_p R_full g = r_p . g` for loads
+/// `g` on the band), those against the rows along each rail line
+/// ([`LineProducts`], empty without rail tables), and the step's residual at
+/// each.
 struct ProbeGroup {
     span: usize,
+    /// The first probe's number; the members follow it.
+    first: usize,
+    /// `N_p Φ` of member `p` in `phi[i * members + p]` (mode `i`).
+    phi: Vec<f64>,
     residuals: Vec<Arc<Vec<f64>>>,
     lines: Vec<LineProducts>,
     /// `r_p . N^T net` and `r_p . curvature^T net` of the step's loads on
-    /// the span, per member.
+    /// the span, per member (zero without the residual).
     values: [Vec<f64>; 2],
 }
 
@@ -519,7 +515,6 @@ pub struct ModalDeck<'a> {
     exact: InterpolationRow,
     t: Vec<f64>,
     acc: Vec<f64>,
-    probes: Vec<ProbeRow>,
     probe_groups: Vec<ProbeGroup>,
     /// The residual between tabulated contacts (with rail tables and `R`).
     pairs: Option<ResidualPairs>,
@@ -570,7 +565,6 @@ impl<'a> ModalDeck<'a> {
             exact: InterpolationRow::new(),
             t: Vec::new(),
             acc: Vec::new(),
-            probes: Vec::new(),
             probe_groups: Vec::new(),
             pairs: basis
                 .rails
@@ -824,45 +818,40 @@ impl DeckResponse for ModalDeck<'_> {
     fn bind_probes(&mut self, probes: &[BoundRow<'_>]) -> Result<(), SolveError> {
         let rows: Vec<&InterpolationRow> = probes.iter().map(|&(_, row)| row).collect();
         let residuals = self.basis.probe_residuals(&rows);
-        self.probes.clear();
+        let m = self.basis.modes();
         self.probe_groups.clear();
-        for (k, &(span, row)) in probes.iter().enumerate() {
-            let residual = residuals.get(k).cloned().unwrap_or_default();
-            let (mut group, mut slot) = (usize::MAX, 0);
-            if !residual.is_empty() {
-                group = match self.probe_groups.iter().position(|g| g.span == span) {
-                    Some(g) => g,
-                    None => {
-                        self.probe_groups.push(ProbeGroup {
-                            span,
-                            residuals: Vec::new(),
-                            lines: Vec::new(),
-                            values: Default::default(),
-                        });
-                        self.probe_groups.len() - 1
-                    }
-                };
-                let residuals = &mut self.probe_groups[group].residuals;
-                slot = residuals.len();
-                residuals.push(residual);
+        let mut first = 0;
+        for run in probes.chunk_by(|a, b| a.0 == b.0) {
+            let members = run.len();
+            let mut phi = vec![0.0; m * members];
+            for (p, &(_, row)) in run.iter().enumerate() {
+                for (i, v) in self.basis.project(row).into_iter().enumerate() {
+                    phi[i * members + p] = v;
+                }
             }
-            self.probes.push(ProbeRow {
-                span,
-                phi: self.basis.project(row),
-                group,
-                slot,
-            });
-        }
-        for g in &mut self.probe_groups {
-            let vectors: Vec<&[f64]> = g.residuals.iter().map(|r| r.as_slice()).collect();
-            if let Some(tables) = &self.basis.rails {
-                g.lines = tables
+            // `probe_residuals` gives every row its `r_p`, or none of them.
+            let mut residuals = residuals[first..first + members].to_vec();
+            if residuals.iter().any(|r| r.is_empty()) {
+                residuals.clear();
+            }
+            let vectors: Vec<&[f64]> = residuals.iter().map(|r| r.as_slice()).collect();
+            let lines = match &self.basis.rails {
+                Some(tables) if !vectors.is_empty() => tables
                     .lines()
                     .iter()
                     .map(|l| l.products(&vectors))
-                    .collect();
-            }
-            g.values = [vec![0.0; vectors.len()], vec![0.0; vectors.len()]];
+                    .collect(),
+                _ => Vec::new(),
+            };
+            self.probe_groups.push(ProbeGroup {
+                span: run[0].0,
+                first,
+                phi,
+                residuals,
+                lines,
+                values: [vec![0.0; members], vec![0.0; members]],
+            });
+            first += members;
         }
         Ok(())
     }
@@ -1018,25 +1007,27 @@ impl DeckResponse for ModalDeck<'_> {
             g.values.iter_mut().for_each(|v| v.fill(0.0));
         }
         for (b, &f) in self.bound[..n].iter().zip(&self.net) {
-            let Some(g) = self.probe_groups.iter_mut().find(|g| g.span == b.span) else {
-                continue;
-            };
-            let [u, a] = &mut g.values;
-            // With rail tables every group has its products on each line.
-            if let Some(((line, at), tables)) = b.at.zip(self.basis.rails.as_ref()) {
-                let products = &g.lines[line];
-                products.add(at, &b.t, f, u);
-                products.add(at, &b.curvature_t, f, a);
-                for &(p, w) in &b.curvature_points {
-                    tables.line(line).basis(p, &mut self.t);
-                    products.add(p, &self.t, f * w, a);
+            for g in self.probe_groups.iter_mut() {
+                if g.span != b.span || g.residuals.is_empty() {
+                    continue;
                 }
-                continue;
-            }
-            for (slot, r) in g.residuals.iter().enumerate() {
-                u[slot] += f * b.row.iter().map(|&(c, v)| r[c] * v).sum::<f64>();
-                let curvature = b.row.iter().zip(&b.curvature);
-                a[slot] += f * curvature.map(|(&(c, _), v)| r[c] * v).sum::<f64>();
+                let [u, a] = &mut g.values;
+                // With rail tables every group has its products on each line.
+                if let Some(((line, at), tables)) = b.at.zip(self.basis.rails.as_ref()) {
+                    let products = &g.lines[line];
+                    products.add(at, &b.t, f, u);
+                    products.add(at, &b.curvature_t, f, a);
+                    for &(p, w) in &b.curvature_points {
+                        tables.line(line).basis(p, &mut self.t);
+                        products.add(p, &self.t, f * w, a);
+                    }
+                    continue;
+                }
+                for (slot, r) in g.residuals.iter().enumerate() {
+                    u[slot] += f * b.row.iter().map(|&(c, v)| r[c] * v).sum::<f64>();
+                    let curvature = b.row.iter().zip(&b.curvature);
+                    a[slot] += f * curvature.map(|(&(c, _), v)| r[c] * v).sum::<f64>();
+                }
             }
         }
     }
@@ -1077,17 +1068,22 @@ impl DeckResponse for ModalDeck<'_> {
     /// The displacement adds the residual `r_p . N^T net` of the loads on
     /// the probe's span; the acceleration that of the modes kept and the
     /// residual's convective acceleration.
-    fn probe(&self, k: usize) -> [f64; 2] {
-        let p = &self.probes[k];
-        let modes = self.modes(p.span);
-        let [residual, convective] = self
-            .probe_groups
-            .get(p.group)
-            .map_or([0.0; 2], |g| [g.values[0][p.slot], g.values[1][p.slot]]);
-        [
-            dot(&p.phi, &self.q[modes.clone()]) + residual,
-            dot(&p.phi, &self.qdd[modes]) + convective,
-        ]
+    fn probes(&self, w: &mut [f64], w_ddot: &mut [f64]) {
+        for g in &self.probe_groups {
+            let members = g.values[0].len();
+            let range = g.first..g.first + members;
+            let (w, w_ddot) = (&mut w[range.clone()], &mut w_ddot[range]);
+            w.copy_from_slice(&g.values[0]);
+            w_ddot.copy_from_slice(&g.values[1]);
+            let modes = self.modes(g.span);
+            let states = self.q[modes.clone()].iter().zip(&self.qdd[modes]);
+            for ((&q, &qdd), phi) in states.zip(g.phi.chunks_exact(members)) {
+                for ((w, w_ddot), &p) in w.iter_mut().zip(w_ddot.iter_mut()).zip(phi) {
+                    *w += p * q;
+                    *w_ddot += p * qdd;
+                }
+            }
+        }
     }
 
     /// `Φ q` plus the residual displacement `R N^T net` of the last loads on

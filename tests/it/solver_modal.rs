@@ -497,6 +497,54 @@ fn modal_agrees_with_direct_on_a_plate() {
     );
 }
 
+/// A probe's histories do not depend on the other probes or on their
+/// order: probes on two spans of a plate, interleaved, against each probe
+/// recorded alone (the deck groups consecutive probes of one span).
+#[test]
+fn a_probe_records_the_same_whatever_the_other_probes() {
+    let probes = [
+        [1.0, 8.0, 3.0],
+        [0.0, 10.0, 2.5],
+        [1.0, 16.0, 6.0],
+        [0.0, 4.0, 7.0],
+    ];
+    let run = |probes: &[[f64; 3]]| {
+        let probes: Vec<String> = probes
+            .iter()
+            .map(|[s, x, y]| format!(r#"{{"span": {s}, "x": {x}, "y": {y}}}"#))
+            .collect();
+        run_spec(&format!(
+            r#"{{"bridge": {{"model": "plate", "plate": {{"nodes_x": 17, "nodes_y": 8}}, "spans": 2}},
+                "train": {{"cars": 1}}, "outputs": {{"probes": [{}]}},
+                "analysis": {{"dx": 0.1, "lead_in": 5, "lead_out": 5, "solver": "modal"}}}}"#,
+            probes.join(", ")
+        ))
+        .1
+    };
+    let column = |out: &SimulationOutput, name: &str, k: usize| -> Vec<f64> {
+        let series = out.series.iter().find(|s| s.name == name).unwrap();
+        series.columns[k].values.clone()
+    };
+    let together = run(&probes);
+    assert!(together.results.modal.is_some());
+    for (k, probe) in probes.iter().enumerate() {
+        let alone = run(&[*probe]);
+        for name in ["bridge_displacement", "bridge_acceleration"] {
+            let (a, b) = (column(&together, name, k), column(&alone, name, 0));
+            let peak = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            assert!(peak > 0.0, "{name} at {probe:?}");
+            let worst = a
+                .iter()
+                .zip(&b)
+                .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+            assert!(
+                worst <= 1e-12 * peak,
+                "{name} at {probe:?}: {worst} of {peak}"
+            );
+        }
+    }
+}
+
 /// The recursion's output (`moving_force_output`, a sweep's deciding run)
 /// against the coupled loop's on the same modal deck: the same series,
 /// columns and times, and histories that agree within Newmark's error,
@@ -809,11 +857,17 @@ fn the_residual_between_contacts_is_that_of_exact_rows() {
     deck.bind_probes(&bound).unwrap();
     let f = [1.0e5, -2.0e4, 7.0e4, 3.0e4];
     deck.apply(&f);
+    let mut at_probes = [vec![0.0; probe_rows.len()], vec![0.0; probe_rows.len()]];
+    let [probe_w, probe_a] = &mut at_probes;
+    deck.probes(probe_w, probe_a);
     let mut probes = Worst::default();
     for (k, p) in probe_rows.iter().enumerate() {
         let loaded =
             |to: &[Vec<(usize, f64)>]| -> f64 { (0..n).map(|j| f[j] * residual(p, &to[j])).sum() };
-        probes.add(deck.probe(k), [loaded(&rows), loaded(&curvatures)]);
+        probes.add(
+            [at_probes[0][k], at_probes[1][k]],
+            [loaded(&rows), loaded(&curvatures)],
+        );
     }
     probes.check([1e-8, 1e-5], ["probe u", "probe a"]);
 }
