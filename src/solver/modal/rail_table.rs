@@ -17,10 +17,9 @@
 //! The error bound is checked against `SpanModel::deflection_row` when the
 //! table is built, and tested at random points (`rail_rows_match_the_exact_rows`).
 
-use std::collections::HashMap;
-
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
+use foldhash::HashMap;
 
 use crate::model::bridge::{InterpolationRow, SpanModel};
 use crate::parallel;
@@ -624,7 +623,8 @@ impl RailPoint<'_> {
 pub struct ResidualPairs {
     /// The global number of each line's first piece.
     starts: Vec<usize>,
-    /// `(lo, hi)` global piece numbers to the offset of `G_hi,lo`.
+    /// `(lo, hi)` global piece numbers to the offset of `G_hi,lo`; hashed
+    /// with foldhash, as SipHash cost more than the look-up it served.
     offsets: HashMap<(usize, usize), usize>,
     blocks: Vec<f64>,
     /// Per caller's slot, the last `(lo, hi, offset)` met there.
@@ -651,7 +651,7 @@ impl ResidualPairs {
         }
         Some(Self {
             starts,
-            offsets: HashMap::new(),
+            offsets: HashMap::default(),
             blocks: Vec::new(),
             recent: Vec::new(),
             max_values: MAX_BLOCK_VALUES,
