@@ -331,7 +331,8 @@ impl RailLine {
             .iter()
             .map(|p| {
                 let mut values = Vec::new();
-                p.times_rows(&side_by_side, count, count, &mut gathered, &mut values);
+                let stride = count.next_multiple_of(LANES);
+                p.times_rows(&side_by_side, count, stride, &mut gathered, &mut values);
                 values
             })
             .collect();
@@ -351,22 +352,40 @@ impl RailLine {
 
 /// Fixed band vectors `g_p` (the probes' residual rows) against the rows
 /// along a rail line, tabulated on its pieces: `g_p . N(x)^T = sum over k
-/// of T_k(s) values[k * count + p]`, the vectors side by side. A moving row
-/// then meets every vector in `terms x count` products, not in a dot over
-/// the band per vector.
+/// of T_k(s) values[k * stride + p]`, the vectors side by side (`stride`
+/// their count padded to [`LANES`]). A moving row then meets every vector in
+/// `terms x count` products, not in a dot over the band per vector.
 #[derive(Debug, Clone)]
 pub struct LineProducts {
-    /// Per piece, `terms x count`, row-major.
+    /// Per piece, `terms x stride`, row-major, the padding zero.
     pieces: Vec<Vec<f64>>,
     count: usize,
 }
+
+/// The vectors [`LineProducts::add`] sums at a time, in registers.
+const LANES: usize = 8;
 
 impl LineProducts {
     /// `out[p] += scale g_p . N^T` for the row of Chebyshev weights `t` on
     /// `at`'s piece (a point's [`RailLine::basis`], or a combination of
     /// several on that piece).
     pub fn add(&self, at: Located, t: &[f64], scale: f64, out: &mut [f64]) {
-        add_terms(t, &self.pieces[at.piece], self.count, scale, out);
+        let terms = &self.pieces[at.piece];
+        let stride = self.count.next_multiple_of(LANES);
+        for (lane, out) in out[..self.count].chunks_mut(LANES).enumerate() {
+            let mut sum = [0.0; LANES];
+            for (&w, term) in t.iter().zip(terms.chunks_exact(stride)) {
+                let values: &[f64; LANES] = term[lane * LANES..(lane + 1) * LANES]
+                    .try_into()
+                    .expect("rows padded to LANES");
+                for (s, v) in sum.iter_mut().zip(values) {
+                    *s += w * v;
+                }
+            }
+            for (o, s) in out.iter_mut().zip(sum) {
+                *o += scale * s;
+            }
+        }
     }
 }
 
