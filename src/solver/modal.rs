@@ -632,9 +632,15 @@ impl<'a> ModalDeck<'a> {
             if found.iter().all(|&p| line.same_piece(p, at)) {
                 // One interpolant: the difference of its Chebyshev values.
                 b.curvature_t.resize(b.t.len(), 0.0);
-                for (&p, w) in found.iter().zip(SECOND_DIFFERENCE) {
-                    line.basis(p, &mut self.t);
-                    for (o, v) in b.curvature_t.iter_mut().zip(&self.t) {
+                for ((&p, k), w) in found.iter().zip(stencil).zip(SECOND_DIFFERENCE) {
+                    // Point 2 is `x`, whose values `b.t` holds.
+                    let values = if k == 2 {
+                        &b.t
+                    } else {
+                        line.basis(p, &mut self.t);
+                        &self.t
+                    };
+                    for (o, v) in b.curvature_t.iter_mut().zip(values) {
                         *o += scale * w * v;
                     }
                 }
