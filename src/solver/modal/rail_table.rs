@@ -123,13 +123,15 @@ impl Piece {
 /// `T_0(s) .. T_degree(s)` into `out`.
 fn chebyshev(s: f64, degree: usize, out: &mut Vec<f64>) {
     out.clear();
-    out.push(1.0);
-    if degree >= 1 {
-        out.push(s);
-    }
-    for k in 2..=degree {
-        let next = 2.0 * s * out[k - 1] - out[k - 2];
-        out.push(next);
+    out.resize(degree + 1, s);
+    out[0] = 1.0;
+    // The recurrence on two running values, not on `out` (a push per term
+    // cost more than the term).
+    let (mut before, mut last) = (1.0, s);
+    for o in out.iter_mut().skip(2) {
+        let next = 2.0 * s * last - before;
+        *o = next;
+        (before, last) = (last, next);
     }
 }
 
