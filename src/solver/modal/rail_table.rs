@@ -652,7 +652,8 @@ pub struct ResidualPairs {
     recent: Vec<(usize, usize, usize)>,
     /// The most values `blocks` holds before it starts again.
     max_values: usize,
-    /// Scratch: `G^T` times two vectors, Chebyshev values, a block's factor.
+    /// Scratch: `G^T` times two vectors, Chebyshev values, the rows
+    /// `T_p[cols_q]` a new block is built from.
     y: [Vec<f64>; 2],
     t: Vec<f64>,
     gathered: Vec<f64>,
