@@ -19,6 +19,7 @@ use std::f64::consts::PI;
 use nalgebra::Complex;
 use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha20Rng;
+use rustfft::FftPlanner;
 
 use crate::model::train::Rail;
 
@@ -298,46 +299,96 @@ impl TrigonometricSeries {
         out
     }
 
-    /// [`Self::sample`] at [`LANES`] points at once: per point the same
-    /// operations in the same order, so the same values bit for bit, but
-    /// interleaved, so that no point's chain of rotations waits on itself
-    /// (what tabulating a run's profile spends its time on).
-    pub fn sample_lanes(&self, xs: [f64; LANES]) -> [RailSample; LANES] {
-        let (mut step_re, mut step_im) = ([0.0; LANES], [0.0; LANES]);
-        for (l, &x) in xs.iter().enumerate() {
-            (step_im[l], step_re[l]) = (self.d_omega * x).sin_cos();
+    /// [`Self::sample`] at `start + j spacing` for `j < count`, by
+    /// Bluestein's chirp z-transform (a run tabulates its profile so, see
+    /// [`QuinticTable`]). With `Omega_k = Omega_0 + k dOmega` and the nodes
+    /// `x_j = x_b + j h` of a block,
+    /// `e^{i Omega_k x_j} = e^{i Omega_k x_b} e^{i Omega_0 j h} w^{kj}` with
+    /// `w = e^{i dOmega h}`, and `kj = (k² + j² - (j - k)²) / 2`, so
+    ///
+    /// ```text
+    /// Σ_k a_k w^{kj} = w^{j²/2} Σ_k (a_k w^{k²/2}) w^{-(j-k)²/2}
+    /// ```
+    ///
+    /// is one convolution, done by FFT: `O((K + J) log(K + J))` for `K`
+    /// bands at `J` nodes, not the `K J` of sampling node by node. The value,
+    /// slope and curvature are three such sums (of `a_k`, `i Omega_k a_k`
+    /// and `-Omega_k² a_k`). Blocks of about `K` nodes keep the chirp phases
+    /// `dOmega h m² / 2` below ~`0.1 K` rad at the tables' spacing
+    /// ([`QuinticTable::spacing_for`]), so their rounding stays ~1e-14
+    /// relative (`series_on_a_grid_matches_the_sum_of_its_terms`).
+    pub fn sample_grid(&self, start: f64, spacing: f64, count: usize) -> Vec<RailSample> {
+        let bands = self.coefficients.len();
+        let block = bands.max(MIN_GRID_BLOCK).min(count.max(1));
+        let n = (bands + block - 1).next_power_of_two();
+        let theta = self.d_omega * spacing;
+        // w^{m²/2}; m² is exact in f64 at these sizes.
+        let chirp = |m: usize| Complex::from_polar(1.0, 0.5 * theta * (m * m) as f64);
+        let mut planner = FftPlanner::new();
+        let (forward, inverse) = (planner.plan_fft_forward(n), planner.plan_fft_inverse(n));
+        let mut scratch = vec![
+            Complex::ZERO;
+            forward
+                .get_inplace_scratch_len()
+                .max(inverse.get_inplace_scratch_len())
+        ];
+        // w^{-m²/2} at m = j - k in [1 - K, block - 1], stored circularly.
+        let mut kernel = vec![Complex::ZERO; n];
+        for (m, k) in kernel.iter_mut().enumerate().take(block) {
+            *k = chirp(m).conj();
         }
-        let (mut r, mut slope, mut curvature) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
-        for (run, coefficients) in self.coefficients.chunks(ROTATION_RUN).enumerate() {
-            let omega_run = self.bands[run * ROTATION_RUN][1];
-            let (mut rot_re, mut rot_im) = ([0.0; LANES], [0.0; LANES]);
-            for (l, &x) in xs.iter().enumerate() {
-                (rot_im[l], rot_re[l]) = (omega_run * x).sin_cos();
+        for m in 1..bands {
+            kernel[n - m] = chirp(m).conj();
+        }
+        forward.process_with_scratch(&mut kernel, &mut scratch);
+        let weights: Vec<Complex<f64>> = (0..bands).map(chirp).collect();
+        // e^{i Omega_0 j h} w^{j²/2}, and the 1/n the inverse FFT leaves out.
+        let omega_0 = self.bands[0][1];
+        let outer: Vec<Complex<f64>> = (0..block)
+            .map(|j| {
+                let j2 = (j * j) as f64;
+                Complex::from_polar(
+                    1.0 / n as f64,
+                    omega_0 * spacing * j as f64 + 0.5 * theta * j2,
+                )
+            })
+            .collect();
+        let mut sums: [Vec<Complex<f64>>; 3] = std::array::from_fn(|_| vec![Complex::ZERO; n]);
+        let mut nodes = Vec::with_capacity(count);
+        for first in (0..count).step_by(block) {
+            let x_b = start + first as f64 * spacing;
+            for s in &mut sums {
+                s.fill(Complex::ZERO);
             }
-            for &(c_k, omega, omega2) in coefficients {
-                for l in 0..LANES {
-                    // `c_k * rotation` and `rotation *= step` as `Complex` computes them.
-                    let term_re = c_k.re * rot_re[l] - c_k.im * rot_im[l];
-                    let term_im = c_k.re * rot_im[l] + c_k.im * rot_re[l];
-                    r[l] += term_re;
-                    slope[l] -= omega * term_im;
-                    curvature[l] -= omega2 * term_re;
-                    let re = rot_re[l] * step_re[l] - rot_im[l] * step_im[l];
-                    rot_im[l] = rot_im[l] * step_re[l] + rot_re[l] * step_im[l];
-                    rot_re[l] = re;
+            for (k, (&(c_k, omega, omega2), w)) in
+                self.coefficients.iter().zip(&weights).enumerate()
+            {
+                let a = c_k * Complex::from_polar(1.0, omega * x_b) * w;
+                sums[0][k] = a;
+                sums[1][k] = Complex::new(-omega * a.im, omega * a.re);
+                sums[2][k] = -omega2 * a;
+            }
+            for s in &mut sums {
+                forward.process_with_scratch(s, &mut scratch);
+                for (v, k) in s.iter_mut().zip(&kernel) {
+                    *v *= k;
                 }
+                inverse.process_with_scratch(s, &mut scratch);
             }
+            let [r, slope, curvature] = &sums;
+            nodes.extend((0..block.min(count - first)).map(|j| RailSample {
+                r: (outer[j] * r[j]).re,
+                slope: (outer[j] * slope[j]).re,
+                curvature: (outer[j] * curvature[j]).re,
+            }));
         }
-        std::array::from_fn(|l| RailSample {
-            r: r[l],
-            slope: slope[l],
-            curvature: curvature[l],
-        })
+        nodes
     }
 }
 
-/// Points [`TrigonometricSeries::sample_lanes`] evaluates together.
-pub const LANES: usize = 8;
+/// The fewest nodes per block of [`TrigonometricSeries::sample_grid`]: a
+/// series of few bands still fills FFTs of some length.
+const MIN_GRID_BLOCK: usize = 512;
 
 /// A single harmonic `r(x) = amplitude cos(2πx/wavelength + phase)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -633,21 +684,16 @@ impl QuinticTable {
         }
     }
 
-    /// [`Self::new`] of a series, its nodes evaluated [`LANES`] at a time
-    /// (the same nodes and values).
+    /// [`Self::new`] of a series, its nodes from
+    /// [`TrigonometricSeries::sample_grid`] (the same nodes, the same values
+    /// to rounding).
     pub fn of_series(series: &TrigonometricSeries, start: f64, end: f64, spacing: f64) -> Self {
         let cells = ((end - start) / spacing).ceil().max(1.0) as usize;
         let spacing = (end - start).max(spacing) / cells as f64;
-        let mut nodes = Vec::with_capacity(cells + LANES);
-        for first in (0..=cells).step_by(LANES) {
-            let xs = std::array::from_fn(|l| start + (first + l) as f64 * spacing);
-            nodes.extend(series.sample_lanes(xs));
-        }
-        nodes.truncate(cells + 1);
         Self {
             start,
             spacing,
-            nodes,
+            nodes: series.sample_grid(start, spacing, cells + 1),
         }
     }
 
@@ -839,13 +885,44 @@ mod tests {
     }
 
     #[test]
-    fn series_sampled_in_lanes_is_the_series_bit_for_bit() {
-        let series =
-            TrigonometricSeries::german(InterferenceLevel::Low, 3, 0, 0.05, 0.3, 1000).unwrap();
-        let by_lanes = QuinticTable::of_series(&series, -250.0, 280.0, 0.17);
-        let one_by_one = QuinticTable::new(|x| series.sample(x), -250.0, 280.0, 0.17);
-        assert_eq!(by_lanes, one_by_one);
-        assert!(by_lanes.nodes.iter().any(|n| n.r != 0.0));
+    fn series_on_a_grid_matches_the_sum_of_its_terms() {
+        // Against A_k cos(Omega_k x + phase_k) and its derivatives term by
+        // term: grids of several blocks, far from x = 0, of few and many bands.
+        for (bands, start, spacing, count) in [
+            (1000, -250.0, 0.17, 3119),
+            (7, 4321.5, 0.31, 1500),
+            (3000, -10.0, 0.0123, 1),
+        ] {
+            let series = paper_series(3, 0, bands);
+            let grid = series.sample_grid(start, spacing, count);
+            assert_eq!(grid.len(), count);
+            let terms: Vec<[f64; 3]> = series
+                .amplitudes()
+                .zip(series.wavenumbers())
+                .zip(series.phases())
+                .map(|((a, w), p)| [a, w, p])
+                .collect();
+            let scale: f64 = series.amplitudes().sum();
+            let mut worst = [0.0f64; 3];
+            for (j, node) in grid.iter().enumerate() {
+                let x = start + j as f64 * spacing;
+                let mut exact = [0.0; 3];
+                for &[a, w, p] in &terms {
+                    let (s, c) = (w * x + p).sin_cos();
+                    exact[0] += a * c;
+                    exact[1] -= a * w * s;
+                    exact[2] -= a * w * w * c;
+                }
+                for (d, (got, (want, unit))) in worst.iter_mut().zip(
+                    [node.r, node.slope, node.curvature]
+                        .iter()
+                        .zip(exact.iter().zip([1.0, 0.3, 0.09])),
+                ) {
+                    *d = d.max((got - want).abs() / (unit * scale));
+                }
+            }
+            assert!(worst.iter().all(|&e| e < 1e-12), "{bands} bands: {worst:?}");
+        }
     }
 
     #[test]
