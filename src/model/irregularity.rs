@@ -661,7 +661,11 @@ impl Profile {
 pub struct QuinticTable {
     start: f64,
     spacing: f64,
-    nodes: Vec<RailSample>,
+    /// `1 / spacing`.
+    inverse: f64,
+    /// Per cell, the polynomial's coefficients in the local `t` in `[0, 1]`
+    /// (computed once: a look-up is then only the Horner sums).
+    cells: Vec<[f64; 6]>,
 }
 
 impl QuinticTable {
@@ -672,59 +676,77 @@ impl QuinticTable {
 
     /// Tabulates `profile` over `[start, end]` (m) at about `spacing` m.
     pub fn new(profile: impl Fn(f64) -> RailSample, start: f64, end: f64, spacing: f64) -> Self {
-        let cells = ((end - start) / spacing).ceil().max(1.0) as usize;
-        let spacing = (end - start).max(spacing) / cells as f64;
-        let nodes = (0..=cells)
+        let (cells, spacing) = Self::grid(start, end, spacing);
+        let nodes: Vec<RailSample> = (0..=cells)
             .map(|i| profile(start + i as f64 * spacing))
             .collect();
-        Self {
-            start,
-            spacing,
-            nodes,
-        }
+        Self::of_nodes(start, spacing, &nodes)
     }
 
     /// [`Self::new`] of a series, its nodes from
     /// [`TrigonometricSeries::sample_grid`] (the same nodes, the same values
     /// to rounding).
     pub fn of_series(series: &TrigonometricSeries, start: f64, end: f64, spacing: f64) -> Self {
+        let (cells, spacing) = Self::grid(start, end, spacing);
+        Self::of_nodes(
+            start,
+            spacing,
+            &series.sample_grid(start, spacing, cells + 1),
+        )
+    }
+
+    /// The number of cells over `[start, end]` and their spacing, about `spacing`.
+    fn grid(start: f64, end: f64, spacing: f64) -> (usize, f64) {
         let cells = ((end - start) / spacing).ceil().max(1.0) as usize;
-        let spacing = (end - start).max(spacing) / cells as f64;
+        (cells, (end - start).max(spacing) / cells as f64)
+    }
+
+    /// The quintic Hermite polynomial of each cell between two `nodes`, in
+    /// `t = (x - x_i) / h`: value, `h` slope and `h²` curvature at both ends.
+    fn of_nodes(start: f64, spacing: f64, nodes: &[RailSample]) -> Self {
+        let h = spacing;
+        let cells = nodes
+            .windows(2)
+            .map(|pair| {
+                let (n0, n1) = (&pair[0], &pair[1]);
+                let (p0, p1) = (n0.r, n1.r);
+                let (m0, m1) = (n0.slope * h, n1.slope * h);
+                let (a0, a1) = (n0.curvature * h * h, n1.curvature * h * h);
+                let dp = p1 - p0;
+                [
+                    p0,
+                    m0,
+                    0.5 * a0,
+                    10.0 * dp - 6.0 * m0 - 4.0 * m1 - 0.5 * (3.0 * a0 - a1),
+                    -15.0 * dp + 8.0 * m0 + 7.0 * m1 + 0.5 * (3.0 * a0 - 2.0 * a1),
+                    6.0 * dp - 3.0 * (m0 + m1) - 0.5 * (a0 - a1),
+                ]
+            })
+            .collect();
         Self {
             start,
             spacing,
-            nodes: series.sample_grid(start, spacing, cells + 1),
+            inverse: 1.0 / spacing,
+            cells,
         }
     }
 
     /// Value, slope and curvature at `x`; outside the table the end cell's
     /// polynomial continues (validation keeps every wheel inside).
     pub fn sample(&self, x: f64) -> RailSample {
-        let h = self.spacing;
-        let last = self.nodes.len() - 2;
-        let u = (x - self.start) / h;
-        let i = (u.floor().max(0.0) as usize).min(last);
+        let u = (x - self.start) * self.inverse;
+        // Truncation is the floor for u >= 0 (and cheaper than `floor`
+        // without SSE4.1).
+        let i = (u.max(0.0) as usize).min(self.cells.len() - 1);
         let t = u - i as f64;
-        let (n0, n1) = (&self.nodes[i], &self.nodes[i + 1]);
-        let (p0, p1) = (n0.r, n1.r);
-        let (m0, m1) = (n0.slope * h, n1.slope * h);
-        let (a0, a1) = (n0.curvature * h * h, n1.curvature * h * h);
-        let dp = p1 - p0;
-        let c = [
-            p0,
-            m0,
-            0.5 * a0,
-            10.0 * dp - 6.0 * m0 - 4.0 * m1 - 0.5 * (3.0 * a0 - a1),
-            -15.0 * dp + 8.0 * m0 + 7.0 * m1 + 0.5 * (3.0 * a0 - 2.0 * a1),
-            6.0 * dp - 3.0 * (m0 + m1) - 0.5 * (a0 - a1),
-        ];
+        let c = &self.cells[i];
         let value = c[0] + t * (c[1] + t * (c[2] + t * (c[3] + t * (c[4] + t * c[5]))));
         let slope = c[1] + t * (2.0 * c[2] + t * (3.0 * c[3] + t * (4.0 * c[4] + t * 5.0 * c[5])));
         let curvature = 2.0 * c[2] + t * (6.0 * c[3] + t * (12.0 * c[4] + t * 20.0 * c[5]));
         RailSample {
             r: value,
-            slope: slope / h,
-            curvature: curvature / (h * h),
+            slope: slope * self.inverse,
+            curvature: curvature * self.inverse * self.inverse,
         }
     }
 }
