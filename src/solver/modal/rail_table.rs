@@ -10,9 +10,10 @@
 //! Chebyshev interpolant of the row on that interval. A piece is accepted
 //! only if the interpolant matches the exact row at interleaved check
 //! points to [`TOLERANCE`] of the largest row value; otherwise it is refit
-//! at a higher degree, then split. Whatever stays uncovered (a support
-//! change that keeps the DOF list, narrowed down to [`MIN_PIECE`]) is left
-//! to the exact evaluation by the caller.
+//! at a higher degree, then split. A piece narrowed down to [`MIN_PIECE`]
+//! that still fails holds a support change that keeps the DOF list (a jump
+//! of the row): it is split at the jump, found down to adjacent floats.
+//! Whatever stays uncovered is left to the exact evaluation by the caller.
 //!
 //! The error bound is checked against `SpanModel::deflection_row` when the
 //! table is built, and tested at random points (`rail_rows_match_the_exact_rows`).
@@ -509,12 +510,74 @@ impl Builder<'_> {
             self.fit(a, mid, length, out)?;
             return self.fit(mid, b, length, out);
         }
-        // Too narrow to split further: kept only if the check passes (it
-        // did not), so the caller evaluates exactly here.
+        // Too narrow to split in halves: a jump of the interpolation inside
+        // (its node set changes, its DOF list does not), split at the jump.
+        if self.split_at_jump(a, b, tolerance, out)? {
+            return Ok(());
+        }
+        // Kept only if the check passes (it did not), so the caller
+        // evaluates exactly here.
         if let Some(f) = best {
             out.push(f);
         }
         Ok(())
+    }
+
+    /// Fits `[a, b]` (one DOF list) as two pieces either side of the point
+    /// where its row jumps, found by bisection down to adjacent floats (a
+    /// point is on the side of the end whose row it is nearer): the jump is
+    /// where `deflection_row` puts it, so every `x` (wheels land on such
+    /// points exactly, e.g. x = 1.2 m on the paper's plate) is on the piece
+    /// of its own row. False, pushing nothing, if either piece fails the
+    /// check (no single jump inside).
+    fn split_at_jump(
+        &mut self,
+        a: f64,
+        b: f64,
+        tolerance: f64,
+        out: &mut Vec<Fitted>,
+    ) -> Result<bool, SolveError> {
+        let values_at = |this: &mut Self, x: f64| -> Result<(usize, Vec<f64>), SolveError> {
+            let pattern = this.pattern_at(x)?;
+            Ok((pattern, this.row.iter().map(|&(_, v)| v).collect()))
+        };
+        let ((pattern, left), (_, right)) = (values_at(self, a)?, values_at(self, b)?);
+        let distance = |row: &[f64], end: &[f64]| {
+            row.iter()
+                .zip(end)
+                .fold(0.0f64, |m, (p, q)| m.max((p - q).abs()))
+        };
+        let (mut lo, mut hi) = (a, b);
+        loop {
+            let mid = lo + 0.5 * (hi - lo);
+            if mid <= lo || mid >= hi {
+                break;
+            }
+            let (p, row) = values_at(self, mid)?;
+            if p != pattern {
+                return Ok(false);
+            }
+            if distance(&row, &left) <= distance(&row, &right) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        if lo <= a || hi >= b {
+            return Ok(false);
+        }
+        let mut halves = Vec::with_capacity(2);
+        for (p, q) in [(a, lo), (hi, b)] {
+            match self.fit_degree(p, q, DEGREES[0])? {
+                Some(mut f) if f.error <= tolerance => {
+                    f.chop(tolerance);
+                    halves.push(f);
+                }
+                _ => return Ok(false),
+            }
+        }
+        out.extend(halves);
+        Ok(true)
     }
 
     /// The interpolant of degree `degree` on `[a, b]` at the Chebyshev
@@ -528,7 +591,8 @@ impl Builder<'_> {
         let mut values: Vec<Vec<f64>> = Vec::with_capacity(n);
         let mut columns: Vec<usize> = Vec::new();
         for k in 0..n {
-            let x = mid + half * theta(k as f64 + 0.5).cos();
+            // Clamped: `mid ± half` may round past an end, and across a jump there.
+            let x = (mid + half * theta(k as f64 + 0.5).cos()).clamp(a, b);
             let p = self.pattern_at(x)?;
             match pattern {
                 None => {
@@ -570,7 +634,7 @@ impl Builder<'_> {
         let mut row = Vec::with_capacity(cols);
         let checks = (0..=n).map(|k| theta(k as f64).cos());
         for s in checks {
-            let x = mid + half * s;
+            let x = (mid + half * s).clamp(a, b);
             if self.pattern_at(x)? != piece.pattern {
                 return Ok(None);
             }
@@ -1182,6 +1246,60 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// Where the RPIM node set changes but the DOF list does not (a
+    /// supported edge's column leaves the window: x = 2.4 dx = 4.8 m and
+    /// 27.2 m on this plate), the row jumps; the table splits there, so
+    /// points on the jump and on the grid a wheel travels are tabulated,
+    /// each on the side its exact row is on.
+    #[test]
+    fn rows_are_tabulated_across_a_jump_that_keeps_the_dofs() {
+        let plate = PlateSpan::new(PlateParameters {
+            nodes_x: 17,
+            nodes_y: 8,
+            ..PlateParameters::paper()
+        })
+        .unwrap();
+        let y = 13.0 / 7.0 * 2.0;
+        let band = Band::new(&plate, [y, y]);
+        let line = RailLine::new(&plate, y, &band, &vec![0.0; band.len()], 1, None).unwrap();
+        let (mut exact, mut mapped, mut t, mut row) =
+            (InterpolationRow::new(), Vec::new(), Vec::new(), Vec::new());
+        let mut xs: Vec<f64> = (0..=640).map(|k| k as f64 * 0.05).collect();
+        // Sweeps across both jumps (the support windows' tolerance puts them
+        // a few 1e-10 m off 4.8 and 27.2).
+        for jump in [4.8f64, 27.2] {
+            xs.extend([jump.next_down(), jump, jump.next_up()]);
+            xs.extend((-40..=40).map(|k| jump + k as f64 * 1e-10));
+        }
+        let (mut worst, mut scale) = (0.0f64, 0.0f64);
+        for x in xs {
+            plate.deflection_row(x, y, &mut exact).unwrap();
+            band.map_row(&exact, &mut mapped).unwrap();
+            let at = line
+                .locate(x)
+                .unwrap_or_else(|| panic!("x = {x} is not tabulated"));
+            line.basis(at, &mut t);
+            line.row(at, &t, &mut row);
+            for (r, e) in row.iter().zip(&mapped) {
+                assert_eq!(r.0, e.0, "x = {x}");
+                worst = worst.max((r.1 - e.1).abs());
+                scale = scale.max(e.1.abs());
+            }
+        }
+        assert!(worst <= 10.0 * TOLERANCE * scale, "{worst} of {scale}");
+        // The jump is real: the rows either side differ by far more.
+        let mut side = |x: f64| {
+            plate.deflection_row(x, y, &mut exact).unwrap();
+            exact.clone()
+        };
+        let (below, above) = (side(27.2 - 1e-6), side(27.2 + 1e-6));
+        let jump = below
+            .iter()
+            .zip(&above)
+            .fold(0.0f64, |m, (p, q)| m.max((p.1 - q.1).abs()));
+        assert!(jump > 1e-3 * scale, "{jump} of {scale}");
     }
 
     #[test]
