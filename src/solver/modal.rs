@@ -518,6 +518,58 @@ pub struct ModalDeck<'a> {
     probe_groups: Vec<ProbeGroup>,
     /// The residual between tabulated contacts (with rail tables and `R`).
     pairs: Option<ResidualPairs>,
+    pair_values: PairValues,
+}
+
+/// A tabulated contact's rail line and the bits of its `x` on its span.
+type Position = (u8, u64);
+
+/// The residual's values for pairs of tabulated contacts, by the pair's
+/// positions. Within a run they are a function of the positions alone (the
+/// rows, the curvature's stencil and the blocks depend on nothing else), and
+/// a train of repeated cars brings the same pairs of positions back car
+/// after car: the paper's train on its plate meets 40,000 distinct pairs in
+/// 105,000.
+#[derive(Debug)]
+struct PairValues {
+    values: foldhash::HashMap<(Position, Position), [f64; 3]>,
+    /// The most pairs held before it starts again.
+    max: usize,
+}
+
+/// The most pairs [`PairValues`] holds (about 15 MiB) before it starts again.
+const MAX_PAIR_VALUES: usize = 1 << 18;
+
+impl PairValues {
+    fn new() -> Self {
+        Self {
+            values: Default::default(),
+            max: MAX_PAIR_VALUES,
+        }
+    }
+
+    /// `[v, s_ab, s_ba]` for contacts at `a` and `b` (`v` symmetric in the
+    /// two, `s_ab` and `s_ba` each other's swap), from `compute(swapped)`
+    /// the first time the pair meets in either order: it computes them for
+    /// the pair in the order `(b, a)` if `swapped`, else `(a, b)`.
+    fn get(
+        &mut self,
+        a: Position,
+        b: Position,
+        compute: impl FnOnce(bool) -> [f64; 3],
+    ) -> [f64; 3] {
+        let swapped = a > b;
+        let key = if swapped { (b, a) } else { (a, b) };
+        if self.values.len() >= self.max && !self.values.contains_key(&key) {
+            self.values.clear();
+        }
+        let [v, first, second] = *self.values.entry(key).or_insert_with(|| compute(swapped));
+        if swapped {
+            [v, second, first]
+        } else {
+            [v, first, second]
+        }
+    }
 }
 
 impl<'a> ModalDeck<'a> {
@@ -571,6 +623,7 @@ impl<'a> ModalDeck<'a> {
                 .as_ref()
                 .filter(|_| basis.residual.is_some())
                 .and_then(ResidualPairs::new),
+            pair_values: PairValues::new(),
         }
     }
 
@@ -751,13 +804,29 @@ impl<'a> ModalDeck<'a> {
     }
 
     /// `[N_i R N_j^T, N_i R c_j^T, N_j R c_i^T]` from the blocks per pair
-    /// of pieces, if both contacts come from the rail tables (`slot`
-    /// numbers the pair for [`ResidualPairs::pair`]).
-    fn tabulated_pair(&mut self, i: usize, j: usize, slot: usize) -> Option<[f64; 3]> {
+    /// of pieces, if both contacts come from the rail tables, for contacts
+    /// at `x_i` and `x_j` on their span (`slot` numbers the pair for
+    /// [`ResidualPairs::pair`]); a pair of positions met before is looked up.
+    fn tabulated_pair(
+        &mut self,
+        (i, x_i): (usize, f64),
+        (j, x_j): (usize, f64),
+        slot: usize,
+    ) -> Option<[f64; 3]> {
         let tables = self.basis.rails.as_ref()?;
         let pairs = self.pairs.as_mut()?;
         let (a, b) = (self.bound[i].rail_point()?, self.bound[j].rail_point()?);
-        Some(pairs.pair(tables, slot, a, b))
+        let position = |p: &RailPoint<'_>, x: f64| (p.line as u8, x.to_bits());
+        Some(
+            self.pair_values
+                .get(position(&a, x_i), position(&b, x_j), |swapped| {
+                    if swapped {
+                        pairs.pair(tables, slot, b, a)
+                    } else {
+                        pairs.pair(tables, slot, a, b)
+                    }
+                }),
+        )
     }
 
     /// `acc = N_i R` on the columns of contact `j` (`R` is symmetric), from
@@ -920,7 +989,8 @@ impl DeckResponse for ModalDeck<'_> {
                 if self.bound[i].span != self.bound[j].span {
                     continue;
                 }
-                if let Some([value, ij, ji]) = self.tabulated_pair(i, j, i * n + j) {
+                let x = |c: usize| (c, contacts[c].position[0]);
+                if let Some([value, ij, ji]) = self.tabulated_pair(x(i), x(j), i * n + j) {
                     self.residual_c[i * n + j] = value;
                     self.residual_c[j * n + i] = value;
                     self.convective[i * n + j] = ij;
@@ -1128,5 +1198,43 @@ impl DeckResponse for ModalDeck<'_> {
             }
         }
         (u, v)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// [`PairValues`] against the function it stands for, met in both
+    /// orders, on both lines at one `x`, and with room for only two pairs.
+    #[test]
+    fn pair_values_are_those_of_the_pair_in_either_order() {
+        // `v` symmetric, the other two each other's swap.
+        let f = |a: Position, b: Position| {
+            let x = |p: Position| f64::from_bits(p.1) + 10.0 * f64::from(p.0);
+            [x(a) * x(b), 3.0 * x(a) + x(b), 3.0 * x(b) + x(a)]
+        };
+        let points = [(0, 1.5), (1, 1.5), (0, 2.25), (1, 0.75)].map(|(l, x)| (l, f64::to_bits(x)));
+        for max in [MAX_PAIR_VALUES, 2] {
+            let mut values = PairValues::new();
+            values.max = max;
+            let mut computed = 0;
+            for _ in 0..2 {
+                for a in points {
+                    for b in points {
+                        let got = values.get(a, b, |swapped| {
+                            computed += 1;
+                            if swapped { f(b, a) } else { f(a, b) }
+                        });
+                        assert_eq!(got, f(a, b), "{a:?} {b:?}");
+                    }
+                }
+            }
+            assert!(values.values.len() <= max);
+            // With room, each unordered pair once: 4 on the diagonal, 6 others.
+            if max == MAX_PAIR_VALUES {
+                assert_eq!(computed, 10);
+            }
+        }
     }
 }

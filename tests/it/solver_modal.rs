@@ -776,23 +776,12 @@ fn the_residual_between_contacts_is_that_of_exact_rows() {
         Newmark::new(0.25, 0.5, dt),
         ModalDamping::Uniform(0.01),
     );
-    // Two contacts on each rail, inside one support window each (the
-    // windows change 0.8 m either side of the 2 m node lines).
-    let at = [[10.0, y0], [12.5, y0], [16.0, y1], [20.3, y1]];
-    let empty = InterpolationRow::new();
-    let contacts: Vec<BoundContact<'_>> = at
-        .iter()
-        .map(|&position| BoundContact {
-            span: 0,
-            position,
-            row: &empty,
-        })
-        .collect();
-    deck.bind(&contacts, speed).unwrap();
+    // Contacts on both rails, one axle's two at one x, each inside one
+    // support window (the windows change 0.8 m either side of the 2 m node
+    // lines); bound in three orders (the first meets each pair in one
+    // orientation or the other; the next two look its values up, in both).
+    let at = [[10.0, y0], [12.5, y0], [12.5, y1], [16.0, y1], [20.3, y1]];
     let n = at.len();
-    let (mut h, mut r, mut s) = (vec![0.0; n * n], vec![0.0; n * n], vec![0.0; n * n]);
-    deck.contact_matrices(&vec![0; n], &mut h, &mut r, &mut s);
-
     let row = |x: f64, y: f64| {
         let mut row = InterpolationRow::new();
         span.deflection_row(x, y, &mut row).unwrap();
@@ -828,19 +817,37 @@ fn the_residual_between_contacts_is_that_of_exact_rows() {
         let modal: f64 = (0..w.len()).map(|m| pa[m] * pb[m] / (w[m] * w[m])).sum();
         full - modal
     };
-    let mut pairs = Worst::default();
-    for i in 0..n {
-        for j in 0..n {
-            pairs.add(
-                [r[i * n + j], s[i * n + j]],
-                [
-                    residual(&rows[i], &rows[j]),
-                    residual(&rows[i], &curvatures[j]),
-                ],
-            );
+    let empty = InterpolationRow::new();
+    for order in [
+        vec![2, 0, 4, 1, 3],
+        vec![4, 3, 2, 1, 0],
+        vec![0, 1, 2, 3, 4],
+    ] {
+        let contacts: Vec<BoundContact<'_>> = order
+            .iter()
+            .map(|&k| BoundContact {
+                span: 0,
+                position: at[k],
+                row: &empty,
+            })
+            .collect();
+        deck.bind(&contacts, speed).unwrap();
+        let (mut h, mut r, mut s) = (vec![0.0; n * n], vec![0.0; n * n], vec![0.0; n * n]);
+        deck.contact_matrices(&vec![0; n], &mut h, &mut r, &mut s);
+        let mut pairs = Worst::default();
+        for (i, &a) in order.iter().enumerate() {
+            for (j, &b) in order.iter().enumerate() {
+                pairs.add(
+                    [r[i * n + j], s[i * n + j]],
+                    [
+                        residual(&rows[a], &rows[b]),
+                        residual(&rows[a], &curvatures[b]),
+                    ],
+                );
+            }
         }
+        pairs.check([1e-8, 1e-5], ["N R N^T", "N R c^T"]);
     }
-    pairs.check([1e-8, 1e-5], ["N R N^T", "N R c^T"]);
 
     // Probes at mid-span across the width and one off it: under loads `f`
     // at the contacts (the modes at rest), a probe's displacement is the
@@ -855,7 +862,7 @@ fn the_residual_between_contacts_is_that_of_exact_rows() {
     let probe_rows: Vec<InterpolationRow> = probe_at.iter().map(|&[x, y]| row(x, y)).collect();
     let bound: Vec<(usize, &InterpolationRow)> = probe_rows.iter().map(|r| (0, r)).collect();
     deck.bind_probes(&bound).unwrap();
-    let f = [1.0e5, -2.0e4, 7.0e4, 3.0e4];
+    let f = [1.0e5, -2.0e4, 5.0e4, 7.0e4, 3.0e4];
     deck.apply(&f);
     let mut at_probes = [vec![0.0; probe_rows.len()], vec![0.0; probe_rows.len()]];
     let [probe_w, probe_a] = &mut at_probes;
