@@ -427,6 +427,8 @@ impl ModalBasis {
 #[derive(Default)]
 struct Bound {
     span: usize,
+    /// The contact's x on its span, m.
+    x: f64,
     /// Empty for a tabulated contact until [`ModalDeck::fill_rows`].
     row: Vec<(usize, f64)>,
     phi: Vec<f64>,
@@ -518,11 +520,60 @@ pub struct ModalDeck<'a> {
     probe_groups: Vec<ProbeGroup>,
     /// The residual between tabulated contacts (with rail tables and `R`).
     pairs: Option<ResidualPairs>,
+    /// Values by position, for contacts moving at `memo_speed` (their
+    /// curvature scales with it).
     pair_values: PairValues,
+    probe_weights: ProbeWeights,
+    memo_speed: f64,
 }
 
 /// A tabulated contact's rail line and the bits of its `x` on its span.
 type Position = (u8, u64);
+
+/// What a tabulated contact's load adds to the probes' residual per unit
+/// load, by the contact's span, rail line and the bits of its `x`: like
+/// [`PairValues`], a function of the position within a run, met again car
+/// after car.
+#[derive(Debug, Default)]
+struct ProbeWeights {
+    values: foldhash::HashMap<(usize, u8, u64), Vec<f64>>,
+}
+
+/// The most positions [`ProbeWeights`] holds (about 7 MiB with the paper's
+/// 27 probes; that run meets about 5,000) before it starts again.
+const MAX_PROBE_WEIGHTS: usize = 1 << 14;
+
+impl ProbeWeights {
+    /// The weights of a contact at `key` on rail line `line`: for each
+    /// group of `groups` on its span with a residual, in order, `r_p . N^T`
+    /// then `r_p . curvature^T` of each member, from `fill` with the
+    /// group's products on the line (into zeros) the first time.
+    fn get(
+        &mut self,
+        key: (usize, u8, u64),
+        line: usize,
+        groups: &[ProbeGroup],
+        mut fill: impl FnMut(&LineProducts, [&mut [f64]; 2]),
+    ) -> &[f64] {
+        if self.values.len() >= MAX_PROBE_WEIGHTS && !self.values.contains_key(&key) {
+            self.values.clear();
+        }
+        self.values.entry(key).or_insert_with(|| {
+            let mut out = Vec::new();
+            for g in groups {
+                if g.span != key.0 || g.residuals.is_empty() {
+                    continue;
+                }
+                let members = g.values[0].len();
+                let start = out.len();
+                out.resize(start + 2 * members, 0.0);
+                let (u, a) = out[start..].split_at_mut(members);
+                fill(&g.lines[line], [u, a]);
+            }
+            out
+        })
+    }
+}
 
 /// The residual's values for pairs of tabulated contacts, by the pair's
 /// positions. Within a run they are a function of the positions alone (the
@@ -624,6 +675,8 @@ impl<'a> ModalDeck<'a> {
                 .filter(|_| basis.residual.is_some())
                 .and_then(ResidualPairs::new),
             pair_values: PairValues::new(),
+            probe_weights: ProbeWeights::default(),
+            memo_speed: f64::NAN,
         }
     }
 
@@ -804,29 +857,22 @@ impl<'a> ModalDeck<'a> {
     }
 
     /// `[N_i R N_j^T, N_i R c_j^T, N_j R c_i^T]` from the blocks per pair
-    /// of pieces, if both contacts come from the rail tables, for contacts
-    /// at `x_i` and `x_j` on their span (`slot` numbers the pair for
-    /// [`ResidualPairs::pair`]); a pair of positions met before is looked up.
-    fn tabulated_pair(
-        &mut self,
-        (i, x_i): (usize, f64),
-        (j, x_j): (usize, f64),
-        slot: usize,
-    ) -> Option<[f64; 3]> {
+    /// of pieces, if both contacts come from the rail tables (`slot`
+    /// numbers the pair for [`ResidualPairs::pair`]); a pair of positions
+    /// met before is looked up.
+    fn tabulated_pair(&mut self, i: usize, j: usize, slot: usize) -> Option<[f64; 3]> {
         let tables = self.basis.rails.as_ref()?;
         let pairs = self.pairs.as_mut()?;
         let (a, b) = (self.bound[i].rail_point()?, self.bound[j].rail_point()?);
-        let position = |p: &RailPoint<'_>, x: f64| (p.line as u8, x.to_bits());
-        Some(
-            self.pair_values
-                .get(position(&a, x_i), position(&b, x_j), |swapped| {
-                    if swapped {
-                        pairs.pair(tables, slot, b, a)
-                    } else {
-                        pairs.pair(tables, slot, a, b)
-                    }
-                }),
-        )
+        let position = |p: &RailPoint<'_>, b: &Bound| (p.line as u8, b.x.to_bits());
+        let (pa, pb) = (position(&a, &self.bound[i]), position(&b, &self.bound[j]));
+        Some(self.pair_values.get(pa, pb, |swapped| {
+            if swapped {
+                pairs.pair(tables, slot, b, a)
+            } else {
+                pairs.pair(tables, slot, a, b)
+            }
+        }))
     }
 
     /// `acc = N_i R` on the columns of contact `j` (`R` is symmetric), from
@@ -891,6 +937,7 @@ impl DeckResponse for ModalDeck<'_> {
     }
 
     fn bind_probes(&mut self, probes: &[BoundRow<'_>]) -> Result<(), SolveError> {
+        self.probe_weights.values.clear();
         let rows: Vec<&InterpolationRow> = probes.iter().map(|&(_, row)| row).collect();
         let residuals = self.basis.probe_residuals(&rows);
         let m = self.basis.modes();
@@ -960,8 +1007,14 @@ impl DeckResponse for ModalDeck<'_> {
         }
         let step = speed * self.nm.dt;
         let scale = speed * speed / (step * step);
+        if speed != self.memo_speed {
+            self.pair_values.values.clear();
+            self.probe_weights.values.clear();
+            self.memo_speed = speed;
+        }
         for (i, c) in contacts.iter().enumerate() {
             self.bound[i].span = c.span;
+            self.bound[i].x = c.position[0];
             if !self.bind_tabulated(i, c.position, step, scale) {
                 self.bind_exact(i, c.position, c.row, step, scale)?;
             }
@@ -989,8 +1042,7 @@ impl DeckResponse for ModalDeck<'_> {
                 if self.bound[i].span != self.bound[j].span {
                     continue;
                 }
-                let x = |c: usize| (c, contacts[c].position[0]);
-                if let Some([value, ij, ji]) = self.tabulated_pair(x(i), x(j), i * n + j) {
+                if let Some([value, ij, ji]) = self.tabulated_pair(i, j, i * n + j) {
                     self.residual_c[i * n + j] = value;
                     self.residual_c[j * n + i] = value;
                     self.convective[i * n + j] = ij;
@@ -1083,22 +1135,37 @@ impl DeckResponse for ModalDeck<'_> {
             g.values.iter_mut().for_each(|v| v.fill(0.0));
         }
         for (b, &f) in self.bound[..n].iter().zip(&self.net) {
+            // With rail tables every group has its products on each line.
+            if let Some(((line, at), tables)) = b.at.zip(self.basis.rails.as_ref()) {
+                let key = (b.span, line as u8, b.x.to_bits());
+                let mut weights = self
+                    .probe_weights
+                    .get(key, line, &self.probe_groups, |products, [u, a]| {
+                        products.add(at, &b.t, 1.0, u);
+                        products.add(at, &b.curvature_t, 1.0, a);
+                        for &(p, w) in &b.curvature_points {
+                            tables.line(line).basis(p, &mut self.t);
+                            products.add(p, &self.t, w, a);
+                        }
+                    })
+                    .iter();
+                for g in self.probe_groups.iter_mut() {
+                    if g.span != b.span || g.residuals.is_empty() {
+                        continue;
+                    }
+                    for v in &mut g.values {
+                        for (v, w) in v.iter_mut().zip(weights.by_ref()) {
+                            *v += f * w;
+                        }
+                    }
+                }
+                continue;
+            }
             for g in self.probe_groups.iter_mut() {
                 if g.span != b.span || g.residuals.is_empty() {
                     continue;
                 }
                 let [u, a] = &mut g.values;
-                // With rail tables every group has its products on each line.
-                if let Some(((line, at), tables)) = b.at.zip(self.basis.rails.as_ref()) {
-                    let products = &g.lines[line];
-                    products.add(at, &b.t, f, u);
-                    products.add(at, &b.curvature_t, f, a);
-                    for &(p, w) in &b.curvature_points {
-                        tables.line(line).basis(p, &mut self.t);
-                        products.add(p, &self.t, f * w, a);
-                    }
-                    continue;
-                }
                 for (slot, r) in g.residuals.iter().enumerate() {
                     u[slot] += f * b.row.iter().map(|&(c, v)| r[c] * v).sum::<f64>();
                     let curvature = b.row.iter().zip(&b.curvature);
