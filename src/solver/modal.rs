@@ -427,8 +427,6 @@ impl ModalBasis {
 #[derive(Default)]
 struct Bound {
     span: usize,
-    /// The contact's x on its span, m.
-    x: f64,
     /// Empty for a tabulated contact until [`ModalDeck::fill_rows`].
     row: Vec<(usize, f64)>,
     phi: Vec<f64>,
@@ -520,107 +518,6 @@ pub struct ModalDeck<'a> {
     probe_groups: Vec<ProbeGroup>,
     /// The residual between tabulated contacts (with rail tables and `R`).
     pairs: Option<ResidualPairs>,
-    /// Values by position, for contacts moving at `memo_speed` (their
-    /// curvature scales with it).
-    pair_values: PairValues,
-    probe_weights: ProbeWeights,
-    memo_speed: f64,
-}
-
-/// A tabulated contact's rail line and the bits of its `x` on its span.
-type Position = (u8, u64);
-
-/// What a tabulated contact's load adds to the probes' residual per unit
-/// load, by the contact's span, rail line and the bits of its `x`: like
-/// [`PairValues`], a function of the position within a run, met again car
-/// after car.
-#[derive(Debug, Default)]
-struct ProbeWeights {
-    values: foldhash::HashMap<(usize, u8, u64), Vec<f64>>,
-}
-
-/// The most positions [`ProbeWeights`] holds (about 7 MiB with the paper's
-/// 27 probes; that run meets about 5,000) before it starts again.
-const MAX_PROBE_WEIGHTS: usize = 1 << 14;
-
-impl ProbeWeights {
-    /// The weights of a contact at `key` on rail line `line`: for each
-    /// group of `groups` on its span with a residual, in order, `r_p . N^T`
-    /// then `r_p . curvature^T` of each member, from `fill` with the
-    /// group's products on the line (into zeros) the first time.
-    fn get(
-        &mut self,
-        key: (usize, u8, u64),
-        line: usize,
-        groups: &[ProbeGroup],
-        mut fill: impl FnMut(&LineProducts, [&mut [f64]; 2]),
-    ) -> &[f64] {
-        if self.values.len() >= MAX_PROBE_WEIGHTS && !self.values.contains_key(&key) {
-            self.values.clear();
-        }
-        self.values.entry(key).or_insert_with(|| {
-            let mut out = Vec::new();
-            for g in groups {
-                if g.span != key.0 || g.residuals.is_empty() {
-                    continue;
-                }
-                let members = g.values[0].len();
-                let start = out.len();
-                out.resize(start + 2 * members, 0.0);
-                let (u, a) = out[start..].split_at_mut(members);
-                fill(&g.lines[line], [u, a]);
-            }
-            out
-        })
-    }
-}
-
-/// The residual's values for pairs of tabulated contacts, by the pair's
-/// positions. Within a run they are a function of the positions alone (the
-/// rows, the curvature's stencil and the blocks depend on nothing else), and
-/// a train of repeated cars brings the same pairs of positions back car
-/// after car: the paper's train on its plate meets 40,000 distinct pairs in
-/// 105,000.
-#[derive(Debug)]
-struct PairValues {
-    values: foldhash::HashMap<(Position, Position), [f64; 3]>,
-    /// The most pairs held before it starts again.
-    max: usize,
-}
-
-/// The most pairs [`PairValues`] holds (about 15 MiB) before it starts again.
-const MAX_PAIR_VALUES: usize = 1 << 18;
-
-impl PairValues {
-    fn new() -> Self {
-        Self {
-            values: Default::default(),
-            max: MAX_PAIR_VALUES,
-        }
-    }
-
-    /// `[v, s_ab, s_ba]` for contacts at `a` and `b` (`v` symmetric in the
-    /// two, `s_ab` and `s_ba` each other's swap), from `compute(swapped)`
-    /// the first time the pair meets in either order: it computes them for
-    /// the pair in the order `(b, a)` if `swapped`, else `(a, b)`.
-    fn get(
-        &mut self,
-        a: Position,
-        b: Position,
-        compute: impl FnOnce(bool) -> [f64; 3],
-    ) -> [f64; 3] {
-        let swapped = a > b;
-        let key = if swapped { (b, a) } else { (a, b) };
-        if self.values.len() >= self.max && !self.values.contains_key(&key) {
-            self.values.clear();
-        }
-        let [v, first, second] = *self.values.entry(key).or_insert_with(|| compute(swapped));
-        if swapped {
-            [v, second, first]
-        } else {
-            [v, first, second]
-        }
-    }
 }
 
 impl<'a> ModalDeck<'a> {
@@ -674,9 +571,6 @@ impl<'a> ModalDeck<'a> {
                 .as_ref()
                 .filter(|_| basis.residual.is_some())
                 .and_then(ResidualPairs::new),
-            pair_values: PairValues::new(),
-            probe_weights: ProbeWeights::default(),
-            memo_speed: f64::NAN,
         }
     }
 
@@ -858,21 +752,12 @@ impl<'a> ModalDeck<'a> {
 
     /// `[N_i R N_j^T, N_i R c_j^T, N_j R c_i^T]` from the blocks per pair
     /// of pieces, if both contacts come from the rail tables (`slot`
-    /// numbers the pair for [`ResidualPairs::pair`]); a pair of positions
-    /// met before is looked up.
+    /// numbers the pair for [`ResidualPairs::pair`]).
     fn tabulated_pair(&mut self, i: usize, j: usize, slot: usize) -> Option<[f64; 3]> {
         let tables = self.basis.rails.as_ref()?;
         let pairs = self.pairs.as_mut()?;
         let (a, b) = (self.bound[i].rail_point()?, self.bound[j].rail_point()?);
-        let position = |p: &RailPoint<'_>, b: &Bound| (p.line as u8, b.x.to_bits());
-        let (pa, pb) = (position(&a, &self.bound[i]), position(&b, &self.bound[j]));
-        Some(self.pair_values.get(pa, pb, |swapped| {
-            if swapped {
-                pairs.pair(tables, slot, b, a)
-            } else {
-                pairs.pair(tables, slot, a, b)
-            }
-        }))
+        Some(pairs.pair(tables, slot, a, b))
     }
 
     /// `acc = N_i R` on the columns of contact `j` (`R` is symmetric), from
@@ -937,7 +822,6 @@ impl DeckResponse for ModalDeck<'_> {
     }
 
     fn bind_probes(&mut self, probes: &[BoundRow<'_>]) -> Result<(), SolveError> {
-        self.probe_weights.values.clear();
         let rows: Vec<&InterpolationRow> = probes.iter().map(|&(_, row)| row).collect();
         let residuals = self.basis.probe_residuals(&rows);
         let m = self.basis.modes();
@@ -1007,14 +891,8 @@ impl DeckResponse for ModalDeck<'_> {
         }
         let step = speed * self.nm.dt;
         let scale = speed * speed / (step * step);
-        if speed != self.memo_speed {
-            self.pair_values.values.clear();
-            self.probe_weights.values.clear();
-            self.memo_speed = speed;
-        }
         for (i, c) in contacts.iter().enumerate() {
             self.bound[i].span = c.span;
-            self.bound[i].x = c.position[0];
             if !self.bind_tabulated(i, c.position, step, scale) {
                 self.bind_exact(i, c.position, c.row, step, scale)?;
             }
@@ -1135,37 +1013,22 @@ impl DeckResponse for ModalDeck<'_> {
             g.values.iter_mut().for_each(|v| v.fill(0.0));
         }
         for (b, &f) in self.bound[..n].iter().zip(&self.net) {
-            // With rail tables every group has its products on each line.
-            if let Some(((line, at), tables)) = b.at.zip(self.basis.rails.as_ref()) {
-                let key = (b.span, line as u8, b.x.to_bits());
-                let mut weights = self
-                    .probe_weights
-                    .get(key, line, &self.probe_groups, |products, [u, a]| {
-                        products.add(at, &b.t, 1.0, u);
-                        products.add(at, &b.curvature_t, 1.0, a);
-                        for &(p, w) in &b.curvature_points {
-                            tables.line(line).basis(p, &mut self.t);
-                            products.add(p, &self.t, w, a);
-                        }
-                    })
-                    .iter();
-                for g in self.probe_groups.iter_mut() {
-                    if g.span != b.span || g.residuals.is_empty() {
-                        continue;
-                    }
-                    for v in &mut g.values {
-                        for (v, w) in v.iter_mut().zip(weights.by_ref()) {
-                            *v += f * w;
-                        }
-                    }
-                }
-                continue;
-            }
             for g in self.probe_groups.iter_mut() {
                 if g.span != b.span || g.residuals.is_empty() {
                     continue;
                 }
                 let [u, a] = &mut g.values;
+                // With rail tables every group has its products on each line.
+                if let Some(((line, at), tables)) = b.at.zip(self.basis.rails.as_ref()) {
+                    let products = &g.lines[line];
+                    products.add(at, &b.t, f, u);
+                    products.add(at, &b.curvature_t, f, a);
+                    for &(p, w) in &b.curvature_points {
+                        tables.line(line).basis(p, &mut self.t);
+                        products.add(p, &self.t, f * w, a);
+                    }
+                    continue;
+                }
                 for (slot, r) in g.residuals.iter().enumerate() {
                     u[slot] += f * b.row.iter().map(|&(c, v)| r[c] * v).sum::<f64>();
                     let curvature = b.row.iter().zip(&b.curvature);
@@ -1265,43 +1128,5 @@ impl DeckResponse for ModalDeck<'_> {
             }
         }
         (u, v)
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// [`PairValues`] against the function it stands for, met in both
-    /// orders, on both lines at one `x`, and with room for only two pairs.
-    #[test]
-    fn pair_values_are_those_of_the_pair_in_either_order() {
-        // `v` symmetric, the other two each other's swap.
-        let f = |a: Position, b: Position| {
-            let x = |p: Position| f64::from_bits(p.1) + 10.0 * f64::from(p.0);
-            [x(a) * x(b), 3.0 * x(a) + x(b), 3.0 * x(b) + x(a)]
-        };
-        let points = [(0, 1.5), (1, 1.5), (0, 2.25), (1, 0.75)].map(|(l, x)| (l, f64::to_bits(x)));
-        for max in [MAX_PAIR_VALUES, 2] {
-            let mut values = PairValues::new();
-            values.max = max;
-            let mut computed = 0;
-            for _ in 0..2 {
-                for a in points {
-                    for b in points {
-                        let got = values.get(a, b, |swapped| {
-                            computed += 1;
-                            if swapped { f(b, a) } else { f(a, b) }
-                        });
-                        assert_eq!(got, f(a, b), "{a:?} {b:?}");
-                    }
-                }
-            }
-            assert!(values.values.len() <= max);
-            // With room, each unordered pair once: 4 on the diagonal, 6 others.
-            if max == MAX_PAIR_VALUES {
-                assert_eq!(computed, 10);
-            }
-        }
     }
 }
