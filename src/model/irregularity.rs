@@ -660,7 +660,6 @@ impl Profile {
 #[derive(Debug, Clone, PartialEq)]
 pub struct QuinticTable {
     start: f64,
-    spacing: f64,
     /// `1 / spacing`.
     inverse: f64,
     /// Per cell, the polynomial's coefficients in the local `t` in `[0, 1]`
@@ -725,7 +724,6 @@ impl QuinticTable {
             .collect();
         Self {
             start,
-            spacing,
             inverse: 1.0 / spacing,
             cells,
         }
