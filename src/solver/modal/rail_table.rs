@@ -188,22 +188,14 @@ impl RailLine {
         let mut start = 0.0;
         for k in 0..SCAN_POINTS {
             if scanned[k] != scanned[k + 1] {
-                let (mut lo, mut hi) = (xs[k], xs[k + 1]);
                 let pattern = scanned[k];
                 // Down to adjacent floats: every x is then on a piece, and on
                 // the side `deflection_row` puts it (wheels at multiples of
                 // one step's travel land on these boundaries exactly).
-                loop {
-                    let mid = lo + 0.5 * (hi - lo);
-                    if mid <= lo || mid >= hi {
-                        break;
-                    }
-                    if builder.support_at(mid)? == pattern {
-                        lo = mid;
-                    } else {
-                        hi = mid;
-                    }
-                }
+                let (lo, hi) = bisect(xs[k], xs[k + 1], |mid| {
+                    Ok(Some(builder.support_at(mid)? == pattern))
+                })?
+                .expect("the predicate always answers");
                 if lo > start {
                     intervals.push((start, lo));
                 }
@@ -547,22 +539,13 @@ impl Builder<'_> {
                 .zip(end)
                 .fold(0.0f64, |m, (p, q)| m.max((p - q).abs()))
         };
-        let (mut lo, mut hi) = (a, b);
-        loop {
-            let mid = lo + 0.5 * (hi - lo);
-            if mid <= lo || mid >= hi {
-                break;
-            }
+        let Some((lo, hi)) = bisect(a, b, |mid| {
             let (p, row) = values_at(self, mid)?;
-            if p != pattern {
-                return Ok(false);
-            }
-            if distance(&row, &left) <= distance(&row, &right) {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-        }
+            Ok((p == pattern).then(|| distance(&row, &left) <= distance(&row, &right)))
+        })?
+        else {
+            return Ok(false);
+        };
         if lo <= a || hi >= b {
             return Ok(false);
         }
@@ -645,6 +628,28 @@ impl Builder<'_> {
             }
         }
         Ok(Some(Fitted { piece, error }))
+    }
+}
+
+/// The adjacent floats `lo < hi` in `[a, b]` between which `left` turns
+/// from true to false, by bisection (`a` taken as left of it, `b` as right);
+/// `None` as soon as `left` answers `None`.
+fn bisect(
+    a: f64,
+    b: f64,
+    mut left: impl FnMut(f64) -> Result<Option<bool>, SolveError>,
+) -> Result<Option<(f64, f64)>, SolveError> {
+    let (mut lo, mut hi) = (a, b);
+    loop {
+        let mid = lo + 0.5 * (hi - lo);
+        if mid <= lo || mid >= hi {
+            return Ok(Some((lo, hi)));
+        }
+        match left(mid)? {
+            Some(true) => lo = mid,
+            Some(false) => hi = mid,
+            None => return Ok(None),
+        }
     }
 }
 
