@@ -1059,6 +1059,16 @@ mod tests {
         line.pieces.len()
     }
 
+    /// A 17 x 8 node RPIM plate of the paper's deck (2 m node spacing along it).
+    fn coarse_plate() -> PlateSpan {
+        PlateSpan::new(PlateParameters {
+            nodes_x: 17,
+            nodes_y: 8,
+            ..PlateParameters::paper()
+        })
+        .unwrap()
+    }
+
     /// A symmetric stand-in for `R` on `nb` band columns.
     fn stand_in_residual(nb: usize) -> Vec<f64> {
         (0..nb * nb)
@@ -1100,12 +1110,7 @@ mod tests {
     /// dropped when they pass their bound.
     #[test]
     fn residual_pairs_match_sums_over_exact_rows() {
-        let plate = PlateSpan::new(PlateParameters {
-            nodes_x: 17,
-            nodes_y: 8,
-            ..PlateParameters::paper()
-        })
-        .unwrap();
+        let plate = coarse_plate();
         let ys = [13.0 / 7.0 * 2.0, 5.3];
         let band = Band::new(&plate, ys);
         let nb = band.len();
@@ -1260,12 +1265,7 @@ mod tests {
     /// each on the side its exact row is on.
     #[test]
     fn rows_are_tabulated_across_a_jump_that_keeps_the_dofs() {
-        let plate = PlateSpan::new(PlateParameters {
-            nodes_x: 17,
-            nodes_y: 8,
-            ..PlateParameters::paper()
-        })
-        .unwrap();
+        let plate = coarse_plate();
         let y = 13.0 / 7.0 * 2.0;
         let band = Band::new(&plate, [y, y]);
         let line = RailLine::new(&plate, y, &band, &vec![0.0; band.len()], 1, None).unwrap();
@@ -1317,12 +1317,7 @@ mod tests {
         assert!(rows_match(&beam, 6.5) >= 16);
         // A coarse RPIM plate, on a node line and between two: pieces where
         // the support window changes (more than one per node spacing).
-        let plate = PlateSpan::new(PlateParameters {
-            nodes_x: 17,
-            nodes_y: 8,
-            ..PlateParameters::paper()
-        })
-        .unwrap();
+        let plate = coarse_plate();
         for y in [13.0 / 7.0 * 2.0, 5.3] {
             assert!(rows_match(&plate, y) > 16);
         }
