@@ -217,6 +217,10 @@ pub struct ModalBasis {
     /// `r_p` of the probes seen so far, by their deflection row (the same
     /// probes come back run after run); at most [`PROBE_CACHE_ENTRIES`].
     probe_residuals: Mutex<HashMap<ProbeKey, Arc<Vec<f64>>>>,
+    /// The residual blocks between pieces that finished runs built: the
+    /// next run starts from them (they depend on the deck alone), and runs
+    /// at the same time build their own.
+    pairs: Mutex<Option<ResidualPairs>>,
     /// The rows along the rail lines (`rail_table.rs`); `None` if they
     /// could not be tabulated, and the rows are then evaluated exactly.
     rails: Option<RailRows>,
@@ -300,6 +304,7 @@ impl ModalBasis {
             residual,
             stiffness,
             probe_residuals: Mutex::default(),
+            pairs: Mutex::default(),
             rails,
         })
     }
@@ -324,13 +329,44 @@ impl ModalBasis {
         } else {
             0
         };
-        8 * (shapes + self.phi_band.len() + residual + factor + self.modes.omegas.len() + probes)
+        let pairs = match &self.rails {
+            Some(rails) if self.has_residual() => rails.most_pair_values(),
+            _ => 0,
+        };
+        8 * (shapes
+            + self.phi_band.len()
+            + residual
+            + factor
+            + self.modes.omegas.len()
+            + probes
+            + pairs)
             + self.band.bytes()
             + self.rails.as_ref().map_or(0, RailRows::bytes)
     }
 
     fn modes(&self) -> usize {
         self.modes.omegas.len()
+    }
+
+    /// The residual blocks a finished run left, else new ones (`None`
+    /// without rail tables or residual).
+    fn lend_pairs(&self) -> Option<ResidualPairs> {
+        let kept = self.pairs.lock().unwrap_or_else(|e| e.into_inner()).take();
+        kept.or_else(|| {
+            self.rails
+                .as_ref()
+                .filter(|_| self.has_residual())
+                .and_then(ResidualPairs::new)
+        })
+    }
+
+    /// Keeps a finished run's blocks for the next run, unless those kept
+    /// already hold more.
+    fn keep_pairs(&self, pairs: ResidualPairs) {
+        let mut kept = self.pairs.lock().unwrap_or_else(|e| e.into_inner());
+        if kept.as_ref().is_none_or(|k| k.values() < pairs.values()) {
+            *kept = Some(pairs);
+        }
     }
 
     /// `r_p = (K^-1 N_p^T)_band - Φ_band Ω^-2 (N_p Φ)^T` of each probe row
@@ -566,11 +602,7 @@ impl<'a> ModalDeck<'a> {
             t: Vec::new(),
             acc: Vec::new(),
             probe_groups: Vec::new(),
-            pairs: basis
-                .rails
-                .as_ref()
-                .filter(|_| basis.residual.is_some())
-                .and_then(ResidualPairs::new),
+            pairs: basis.lend_pairs(),
         }
     }
 
@@ -788,6 +820,14 @@ impl<'a> ModalDeck<'a> {
 /// step` for `k = -2..=2`.
 const STENCILS: [[usize; 3]; 3] = [[1, 2, 3], [2, 3, 4], [0, 1, 2]];
 const SECOND_DIFFERENCE: [f64; 3] = [1.0, -2.0, 1.0];
+
+impl Drop for ModalDeck<'_> {
+    fn drop(&mut self) {
+        if let Some(pairs) = self.pairs.take() {
+            self.basis.keep_pairs(pairs);
+        }
+    }
+}
 
 impl DeckResponse for ModalDeck<'_> {
     /// `q = Φ^T M u` per span; the residual state starts at rest.

@@ -733,6 +733,41 @@ fn the_cache_reuses_a_deck_and_tells_decks_apart() {
     );
 }
 
+/// A plate deck keeps the residual blocks between pieces of its rail
+/// lines that one run built for the next: a second train, which meets
+/// other pairs of pieces, gives the same histories on it as on a deck of
+/// its own.
+#[test]
+fn a_plate_deck_lends_its_residual_blocks_to_the_next_train() {
+    let spec = |train: &str| {
+        Spec::parse(
+            format!(
+                r#"{{"bridge": {{"model": "plate", "plate": {{"nodes_x": 17, "nodes_y": 8}}}},
+                "train": {train}, {COARSE}}}"#
+            )
+            .replace(r#""solver": "direct""#, r#""solver": "modal""#)
+            .as_bytes(),
+        )
+        .unwrap()
+    };
+    let first = spec(r#"{"cars": 2}"#);
+    let second = spec(r#"{"cars": 3, "car_length": 21.5, "speed_kmh": 250}"#);
+    let deck = PreparedBridge::prepare(&first).unwrap();
+    let run = |spec: &Spec| {
+        simulate_on(&deck, BridgeOrigin::Reused, spec, &mut |_| {
+            Control::Continue
+        })
+        .unwrap()
+    };
+    run(&first);
+    let lent = run(&second);
+    let own = simulate(&second, &mut |_| Control::Continue).unwrap();
+    assert!(lent.series.iter().all(|s| !s.t.is_empty()));
+    // Bit for bit (not printed: the histories are long).
+    assert!(lent.series == own.series, "the histories differ");
+    assert!(lent.envelopes == own.envelopes, "the envelopes differ");
+}
+
 #[test]
 fn the_cache_bound_evicts() {
     let spec = |e: f64| {

@@ -700,7 +700,8 @@ impl RailPoint<'_> {
 }
 
 /// The residual between pairs of rail points from blocks per pair of
-/// pieces, each built when a run first meets it and kept for the run.
+/// pieces, each built when a run first meets it and kept for later runs
+/// on the same deck.
 ///
 /// On piece `p`, `N(x) = t(x)^T C_p` (on the piece's columns) and `R N(x)^T
 /// = T_p t(x)` (the piece's residual table), so for `x'` on piece `q`
@@ -750,6 +751,11 @@ impl ResidualPairs {
             t: Vec::new(),
             gathered: Vec::new(),
         })
+    }
+
+    /// The values its blocks hold.
+    pub fn values(&self) -> usize {
+        self.blocks.len()
     }
 
     /// `[N_a R N_b^T, N_a R c_b^T, N_b R c_a^T]` (`c` a point's curvature
@@ -853,9 +859,9 @@ impl ResidualPairs {
     }
 }
 
-/// The most values a run's [`ResidualPairs`] holds (64 MiB; the paper's
-/// train on its plate builds about 10 MiB): a longer or less regular train
-/// builds its blocks again rather than grow without bound.
+/// The most values a [`ResidualPairs`] holds (64 MiB; the paper's train
+/// on its plate builds about 10 MiB): a finer deck builds its blocks again
+/// rather than grow without bound.
 const MAX_BLOCK_VALUES: usize = 8 << 20;
 
 /// `[t_r^T G t_c, t_r^T G c_c, c_r^T G t_c]` for a block `G` (at the start
@@ -973,6 +979,27 @@ impl RailRows {
 
     pub fn bytes(&self) -> usize {
         self.lines.iter().map(RailLine::bytes).sum()
+    }
+
+    /// The most values a [`ResidualPairs`] on these tables holds: a block
+    /// for every pair of pieces, up to its bound.
+    pub fn most_pair_values(&self) -> usize {
+        let terms: Vec<usize> = self
+            .lines
+            .iter()
+            .flat_map(|line| line.pieces.iter().map(|p| p.degree() + 1))
+            .collect();
+        let all: usize = terms
+            .iter()
+            .enumerate()
+            .map(|(lo, &t_lo)| {
+                terms[lo..]
+                    .iter()
+                    .map(|&t_hi| t_hi * block_width(t_lo))
+                    .sum::<usize>()
+            })
+            .sum();
+        all.min(MAX_BLOCK_VALUES)
     }
 }
 
