@@ -709,19 +709,24 @@ impl RailPoint<'_> {
 /// `terms_q x terms_p`. Wheels at fixed spacings meet the same pairs of
 /// pieces step after step: a pair then costs `2 terms²` products, not
 /// `row x terms` and two dots over the row. `G_pq = G_qp^T`, so one block
-/// serves both orders.
+/// serves both orders. A block keeps the leading terms that matter
+/// ([`trimmed`]): the residual between pieces metres apart is smooth, and
+/// its Chebyshev coefficients fall off fast.
 #[derive(Debug)]
 pub struct ResidualPairs {
     /// The global number of each line's first piece.
     starts: Vec<usize>,
-    /// `(lo, hi)` global piece numbers to the offset of `G_hi,lo`; hashed
+    /// `(lo, hi)` global piece numbers to the block `G_hi,lo`; hashed
     /// with foldhash, as SipHash cost more than the look-up it served.
-    offsets: HashMap<(usize, usize), usize>,
+    offsets: HashMap<(usize, usize), Block>,
     blocks: Vec<f64>,
-    /// Per caller's slot, the last `(lo, hi, offset)` met there.
-    recent: Vec<(usize, usize, usize)>,
+    /// Per caller's slot, the last `(lo, hi, block)` met there.
+    recent: Vec<(usize, usize, Block)>,
     /// The most values `blocks` holds before it starts again.
     max_values: usize,
+    /// What a block may leave out of a pair's value ([`trimmed`]):
+    /// [`TOLERANCE`] of the largest at the pieces' midpoints.
+    budget: f64,
     /// Scratch: `G^T` times two vectors, Chebyshev values, the rows
     /// `T_p[cols_q]` a new block is built from.
     y: [Vec<f64>; 2],
@@ -747,6 +752,7 @@ impl ResidualPairs {
             blocks: Vec::new(),
             recent: Vec::new(),
             max_values: MAX_BLOCK_VALUES,
+            budget: TOLERANCE * midpoint_scale(rows),
             y: Default::default(),
             t: Vec::new(),
             gathered: Vec::new(),
@@ -779,20 +785,21 @@ impl ResidualPairs {
         };
         let key = (ga.min(gb), ga.max(gb));
         if self.recent.len() <= slot {
-            self.recent.resize(slot + 1, (usize::MAX, usize::MAX, 0));
+            self.recent
+                .resize(slot + 1, (usize::MAX, usize::MAX, Block::NONE));
         }
-        let offset = match self.recent[slot] {
-            (l, h, offset) if (l, h) == key => offset,
+        let block = match self.recent[slot] {
+            (l, h, block) if (l, h) == key => block,
             _ => {
-                let offset = self.block(rows, (lo.line, lo.at), (hi.line, hi.at));
-                self.recent[slot] = (key.0, key.1, offset);
-                offset
+                let block = self.block(rows, (lo.line, lo.at), (hi.line, hi.at));
+                self.recent[slot] = (key.0, key.1, block);
+                block
             }
         };
         let [value, mut hi_on_lo, mut lo_on_hi] = fused(
-            &self.blocks[offset..],
-            [hi.t, hi.on_piece()],
-            [lo.t, lo.on_piece()],
+            &self.blocks[block.offset..],
+            block.rows([hi.t, hi.on_piece()]),
+            block.columns([lo.t, lo.on_piece()]),
             &mut self.y,
         );
         // Stencil points on other pieces, one block each.
@@ -824,19 +831,21 @@ impl ResidualPairs {
         let ga = self.starts[line] + at.piece;
         let gb = self.starts[x_line] + x.piece;
         let value = if ga <= gb {
-            let offset = self.block(rows, (line, at), (x_line, x));
-            fused(&self.blocks[offset..], [&t, &[]], [u, &[]], &mut self.y)[0]
+            let b = self.block(rows, (line, at), (x_line, x));
+            let (r, c) = (b.rows([&t, &[]]), b.columns([u, &[]]));
+            fused(&self.blocks[b.offset..], r, c, &mut self.y)[0]
         } else {
-            let offset = self.block(rows, (x_line, x), (line, at));
-            fused(&self.blocks[offset..], [u, &[]], [&t, &[]], &mut self.y)[0]
+            let b = self.block(rows, (x_line, x), (line, at));
+            let (r, c) = (b.rows([u, &[]]), b.columns([&t, &[]]));
+            fused(&self.blocks[b.offset..], r, c, &mut self.y)[0]
         };
         self.t = t;
         value
     }
 
-    /// The offset of `G_hi,lo`, built if new (after dropping every block
+    /// The block `G_hi,lo`, built if new (after dropping every block
     /// if they would pass `max_values`).
-    fn block(&mut self, rows: &RailRows, lo: (usize, Located), hi: (usize, Located)) -> usize {
+    fn block(&mut self, rows: &RailRows, lo: (usize, Located), hi: (usize, Located)) -> Block {
         let key = (
             self.starts[lo.0] + lo.1.piece,
             self.starts[hi.0] + hi.1.piece,
@@ -849,12 +858,17 @@ impl ResidualPairs {
         if self.blocks.len() + len > self.max_values && !self.offsets.contains_key(&key) {
             self.offsets.clear();
             self.blocks.clear();
-            self.recent.fill((usize::MAX, usize::MAX, 0));
+            self.recent.fill((usize::MAX, usize::MAX, Block::NONE));
         }
         *self.offsets.entry(key).or_insert_with(|| {
             let offset = self.blocks.len();
-            pair_block(q, p, &mut self.gathered, &mut self.blocks);
-            offset
+            let (rows, columns) =
+                pair_block(q, p, self.budget, &mut self.gathered, &mut self.blocks);
+            Block {
+                offset,
+                rows,
+                columns,
+            }
         })
     }
 }
@@ -927,9 +941,101 @@ fn block_width(terms: usize) -> usize {
 
 /// Appends `G_qp = C_q T_p[cols_q]`, `terms_q x terms_p` row-major, its
 /// rows padded to [`block_width`]; `gathered` is scratch for `T_p[cols_q]`.
-fn pair_block(q: &Piece, p: &Piece, gathered: &mut Vec<f64>, out: &mut Vec<f64>) {
-    let np = p.degree() + 1;
-    q.times_rows(&p.residual, np, block_width(np), gathered, out);
+fn pair_block(
+    q: &Piece,
+    p: &Piece,
+    budget: f64,
+    gathered: &mut Vec<f64>,
+    out: &mut Vec<f64>,
+) -> (usize, usize) {
+    let (nq, np) = (q.degree() + 1, p.degree() + 1);
+    let (start, width) = (out.len(), block_width(np));
+    q.times_rows(&p.residual, np, width, gathered, out);
+    let (rows, columns) = trimmed(&out[start..], nq, np, budget);
+    let kept = block_width(columns);
+    if (rows, kept) != (nq, width) {
+        for k in 0..rows {
+            out.copy_within(
+                start + k * width..start + k * width + columns,
+                start + k * kept,
+            );
+            out[start + k * kept + columns..start + (k + 1) * kept].fill(0.0);
+        }
+        out.truncate(start + rows * kept);
+    }
+    (rows, columns)
+}
+
+/// The terms of `G_qp` (`nq x np`, padded rows as [`pair_block`] lays
+/// them out) worth keeping: its last rows, then its last columns, go while
+/// the sum of the magnitudes dropped stays within half of `budget` each.
+/// Chebyshev values are at most 1, so a pair's value moves by at most
+/// `budget`, and its convective terms by at most that times the largest
+/// curvature weight: the rule [`Fitted::chop`] cuts a piece's terms by.
+fn trimmed(block: &[f64], nq: usize, np: usize, budget: f64) -> (usize, usize) {
+    let width = block_width(np);
+    let g = |k: usize, l: usize| block[k * width + l].abs();
+    let (mut rows, mut dropped) = (nq, 0.0);
+    while rows > 1 {
+        let next = dropped + (0..np).map(|l| g(rows - 1, l)).sum::<f64>();
+        if next > 0.5 * budget {
+            break;
+        }
+        (rows, dropped) = (rows - 1, next);
+    }
+    let (mut columns, mut dropped) = (np, 0.0);
+    while columns > 1 {
+        let next = dropped + (0..rows).map(|k| g(k, columns - 1)).sum::<f64>();
+        if next > 0.5 * budget {
+            break;
+        }
+        (columns, dropped) = (columns - 1, next);
+    }
+    (rows, columns)
+}
+
+/// The largest `|N R N^T|` at the midpoints of the pieces of `rows`.
+fn midpoint_scale(rows: &RailRows) -> f64 {
+    let (mut t, mut row) = (Vec::new(), Vec::new());
+    let mut scale = 0.0f64;
+    for piece in rows.lines.iter().flat_map(|line| &line.pieces) {
+        let n = piece.degree() + 1;
+        chebyshev(0.0, piece.degree(), &mut t);
+        piece.row(&t, &mut row);
+        let value: f64 = row
+            .iter()
+            .map(|&(c, v)| v * dot(&piece.residual[c * n..(c + 1) * n], &t))
+            .sum();
+        scale = scale.max(value.abs());
+    }
+    scale
+}
+
+/// Where a block starts in [`ResidualPairs::blocks`] and the terms of the
+/// row and column pieces it keeps.
+#[derive(Debug, Clone, Copy)]
+struct Block {
+    offset: usize,
+    rows: usize,
+    columns: usize,
+}
+
+impl Block {
+    const NONE: Self = Self {
+        offset: 0,
+        rows: 0,
+        columns: 0,
+    };
+
+    /// A row point's weights, cut to the terms kept.
+    fn rows<'a>(&self, [t, c]: [&'a [f64]; 2]) -> [&'a [f64]; 2] {
+        [&t[..self.rows], &c[..self.rows.min(c.len())]]
+    }
+
+    /// A column point's weights, cut to the terms kept.
+    fn columns<'a>(&self, [t, c]: [&'a [f64]; 2]) -> [&'a [f64]; 2] {
+        [&t[..self.columns], &c[..self.columns.min(c.len())]]
+    }
 }
 
 /// The deflection rows along both rail lines of a deck.
@@ -1239,6 +1345,56 @@ mod tests {
             );
         }
         assert!(widths.contains(&8) && widths.contains(&16), "{widths:?}");
+    }
+
+    /// On the coarse plate's own residual (8 modes kept), the blocks drop
+    /// terms, and a pair's value moves by at most the budget: points on
+    /// both rails in every pair, against blocks that keep every term.
+    #[test]
+    fn trimmed_blocks_move_a_pair_by_at_most_their_budget() {
+        use crate::solver::modal::{ModalBasis, ModeSelection};
+        let plate = coarse_plate();
+        let basis = ModalBasis::new(&plate, [2.5, 4.0], ModeSelection::Count(8), true).unwrap();
+        let rows = basis.rails.as_ref().unwrap();
+        let mut trimmed = ResidualPairs::new(rows).unwrap();
+        let mut full = ResidualPairs::new(rows).unwrap();
+        full.budget = 0.0;
+        assert!(trimmed.budget > 0.0);
+        let points: Vec<(usize, Located, Vec<f64>)> = (0..40)
+            .map(|k| {
+                let x = 32.0 * (0.02 + 0.96 * (k as f64 * 0.618_033_988_749_895).fract());
+                let table = rows.line(k % 2);
+                let at = table.locate(x).expect("off the boundaries");
+                let mut t = Vec::new();
+                table.basis(at, &mut t);
+                (k % 2, at, t)
+            })
+            .collect();
+        fn point((line, at, t): &(usize, Located, Vec<f64>)) -> RailPoint<'_> {
+            RailPoint {
+                line: *line,
+                at: *at,
+                t,
+                curvature: Curvature::None,
+            }
+        }
+        let (mut worst, mut largest) = (0.0f64, 0.0f64);
+        for (k, a) in points.iter().enumerate() {
+            for b in &points[k..] {
+                let want = full.pair(rows, 0, point(a), point(b))[0];
+                let got = trimmed.pair(rows, 0, point(a), point(b))[0];
+                worst = worst.max((got - want).abs());
+                largest = largest.max(want.abs());
+            }
+        }
+        assert!(worst <= trimmed.budget, "{worst} > {}", trimmed.budget);
+        assert!(worst > 0.0 && largest > 1e6 * trimmed.budget);
+        assert!(
+            (trimmed.values() as f64) < 0.9 * full.values() as f64,
+            "{} of {} values kept",
+            trimmed.values(),
+            full.values()
+        );
     }
 
     /// `fused` against the sums it stands for, on rows padded with NaN (a
