@@ -623,7 +623,12 @@ impl<'a> ModalDeck<'a> {
             return false;
         };
         let line = tables.line(index);
-        let Some(at) = line.locate(x) else {
+        // A contact moves by a step's travel: mostly on its last piece.
+        let located = match self.bound[i].at {
+            Some((last, near)) if last == index => line.locate_near(near, x),
+            _ => line.locate(x),
+        };
+        let Some(at) = located else {
             return false;
         };
         let length = self.span.length();
@@ -635,7 +640,7 @@ impl<'a> ModalDeck<'a> {
             if k == 2 {
                 *point = Some(Some(at));
             } else if (0.0..=length).contains(&shifted) {
-                match line.locate(shifted) {
+                match line.locate_near(at, shifted) {
                     Some(p) => *point = Some(line.same_support(p, at).then_some(p)),
                     None if self.basis.residual.is_some() => return false,
                     None => {}

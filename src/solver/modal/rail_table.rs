@@ -146,7 +146,7 @@ pub struct RailLine {
 }
 
 /// A point of a rail line located in its table.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Located {
     piece: usize,
     s: f64,
@@ -260,6 +260,25 @@ impl RailLine {
             piece: k,
             s: p.local(x),
         })
+    }
+
+    /// [`Self::locate`] of a point near `near` (a stencil point, or where
+    /// the point was a step before): the same answer, without the
+    /// bisection if `x` is on `near`'s piece.
+    pub fn locate_near(&self, near: Located, x: f64) -> Option<Located> {
+        let k = near.piece;
+        let Some(p) = self.pieces.get(k) else {
+            return self.locate(x);
+        };
+        // The first piece ending at or after `x`, as `locate` finds it.
+        let first = k == 0 || self.pieces[k - 1].b < x;
+        if first && p.a <= x && x <= p.b && (0.0..=self.length).contains(&x) {
+            return Some(Located {
+                piece: k,
+                s: p.local(x),
+            });
+        }
+        self.locate(x)
     }
 
     /// Whether two located points share one support (the same DOF list).
@@ -919,8 +938,9 @@ fn fused_fixed<const W: usize>(
     for (y, weights) in y.iter_mut().zip([t_r, c_r]) {
         for (row, &w) in block.chunks_exact(W).zip(weights) {
             let row: &[f64; W] = row.try_into().expect("rows of W values");
-            for (o, &g) in y.iter_mut().zip(row) {
-                *o += w * g;
+            // Indexed over the constant `W`: unrolled whatever the caller.
+            for k in 0..W {
+                y[k] += w * row[k];
             }
         }
     }
@@ -1504,5 +1524,33 @@ mod tests {
         for y in [13.0 / 7.0 * 2.0, 5.3] {
             assert!(rows_match(&plate, y) > 16);
         }
+    }
+
+    /// `locate_near` finds what `locate` finds, near its hint or far from
+    /// it, at piece ends (both sides of a jump), off the span, and with a
+    /// hint from another line.
+    #[test]
+    fn locate_near_is_locate() {
+        let plate = coarse_plate();
+        let ys = [13.0 / 7.0 * 2.0, 5.3];
+        let band = Band::new(&plate, ys);
+        let rows = RailRows::new(&plate, ys, &band, &vec![0.0; band.len()], 1, None).unwrap();
+        let (line, other) = (rows.line(0), rows.line(1));
+        let mut xs: Vec<f64> = (0..=400).map(|k| 32.0 * k as f64 / 400.0).collect();
+        for p in &line.pieces {
+            xs.extend([p.a, p.b, p.a.next_down(), p.b.next_up()]);
+        }
+        xs.extend([-0.1, 32.1]);
+        let mut checked = 0;
+        for &x in &xs {
+            for near in [x, x + 0.003, x - 0.003, x + 5.0, 1.0] {
+                let hints = [line.locate(near), other.locate(near)];
+                for hint in hints.into_iter().flatten() {
+                    assert_eq!(line.locate_near(hint, x), line.locate(x), "{x} near {near}");
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 5 * 400);
     }
 }
