@@ -737,7 +737,7 @@ pub struct ResidualPairs {
     starts: Vec<usize>,
     /// `(lo, hi)` global piece numbers to the block `G_hi,lo`; hashed
     /// with foldhash, as SipHash cost more than the look-up it served.
-    offsets: HashMap<(usize, usize), Block>,
+    index: HashMap<(usize, usize), Block>,
     blocks: Vec<f64>,
     /// Per caller's slot, the last `(lo, hi, block)` met there.
     recent: Vec<(usize, usize, Block)>,
@@ -767,7 +767,7 @@ impl ResidualPairs {
         }
         Some(Self {
             starts,
-            offsets: HashMap::default(),
+            index: HashMap::default(),
             blocks: Vec::new(),
             recent: Vec::new(),
             max_values: MAX_BLOCK_VALUES,
@@ -874,12 +874,12 @@ impl ResidualPairs {
             &rows.lines[lo.0].pieces[lo.1.piece],
         );
         let len = (q.degree() + 1) * block_width(p.degree() + 1);
-        if self.blocks.len() + len > self.max_values && !self.offsets.contains_key(&key) {
-            self.offsets.clear();
+        if self.blocks.len() + len > self.max_values && !self.index.contains_key(&key) {
+            self.index.clear();
             self.blocks.clear();
             self.recent.fill((usize::MAX, usize::MAX, Block::NONE));
         }
-        *self.offsets.entry(key).or_insert_with(|| {
+        *self.index.entry(key).or_insert_with(|| {
             let offset = self.blocks.len();
             let (rows, columns) =
                 pair_block(q, p, self.budget, &mut self.gathered, &mut self.blocks);
