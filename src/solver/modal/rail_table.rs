@@ -426,19 +426,34 @@ impl Fitted {
     fn chop(&mut self, tolerance: f64) {
         let p = &mut self.piece;
         let cols = p.columns.len().max(1);
-        let mut n = p.degree() + 1;
-        while n > 1 {
-            let last = p.coefficients[(n - 1) * cols..n * cols]
+        let (n, error) = kept_terms(p.degree() + 1, self.error, tolerance, |k| {
+            p.coefficients[k * cols..(k + 1) * cols]
                 .iter()
-                .fold(0.0f64, |m, v| m.max(v.abs()));
-            if self.error + last > tolerance {
-                break;
-            }
-            self.error += last;
-            n -= 1;
-        }
+                .fold(0.0f64, |m, v| m.max(v.abs()))
+        });
+        self.error = error;
         p.coefficients.truncate(n * cols);
     }
+}
+
+/// How many of `n` terms stay, and the bound after dropping the rest: the
+/// last terms go, at least one staying, while `bound` plus what each adds
+/// (`size(k)` for term `k`) stays within `limit`.
+fn kept_terms(
+    mut n: usize,
+    mut bound: f64,
+    limit: f64,
+    size: impl Fn(usize) -> f64,
+) -> (usize, f64) {
+    while n > 1 {
+        let last = size(n - 1);
+        if bound + last > limit {
+            break;
+        }
+        bound += last;
+        n -= 1;
+    }
+    (n, bound)
 }
 
 struct Builder<'a> {
@@ -995,38 +1010,25 @@ fn pair_block(
 fn trimmed(block: &[f64], nq: usize, np: usize, budget: f64) -> (usize, usize) {
     let width = block_width(np);
     let g = |k: usize, l: usize| block[k * width + l].abs();
-    let (mut rows, mut dropped) = (nq, 0.0);
-    while rows > 1 {
-        let next = dropped + (0..np).map(|l| g(rows - 1, l)).sum::<f64>();
-        if next > 0.5 * budget {
-            break;
-        }
-        (rows, dropped) = (rows - 1, next);
-    }
-    let (mut columns, mut dropped) = (np, 0.0);
-    while columns > 1 {
-        let next = dropped + (0..rows).map(|k| g(k, columns - 1)).sum::<f64>();
-        if next > 0.5 * budget {
-            break;
-        }
-        (columns, dropped) = (columns - 1, next);
-    }
+    let (rows, _) = kept_terms(nq, 0.0, 0.5 * budget, |k| (0..np).map(|l| g(k, l)).sum());
+    let (columns, _) = kept_terms(np, 0.0, 0.5 * budget, |l| (0..rows).map(|k| g(k, l)).sum());
     (rows, columns)
 }
 
 /// The largest `|N R N^T|` at the midpoints of the pieces of `rows`.
 fn midpoint_scale(rows: &RailRows) -> f64 {
-    let (mut t, mut row) = (Vec::new(), Vec::new());
+    let (mut t, mut row, mut residual) = (Vec::new(), Vec::new(), Vec::new());
     let mut scale = 0.0f64;
-    for piece in rows.lines.iter().flat_map(|line| &line.pieces) {
-        let n = piece.degree() + 1;
-        chebyshev(0.0, piece.degree(), &mut t);
-        piece.row(&t, &mut row);
-        let value: f64 = row
-            .iter()
-            .map(|&(c, v)| v * dot(&piece.residual[c * n..(c + 1) * n], &t))
-            .sum();
-        scale = scale.max(value.abs());
+    for line in &rows.lines {
+        for piece in 0..line.pieces.len() {
+            let at = Located { piece, s: 0.0 };
+            line.basis(at, &mut t);
+            line.row(at, &t, &mut row);
+            if line.residual(at, &t, &row, &mut residual) {
+                let value: f64 = row.iter().zip(&residual).map(|(&(_, v), r)| v * r).sum();
+                scale = scale.max(value.abs());
+            }
+        }
     }
     scale
 }
@@ -1110,21 +1112,12 @@ impl RailRows {
     /// The most values a [`ResidualPairs`] on these tables holds: a block
     /// for every pair of pieces, up to its bound.
     pub fn most_pair_values(&self) -> usize {
-        let terms: Vec<usize> = self
-            .lines
-            .iter()
-            .flat_map(|line| line.pieces.iter().map(|p| p.degree() + 1))
-            .collect();
-        let all: usize = terms
-            .iter()
-            .enumerate()
-            .map(|(lo, &t_lo)| {
-                terms[lo..]
-                    .iter()
-                    .map(|&t_hi| t_hi * block_width(t_lo))
-                    .sum::<usize>()
-            })
-            .sum();
+        // `G_hi,lo` for `hi >= lo` holds `terms_hi x block_width(terms_lo)`.
+        let (mut after, mut all) = (0, 0);
+        for p in self.lines.iter().flat_map(|line| &line.pieces).rev() {
+            after += p.degree() + 1;
+            all += block_width(p.degree() + 1) * after;
+        }
         all.min(MAX_BLOCK_VALUES)
     }
 }
