@@ -180,6 +180,10 @@ impl SpanModel for BeamSpan {
         Ok(())
     }
 
+    fn uniform_across(&self) -> bool {
+        true
+    }
+
     fn line_dofs(&self, _y: f64) -> Vec<usize> {
         (0..self.dofs()).collect()
     }
@@ -281,5 +285,18 @@ mod tests {
         let nonzero: Vec<_> = row.iter().filter(|(_, v)| v.abs() > 1e-14).collect();
         assert_eq!(nonzero.len(), 1);
         assert!((nonzero[0].1 - 1.0).abs() < 1e-14);
+    }
+
+    #[test]
+    fn a_beam_deflects_the_same_across_its_width() {
+        // What `uniform_across` promises: both rails are one point of the deck.
+        let beam = paper_beam(4);
+        assert!(beam.uniform_across());
+        let (mut left, mut right) = (Vec::new(), Vec::new());
+        for x in [0.0, 3.7, 8.0, 21.3, 32.0] {
+            beam.deflection_row(x, 0.0, &mut left).unwrap();
+            beam.deflection_row(x, 13.0, &mut right).unwrap();
+            assert_eq!(left, right, "at x = {x}");
+        }
     }
 }

@@ -62,6 +62,12 @@ pub trait SpanModel: Send + Sync {
         dofs.extend(row.iter().map(|&(d, _)| d));
         Ok(())
     }
+    /// Whether [`Self::deflection_row`] is the same at every `y` (a beam:
+    /// both rails map onto its axis), so that two points at one `x` are one
+    /// point of the deck.
+    fn uniform_across(&self) -> bool {
+        false
+    }
     /// Every DOF a deflection row on the line `y = const` can touch, sorted:
     /// the solver precomputes the response to unit loads on these DOFs.
     fn line_dofs(&self, y: f64) -> Vec<usize>;

@@ -460,7 +460,7 @@ impl ModalBasis {
 }
 
 /// A contact point bound for one step: its span, row in band columns and `N Φ`.
-#[derive(Default)]
+#[derive(Default, Clone)]
 struct Bound {
     span: usize,
     /// Empty for a tabulated contact until [`ModalDeck::fill_rows`].
@@ -534,6 +534,11 @@ pub struct ModalDeck<'a> {
     q_new: Vec<f64>,
     bound: Vec<Bound>,
     n_bound: usize,
+    /// Per bound contact, the first at the same point of the deck: itself,
+    /// unless the span is [`SpanModel::uniform_across`] and the contact
+    /// before it is at the same `x` (an axle's other wheel on a beam). A
+    /// twin is bound and paired as copies of its first.
+    first: Vec<usize>,
     /// `N_i R N_j^T` between the bound contacts on one span, `n_bound²`
     /// row-major (empty without the residual).
     residual_c: Vec<f64>,
@@ -592,6 +597,7 @@ impl<'a> ModalDeck<'a> {
             q_new: vec![0.0; sm],
             bound: Vec::new(),
             n_bound: 0,
+            first: Vec::new(),
             residual_c: Vec::new(),
             net: Vec::new(),
             y_r: Vec::new(),
@@ -936,7 +942,19 @@ impl DeckResponse for ModalDeck<'_> {
         }
         let step = speed * self.nm.dt;
         let scale = speed * speed / (step * step);
+        self.first.clear();
         for (i, c) in contacts.iter().enumerate() {
+            if i > 0 && self.span.uniform_across() {
+                let before = &contacts[i - 1];
+                if before.span == c.span && before.position[0] == c.position[0] {
+                    let first = self.first[i - 1];
+                    self.first.push(first);
+                    let (bound, twin) = self.bound.split_at_mut(i);
+                    twin[0].clone_from(&bound[first]);
+                    continue;
+                }
+            }
+            self.first.push(i);
             self.bound[i].span = c.span;
             if !self.bind_tabulated(i, c.position, step, scale) {
                 self.bind_exact(i, c.position, c.row, step, scale)?;
@@ -963,6 +981,16 @@ impl DeckResponse for ModalDeck<'_> {
         for i in 0..n {
             for j in 0..=i {
                 if self.bound[i].span != self.bound[j].span {
+                    continue;
+                }
+                // A twin's pair is its firsts' (found in an earlier row, or
+                // earlier in this one: firsts come before their twins).
+                let (a, b) = (self.first[i], self.first[j]);
+                if (a, b) != (i, j) {
+                    self.residual_c[i * n + j] = self.residual_c[a * n + b];
+                    self.residual_c[j * n + i] = self.residual_c[a * n + b];
+                    self.convective[i * n + j] = self.convective[a * n + b];
+                    self.convective[j * n + i] = self.convective[b * n + a];
                     continue;
                 }
                 if let Some([value, ij, ji]) = self.tabulated_pair(i, j, i * n + j) {
@@ -1037,18 +1065,20 @@ impl DeckResponse for ModalDeck<'_> {
             }
         }
         self.net[..net.len().min(n)].copy_from_slice(&net[..net.len().min(n)]);
-        if !self.residual_c.is_empty() {
-            for i in 0..n {
-                self.y_r[i] = (0..n)
-                    .map(|j| self.residual_c[i * n + j] * self.net[j])
-                    .sum();
+        // A twin's rows are its first's.
+        for (table, out) in [
+            (&self.residual_c, &mut self.y_r),
+            (&self.convective, &mut self.a_r),
+        ] {
+            if table.is_empty() {
+                continue;
             }
-        }
-        if !self.convective.is_empty() {
-            for i in 0..n {
-                self.a_r[i] = (0..n)
-                    .map(|j| self.convective[i * n + j] * self.net[j])
-                    .sum();
+            for (i, &first) in self.first.iter().enumerate() {
+                out[i] = if first == i {
+                    dot(&table[i * n..(i + 1) * n], &self.net[..n])
+                } else {
+                    out[first]
+                };
             }
         }
         // The probes' residual `r_p . N^T net` and `r_p . curvature^T net`:

@@ -342,6 +342,83 @@ fn under_sprung_cars_the_residual_makes_few_modes_enough() {
     assert!(with[last][1] < 0.25 * with[0][1], "{with:?}");
 }
 
+/// A beam that does not say it is uniform across: the modal deck binds and
+/// pairs each of an axle's two wheels on its own.
+struct EachWheel(BeamSpan);
+
+impl SpanModel for EachWheel {
+    fn dofs(&self) -> usize {
+        self.0.dofs()
+    }
+    fn stiffness(&self) -> &faer::sparse::SparseColMat<usize, f64> {
+        self.0.stiffness()
+    }
+    fn mass(&self) -> &faer::sparse::SparseColMat<usize, f64> {
+        self.0.mass()
+    }
+    fn length(&self) -> f64 {
+        self.0.length()
+    }
+    fn width(&self) -> f64 {
+        self.0.width()
+    }
+    fn deflection_row(
+        &self,
+        x: f64,
+        y: f64,
+        row: &mut tbis::model::bridge::InterpolationRow,
+    ) -> Result<(), tbis::model::bridge::BridgeError> {
+        self.0.deflection_row(x, y, row)
+    }
+    fn line_dofs(&self, y: f64) -> Vec<usize> {
+        self.0.line_dofs(y)
+    }
+    fn default_probe_ys(&self) -> Vec<f64> {
+        self.0.default_probe_ys()
+    }
+}
+
+#[test]
+fn an_axles_two_wheels_on_a_beam_are_one_point_of_the_deck() {
+    // The deck copies the second wheel's row and pairs from the first's: the
+    // histories must be those of binding and pairing every wheel, to the bit,
+    // on rails rough in different ways.
+    let train = Train::sprung(&Train::paper_formation(2), 25.0);
+    let rails = |r, x| rough(r, x);
+    let run = |span: &dyn SpanModel| {
+        let problem = Problem {
+            span,
+            spans: 1,
+            train: &train,
+            rails: &rails,
+            rail_y: [5.0, 8.0],
+            speed: 80.0,
+            start_position: -1.0,
+            steps: 1100,
+            newmark: Newmark::average_acceleration(1e-3),
+            rayleigh: rayleigh(span, 0.02),
+            probes: vec![Probe {
+                span: 0,
+                x: 16.0,
+                y: 6.5,
+            }],
+            every: 1,
+        };
+        modal_run(&problem, ModeSelection::Count(3), true)
+            .recorder
+            .finish()
+            .0
+    };
+    let (twins, each) = (run(&beam(32)), run(&EachWheel(beam(32))));
+    assert!(beam(32).uniform_across() && !EachWheel(beam(32)).uniform_across());
+    assert_eq!(twins.len(), each.len());
+    for (a, b) in twins.iter().zip(&each) {
+        for (x, y) in a.columns.iter().zip(&b.columns) {
+            assert_eq!(x.values, y.values, "{} {}", a.name, x.label);
+        }
+    }
+}
+
 #[test]
 fn a_long_sprung_run_on_few_modes_and_the_residual_stays_bounded() {
     // One mode and the residual of all the others under four sprung cars,
