@@ -4,3 +4,4 @@ pub mod agreement;
 pub mod car_response;
 pub mod levy;
 pub mod moving_force;
+pub mod plain_span;

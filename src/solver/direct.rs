@@ -441,45 +441,11 @@ impl DeckResponse for DirectDeck<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::bridge::{BridgeError, InterpolationRow};
+    use crate::model::bridge::InterpolationRow;
     use crate::model::plate::{PlateParameters, PlateSpan};
+    use crate::reference::plain_span::PlainSpan;
     use crate::solver::mirror::span_basis;
     use faer::linalg::solvers::Solve;
-
-    /// A span that hides its mirror: the solver keeps the identity basis.
-    struct Unmirrored<'a>(&'a PlateSpan);
-
-    impl SpanModel for Unmirrored<'_> {
-        fn dofs(&self) -> usize {
-            self.0.dofs()
-        }
-        fn stiffness(&self) -> &faer::sparse::SparseColMat<usize, f64> {
-            self.0.stiffness()
-        }
-        fn mass(&self) -> &faer::sparse::SparseColMat<usize, f64> {
-            self.0.mass()
-        }
-        fn length(&self) -> f64 {
-            self.0.length()
-        }
-        fn width(&self) -> f64 {
-            self.0.width()
-        }
-        fn deflection_row(
-            &self,
-            x: f64,
-            y: f64,
-            row: &mut InterpolationRow,
-        ) -> Result<(), BridgeError> {
-            self.0.deflection_row(x, y, row)
-        }
-        fn line_dofs(&self, y: f64) -> Vec<usize> {
-            self.0.line_dofs(y)
-        }
-        fn default_probe_ys(&self) -> Vec<f64> {
-            self.0.default_probe_ys()
-        }
-    }
 
     fn relative(a: f64, b: f64, scale: f64) -> f64 {
         (a - b).abs() / scale
@@ -499,7 +465,8 @@ mod tests {
             ..PlateParameters::paper()
         })
         .unwrap();
-        let full_span = Unmirrored(&plate);
+        // Without its mirror the solver keeps the identity basis.
+        let full_span = PlainSpan(&plate);
         let nm = Newmark::average_acceleration(2e-3);
         let rayleigh = RayleighCoefficients { a: 0.3, b: 2e-5 };
         let rails = [2.5, 4.0];

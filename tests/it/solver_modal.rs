@@ -6,6 +6,7 @@ use tbis::model::bridge::SpanModel;
 use tbis::model::train::{MovingAxle, Rail, Train};
 use tbis::reference::agreement::{Agreement, agreement, agreement_in_band};
 use tbis::reference::moving_force::SimplySupportedBeam;
+use tbis::reference::plain_span::PlainSpan;
 use tbis::solver::coupled::{Problem, Response, integrate, integrate_on};
 use tbis::solver::damping::rayleigh_coefficients;
 use tbis::solver::eigen::lowest_circular_frequencies;
@@ -342,42 +343,6 @@ fn under_sprung_cars_the_residual_makes_few_modes_enough() {
     assert!(with[last][1] < 0.25 * with[0][1], "{with:?}");
 }
 
-/// A beam that does not say it is uniform across: the modal deck binds and
-/// pairs each of an axle's two wheels on its own.
-struct EachWheel(BeamSpan);
-
-impl SpanModel for EachWheel {
-    fn dofs(&self) -> usize {
-        self.0.dofs()
-    }
-    fn stiffness(&self) -> &faer::sparse::SparseColMat<usize, f64> {
-        self.0.stiffness()
-    }
-    fn mass(&self) -> &faer::sparse::SparseColMat<usize, f64> {
-        self.0.mass()
-    }
-    fn length(&self) -> f64 {
-        self.0.length()
-    }
-    fn width(&self) -> f64 {
-        self.0.width()
-    }
-    fn deflection_row(
-        &self,
-        x: f64,
-        y: f64,
-        row: &mut tbis::model::bridge::InterpolationRow,
-    ) -> Result<(), tbis::model::bridge::BridgeError> {
-        self.0.deflection_row(x, y, row)
-    }
-    fn line_dofs(&self, y: f64) -> Vec<usize> {
-        self.0.line_dofs(y)
-    }
-    fn default_probe_ys(&self) -> Vec<f64> {
-        self.0.default_probe_ys()
-    }
-}
-
 #[test]
 fn an_axles_two_wheels_on_a_beam_are_one_point_of_the_deck() {
     // The deck copies the second wheel's row and pairs from the first's: the
@@ -409,8 +374,9 @@ fn an_axles_two_wheels_on_a_beam_are_one_point_of_the_deck() {
             .finish()
             .0
     };
-    let (twins, each) = (run(&beam(32)), run(&EachWheel(beam(32))));
-    assert!(beam(32).uniform_across() && !EachWheel(beam(32)).uniform_across());
+    let beam = beam(32);
+    let (twins, each) = (run(&beam), run(&PlainSpan(&beam)));
+    assert!(beam.uniform_across() && !PlainSpan(&beam).uniform_across());
     assert_eq!(twins.len(), each.len());
     for (a, b) in twins.iter().zip(&each) {
         for (x, y) in a.columns.iter().zip(&b.columns) {
