@@ -983,8 +983,9 @@ impl DeckResponse for ModalDeck<'_> {
                 if self.bound[i].span != self.bound[j].span {
                     continue;
                 }
-                // A twin's pair is its firsts' (found in an earlier row, or
-                // earlier in this one: firsts come before their twins).
+                // A pair with a twin in it is the pair of their firsts
+                // (filled in an earlier row, or earlier in this one: a
+                // first comes before its twins).
                 let (a, b) = (self.first[i], self.first[j]);
                 if (a, b) != (i, j) {
                     self.residual_c[i * n + j] = self.residual_c[a * n + b];
