@@ -1,4 +1,5 @@
-//! Closed-form solutions used as independent references by tests and examples.
+//! Independent references for tests and examples: closed-form solutions,
+//! and a span without the models' optional shortcuts.
 
 pub mod agreement;
 pub mod car_response;
