@@ -254,6 +254,29 @@ fn the_residual_flexibility_makes_few_modes_enough() {
     );
 }
 
+/// `train` at 80 m/s over one span from just before it, on `rough` rails
+/// at `rail_y`, with a probe at mid-span (2 % Rayleigh damping).
+fn rough_crossing<'a>(span: &'a dyn SpanModel, train: &'a Train, rail_y: [f64; 2]) -> Problem<'a> {
+    Problem {
+        span,
+        spans: 1,
+        train,
+        rails: &rough,
+        rail_y,
+        speed: 80.0,
+        start_position: -1.0,
+        steps: 1100,
+        newmark: Newmark::average_acceleration(1e-3),
+        rayleigh: rayleigh(span, 0.02),
+        probes: vec![Probe {
+            span: 0,
+            x: 16.0,
+            y: 6.5,
+        }],
+        every: 1,
+    }
+}
+
 #[test]
 fn under_sprung_cars_the_residual_makes_few_modes_enough() {
     // Two sprung cars on rough rails, modal with 1 to 5 modes against
@@ -261,25 +284,7 @@ fn under_sprung_cars_the_residual_makes_few_modes_enough() {
     // to its peak and the worst contact force relative to its dynamic part.
     let span = beam(32);
     let train = Train::sprung(&Train::paper_formation(2), 25.0);
-    let rails = |r, x| rough(r, x);
-    let problem = Problem {
-        span: &span,
-        spans: 1,
-        train: &train,
-        rails: &rails,
-        rail_y: [6.5, 6.5],
-        speed: 80.0,
-        start_position: -1.0,
-        steps: 1100,
-        newmark: Newmark::average_acceleration(1e-3),
-        rayleigh: rayleigh(&span, 0.02),
-        probes: vec![Probe {
-            span: 0,
-            x: 16.0,
-            y: 6.5,
-        }],
-        every: 1,
-    };
+    let problem = rough_crossing(&span, &train, [6.5, 6.5]);
     let direct = go(|p| integrate(&problem, p)).recorder.finish().0;
     let columns = |series: &[tbis::solver::output::Series], name: &str| -> Vec<Vec<f64>> {
         let s = series.iter().find(|s| s.name == name).unwrap();
@@ -349,26 +354,8 @@ fn an_axles_two_wheels_on_a_beam_are_one_point_of_the_deck() {
     // histories must be those of binding and pairing every wheel, to the bit,
     // on rails rough in different ways.
     let train = Train::sprung(&Train::paper_formation(2), 25.0);
-    let rails = |r, x| rough(r, x);
     let run = |span: &dyn SpanModel| {
-        let problem = Problem {
-            span,
-            spans: 1,
-            train: &train,
-            rails: &rails,
-            rail_y: [5.0, 8.0],
-            speed: 80.0,
-            start_position: -1.0,
-            steps: 1100,
-            newmark: Newmark::average_acceleration(1e-3),
-            rayleigh: rayleigh(span, 0.02),
-            probes: vec![Probe {
-                span: 0,
-                x: 16.0,
-                y: 6.5,
-            }],
-            every: 1,
-        };
+        let problem = rough_crossing(span, &train, [5.0, 8.0]);
         modal_run(&problem, ModeSelection::Count(3), true)
             .recorder
             .finish()
