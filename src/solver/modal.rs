@@ -943,8 +943,9 @@ impl DeckResponse for ModalDeck<'_> {
         let step = speed * self.nm.dt;
         let scale = speed * speed / (step * step);
         self.first.clear();
+        let uniform = self.span.uniform_across();
         for (i, c) in contacts.iter().enumerate() {
-            if i > 0 && self.span.uniform_across() {
+            if i > 0 && uniform {
                 let before = &contacts[i - 1];
                 if before.span == c.span && before.position[0] == c.position[0] {
                     let first = self.first[i - 1];
