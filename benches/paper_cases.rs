@@ -429,6 +429,15 @@ fn ratios() {
          ratio is at least this plus its deck's own work",
         beam_shared.ratio, plate_shared.ratio
     );
+    // What a deck adds to a run, against what the direct beam deck adds to
+    // `B`: the deck's share of a row, free of the work no deck can save.
+    let direct_deck = 1.0 - beam_shared.ratio;
+    println!(
+        "a deck's own work (its row less its rigid-deck line) per unit of the direct beam \
+         deck's ({direct_deck:.3} B): beam modal {:.2}, plate modal deck reused {:.2}",
+        (beam.ratio - beam_shared.ratio) / direct_deck,
+        (reused.ratio - plate_shared.ratio) / direct_deck
+    );
     println!(
         "\nplate direct: integration {integration:.3} s (median) over {moving_steps} moving \
          steps; one solve pair {:.3} ms; integration / (steps x solve) = {:.2}",
