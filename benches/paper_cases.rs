@@ -341,12 +341,18 @@ fn ratios() {
     let mut b_times = Vec::new();
     let built = paired(5, &mut b_times, || run(&plate_modal));
     let prepared = PreparedBridge::prepare(&plate_modal).expect("prepares");
-    let reused = paired(5, &mut b_times, || {
+    let mut reuse = || {
         simulate_on(&prepared, BridgeOrigin::Reused, &plate_modal, &mut |_| {
             Control::Continue
         })
         .expect("runs");
-    });
+    };
+    // The first run on a prepared deck still solves for its probes'
+    // residual rows and builds the residual blocks of the pairs of pieces
+    // its wheels meet, which the deck keeps for the runs after it (as a
+    // cached deck keeps them for the next job): the row is those later runs.
+    reuse();
+    let reused = paired(5, &mut b_times, &mut reuse);
     let modal_rss = peak_rss_mib();
     let plate_shared = paired(5, &mut b_times, || shared_work(&prepared, &plate_modal));
     let beam = paired(11, &mut b_times, || run(&beam_modal));
