@@ -159,9 +159,25 @@ impl DirectOperators {
 /// `out += sum load z_column` over `(column, load)` of the column-major `z`
 /// (`out.len()` rows), four columns per pass over `out`.
 fn add_columns(out: &mut [f64], z: &[f64], columns: &[(usize, f64)]) {
-    let rows = out.len();
-    let column = |c: usize| &z[c * rows..(c + 1) * rows];
-    pulp::Arch::new().dispatch(|| {
+    pulp::Arch::new().dispatch(AddColumns { out, z, columns });
+}
+
+/// [`add_columns`] compiled for the machine's widest SIMD (see
+/// `linear::Solve`: a closure's body would be compiled for the baseline).
+struct AddColumns<'a> {
+    out: &'a mut [f64],
+    z: &'a [f64],
+    columns: &'a [(usize, f64)],
+}
+
+impl pulp::WithSimd for AddColumns<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) {
+        let AddColumns { out, z, columns } = self;
+        let rows = out.len();
+        let column = |c: usize| &z[c * rows..(c + 1) * rows];
         let mut quads = columns.chunks_exact(4);
         for q in &mut quads {
             let (z0, z1, z2, z3) = (
@@ -180,7 +196,7 @@ fn add_columns(out: &mut [f64], z: &[f64], columns: &[(usize, f64)]) {
                 *o += load * z;
             }
         }
-    });
+    }
 }
 
 /// A contact point bound for one step: its row over the mirror basis'

@@ -489,6 +489,31 @@ pub fn all_finite(x: &[f64]) -> bool {
     parts.iter().all(|p| *p == 0.0) && chunks.remainder().iter().all(|v| v.is_finite())
 }
 
+/// A [`ProfileFactor`] solve compiled for the machine's widest SIMD: pulp's
+/// dispatch calls `with_simd` inside a function with those features, and
+/// everything it inlines vectorises with them (a closure's body would not:
+/// it is compiled on its own, for the baseline).
+struct Solve<'a> {
+    factor: &'a ProfileFactor,
+    y: &'a mut [f64],
+    zeros: usize,
+    /// `GROUP` interleaved right-hand sides, not one.
+    interleaved: bool,
+}
+
+impl pulp::WithSimd for Solve<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) {
+        if self.interleaved {
+            self.factor.solve_interleaved(self.y, self.zeros);
+        } else {
+            self.factor.solve_numbered_inline(self.y, self.zeros);
+        }
+    }
+}
+
 /// `L L^T` of a symmetric positive definite matrix in profile (envelope,
 /// "skyline") storage: row `i` of `L` is stored densely from its first
 /// entry in `A` to the diagonal. A Cholesky factor fills only inside that
@@ -613,7 +638,12 @@ impl ProfileFactor {
     /// `(L L^T)^-1 y` in the factor's numbering, where `y[..zeros]` is
     /// known to be zero (the forward solve starts after it).
     fn solve_numbered(&self, y: &mut [f64], zeros: usize) {
-        pulp::Arch::new().dispatch(|| self.solve_numbered_inline(y, zeros));
+        pulp::Arch::new().dispatch(Solve {
+            factor: self,
+            y,
+            zeros,
+            interleaved: false,
+        });
     }
 
     #[inline(always)]
@@ -651,7 +681,12 @@ impl ProfileFactor {
                 y[new_of(k) * GROUP + c] = 1.0;
             }
             let zeros = group.iter().map(|&k| new_of(k)).min().unwrap_or(n);
-            pulp::Arch::new().dispatch(|| self.solve_interleaved(&mut y, zeros));
+            pulp::Arch::new().dispatch(Solve {
+                factor: self,
+                y: &mut y,
+                zeros,
+                interleaved: true,
+            });
             for (c, column) in out.chunks_exact_mut(n).enumerate() {
                 for (old, value) in column.iter_mut().enumerate() {
                     *value = y[new_of(old) * GROUP + c];
