@@ -925,6 +925,8 @@ fn fused(
     let nc = t_c.len();
     match block_width(nc) {
         8 => fused_fixed::<8>(block, [t_r, c_r], [t_c, c_c]),
+        12 => fused_fixed::<12>(block, [t_r, c_r], [t_c, c_c]),
+        14 => fused_fixed::<14>(block, [t_r, c_r], [t_c, c_c]),
         16 => fused_fixed::<16>(block, [t_r, c_r], [t_c, c_c]),
         _ => {
             // y1 = G^T t_r, y2 = G^T c_r.
@@ -964,12 +966,16 @@ fn fused_fixed<const W: usize>(
     [dot(y1, t_c), dot(y1, c_c), dot(y2, t_c)]
 }
 
-/// The row width of a block whose columns have `terms` terms: padded to 8
-/// or 16 (nearly every piece), else `terms`.
+/// The row width of a block whose columns have `terms` terms: padded to 8,
+/// 12, 14 or 16 (nearly every piece; most have 13 or 11 terms, and a
+/// narrower row is less of the block store to bring in from memory), else
+/// `terms`.
 fn block_width(terms: usize) -> usize {
     match terms {
         0..=8 => 8,
-        9..=16 => 16,
+        9..=12 => 12,
+        13..=14 => 14,
+        15..=16 => 16,
         _ => terms,
     }
 }
@@ -1416,7 +1422,17 @@ mod tests {
     fn a_fused_block_product_is_three_bilinear_forms() {
         let values =
             |n: usize, w: f64| -> Vec<f64> { (0..n).map(|k| (w * (k + 1) as f64).sin()).collect() };
-        for (nr, nc) in [(3, 5), (8, 8), (13, 11), (16, 16), (20, 9), (7, 20)] {
+        for (nr, nc) in [
+            (3, 5),
+            (8, 8),
+            (13, 11),
+            (9, 13),
+            (11, 14),
+            (5, 15),
+            (16, 16),
+            (20, 9),
+            (7, 20),
+        ] {
             let width = block_width(nc);
             let g = |l: usize, k: usize| ((l * 31 + k * 17) as f64 * 0.1).cos();
             let block: Vec<f64> = (0..nr * width)
